@@ -1,0 +1,232 @@
+"""Compiled single-pose kinematics kernels (Appendix, eq. 6-9) and their batch loops.
+
+These are the only implementation of the kinematics: the public, validated,
+vectorised functions in :mod:`etzd.kinematics` and the simulation loop both
+call them.  They trust their inputs and write into caller-provided arrays so
+that the simulation's inner loop allocates nothing.
+
+The platform is passed as a flat ``model`` vector (see :data:`MODEL_SIZE`):
+
+==========  ======================================================
+``0:18``    base joints ``a_i`` (row-major 6x3, base frame {O1}), m
+``18:36``   platform joints ``b'_i`` (row-major 6x3, frame {O2}), m
+``36:39``   home position of the platform centre ``c_home``, m
+``39:45``   minimum leg lengths, m
+``45:51``   maximum leg lengths, m
+``51``      Jacobian kind of the controller / "pose" plant (0 paper, 1 exact)
+``52``      forward-kinematics tolerance on the Newton step, m / rad
+``53``      forward-kinematics iteration limit
+==========  ======================================================
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+
+KIND_PAPER = 0
+KIND_EXACT = 1
+OFF_A, OFF_B, OFF_C, OFF_LMIN, OFF_LMAX = 0, 18, 36, 39, 45
+OFF_KIND, OFF_TOL, OFF_MAXIT = 51, 52, 53
+MODEL_SIZE = 54
+
+FK_OK = 0
+FK_NOT_CONVERGED = -1
+FK_SINGULAR = -2
+
+
+@njit()
+def rotation_into(phi, theta, psi, R):
+    """``R = Rz(psi) @ Ry(theta) @ Rx(phi)`` (paper Appendix), written into ``R`` (3, 3)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    R[0, 0] = cp * ct
+    R[0, 1] = cp * st * sf - sp * cf
+    R[0, 2] = cp * st * cf + sp * sf
+    R[1, 0] = sp * ct
+    R[1, 1] = sp * st * sf + cp * cf
+    R[1, 2] = sp * st * cf - cp * sf
+    R[2, 0] = -st
+    R[2, 1] = ct * sf
+    R[2, 2] = ct * cf
+
+
+@njit()
+def euler_rate_into(theta, psi, E):
+    """``E(q)`` with ``omega = E(q) q_dot`` for ZYX Euler angles, written into ``E`` (3, 3)."""
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    E[0, 0] = cp * ct
+    E[1, 0] = sp * ct
+    E[2, 0] = -st
+    E[0, 1] = -sp
+    E[1, 1] = cp
+    E[2, 1] = 0.0
+    E[0, 2] = 0.0
+    E[1, 2] = 0.0
+    E[2, 2] = 1.0
+
+
+@njit()
+def legs_into(model, pose, R, lv, lens, A, kind):
+    """Leg vectors ``l_i`` (6, 3), lengths (6,) and, if ``kind >= 0``, the Jacobian (6, 6).
+
+    Rows of the ``paper`` Jacobian are ``[l_i^T / |l_i|, (T b'_i x l_i)^T / |l_i|]``
+    (eq. 9); the ``exact`` one right-multiplies the angular block by ``E(q)``.
+    """
+    rotation_into(pose[3], pose[4], pose[5], R)
+    cx = model[OFF_C] + pose[0]
+    cy = model[OFF_C + 1] + pose[1]
+    cz = model[OFF_C + 2] + pose[2]
+    for i in range(6):
+        bx = model[OFF_B + 3 * i]
+        by = model[OFF_B + 3 * i + 1]
+        bz = model[OFF_B + 3 * i + 2]
+        px = R[0, 0] * bx + R[0, 1] * by + R[0, 2] * bz
+        py = R[1, 0] * bx + R[1, 1] * by + R[1, 2] * bz
+        pz = R[2, 0] * bx + R[2, 1] * by + R[2, 2] * bz
+        lx = cx + px - model[OFF_A + 3 * i]
+        ly = cy + py - model[OFF_A + 3 * i + 1]
+        lz = cz + pz - model[OFF_A + 3 * i + 2]
+        lv[i, 0] = lx
+        lv[i, 1] = ly
+        lv[i, 2] = lz
+        length = math.sqrt(lx * lx + ly * ly + lz * lz)
+        lens[i] = length
+        if kind < 0:
+            continue
+        inv = 1.0 / length
+        A[i, 0] = lx * inv
+        A[i, 1] = ly * inv
+        A[i, 2] = lz * inv
+        w0 = (py * lz - pz * ly) * inv
+        w1 = (pz * lx - px * lz) * inv
+        w2 = (px * ly - py * lx) * inv
+        A[i, 3] = w0
+        A[i, 4] = w1
+        A[i, 5] = w2
+    if kind == KIND_EXACT:
+        ct, st = math.cos(pose[4]), math.sin(pose[4])
+        cp, sp = math.cos(pose[5]), math.sin(pose[5])
+        for i in range(6):
+            w0, w1, w2 = A[i, 3], A[i, 4], A[i, 5]
+            A[i, 3] = w0 * cp * ct + w1 * sp * ct - w2 * st
+            A[i, 4] = -w0 * sp + w1 * cp
+
+
+@njit()
+def solve6_into(A, b, x, M):
+    """Solve ``A x = b`` for a 6x6 ``A`` by Gaussian elimination with partial pivoting.
+
+    ``M`` (6, 6) is scratch.  Returns 0, or 1 when a pivot is zero to working
+    precision (``A`` singular).  Neither ``A`` nor ``b`` is modified.
+    """
+    n = 6
+    scale = 0.0
+    for i in range(n):
+        x[i] = b[i]
+        for j in range(n):
+            M[i, j] = A[i, j]
+            if abs(A[i, j]) > scale:
+                scale = abs(A[i, j])
+    if not scale > 0.0:
+        return 1
+    for col in range(n):
+        piv = col
+        big = abs(M[col, col])
+        for r in range(col + 1, n):
+            if abs(M[r, col]) > big:
+                big = abs(M[r, col])
+                piv = r
+        if not big > 1e-14 * scale:
+            return 1
+        if piv != col:
+            for j in range(n):
+                M[col, j], M[piv, j] = M[piv, j], M[col, j]
+            x[col], x[piv] = x[piv], x[col]
+        inv = 1.0 / M[col, col]
+        for r in range(col + 1, n):
+            f = M[r, col] * inv
+            if f != 0.0:
+                for j in range(col + 1, n):
+                    M[r, j] -= f * M[col, j]
+                x[r] -= f * x[col]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for j in range(i + 1, n):
+            s -= M[i, j] * x[j]
+        x[i] = s / M[i, i]
+    return 0
+
+
+@njit()
+def fk_into(model, target, pose, R, lv, lens, A, M, f, dr):
+    """Newton iteration ``pose <- pose - J^-1 (lbar(pose) - target)`` with the exact Jacobian.
+
+    ``pose`` (6,) is the warm start on entry and the solution on exit.  Stops
+    when the largest Newton step is at most ``model[OFF_TOL]``.  Returns the
+    number of iterations, :data:`FK_NOT_CONVERGED` or :data:`FK_SINGULAR`.
+    """
+    tol = model[OFF_TOL]
+    max_iter = int(model[OFF_MAXIT])
+    for it in range(max_iter):
+        legs_into(model, pose, R, lv, lens, A, KIND_EXACT)
+        for i in range(6):
+            f[i] = lens[i] - target[i]
+        if solve6_into(A, f, dr, M) != 0:
+            return FK_SINGULAR
+        step = 0.0
+        for i in range(6):
+            pose[i] -= dr[i]
+            if not abs(dr[i]) <= step:  # also catches NaN
+                step = abs(dr[i])
+        if step <= tol:
+            return it + 1
+        if not step < 1e3:
+            return FK_NOT_CONVERGED
+    return FK_NOT_CONVERGED
+
+
+# --------------------------------------------------------------------------- batch loops
+
+
+@njit()
+def batch_legs(model, poses, kind, lv_out, lens_out, A_out):
+    """Legs (and Jacobians if ``kind >= 0``) for poses (M, 6) into (M, 6, 3), (M, 6), (M, 6, 6)."""
+    R = np.empty((3, 3))
+    for m in range(poses.shape[0]):
+        legs_into(model, poses[m], R, lv_out[m], lens_out[m], A_out[m], kind)
+
+
+@njit()
+def batch_fk(model, lengths, guesses, poses_out, iterations_out):
+    """Forward kinematics for leg lengths (M, 6), warm-started at ``guesses`` (M, 6)."""
+    R = np.empty((3, 3))
+    lv = np.empty((6, 3))
+    lens = np.empty(6)
+    A = np.empty((6, 6))
+    M = np.empty((6, 6))
+    f = np.empty(6)
+    dr = np.empty(6)
+    for m in range(lengths.shape[0]):
+        for i in range(6):
+            poses_out[m, i] = guesses[m, i]
+        iterations_out[m] = fk_into(model, lengths[m], poses_out[m], R, lv, lens, A, M, f, dr)
+
+
+@njit()
+def batch_rotation(angles, R_out):
+    """Rotation matrices (M, 3, 3) for Euler angles (M, 3)."""
+    for m in range(angles.shape[0]):
+        rotation_into(angles[m, 0], angles[m, 1], angles[m, 2], R_out[m])
+
+
+@njit()
+def batch_euler_rate(angles, E_out):
+    """Euler-rate matrices ``E(q)`` (M, 3, 3) for Euler angles (M, 3)."""
+    for m in range(angles.shape[0]):
+        euler_rate_into(angles[m, 1], angles[m, 2], E_out[m])

@@ -1,0 +1,283 @@
+"""Stewart platform kinematics (paper Appendix, eq. 6-9), validated and vectorised.
+
+Every function accepts a single pose ``(6,)`` or a batch ``(..., 6)`` and
+returns arrays with the same leading shape.  Poses are
+``r = [x, y, z, phi, theta, psi]`` (m, rad) relative to the home pose, in the
+base frame {O1}; rotation ``T = Rz(psi) Ry(theta) Rx(phi)``.
+
+Two Jacobians map pose rates to leg-length rates, ``lbar_dot = A r_dot``:
+
+``"paper"``
+    eq. (9) as printed: rows ``[l_i^T/lbar_i, (T b'_i x l_i)^T/lbar_i]``.  Its
+    derivation uses ``T_dot = [q_dot]x T``, true for the angular velocity
+    ``omega`` but not for Euler-angle rates ``q_dot``, so it is the map
+    ``[c_dot; omega] -> lbar_dot`` that the paper applies to ``[c_dot; q_dot]``.
+``"exact"``
+    ``A_paper @ blkdiag(I3, E(q))`` with ``omega = E(q) q_dot``: the true
+    derivative of :func:`leg_lengths` with respect to the pose.
+
+They agree at zero angles.  ``A_paper - A_exact = [0, W (I - E(q))]`` where
+``W`` is the angular block, so the matrices differ to first order in the
+angles and the leg rates they predict differ by ``W (I - E(q)) q_dot``, a
+term bilinear (second order) in angle and angular rate.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import _kernels as K
+from .errors import EtzdError, ForwardKinematicsError, SingularityError, UnreachablePoseError
+
+if TYPE_CHECKING:
+    from .geometry import StewartPlatform
+
+__all__ = [
+    "JACOBIAN_KINDS",
+    "rotation_matrix",
+    "euler_rate_matrix",
+    "leg_vectors",
+    "leg_lengths",
+    "jacobian",
+    "forward_kinematics",
+    "condition_number",
+    "check_pose",
+]
+
+JACOBIAN_KINDS = {"paper": K.KIND_PAPER, "exact": K.KIND_EXACT}
+
+
+def as_batch(value, width: int, name: str) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Validate an array of shape ``(..., width)``; return it as C-contiguous (M, width) and ``...``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise EtzdError(f"{name}: expected numbers of shape (..., {width}), got {value!r}") from exc
+    if arr.ndim == 0 or arr.shape[-1] != width:
+        raise EtzdError(f"{name}: expected shape (..., {width}), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise EtzdError(f"{name}: non-finite value {arr[tuple(bad)]} at index {tuple(int(i) for i in bad)}")
+    batch = arr.shape[:-1]
+    return np.ascontiguousarray(arr.reshape(-1, width)), batch
+
+
+def _kind_code(kind: str) -> int:
+    try:
+        return JACOBIAN_KINDS[kind]
+    except (KeyError, TypeError):
+        raise EtzdError(f"jacobian kind: expected one of {sorted(JACOBIAN_KINDS)}, got {kind!r}") from None
+
+
+def _where(batch: tuple[int, ...], flat_index: int) -> str:
+    if not batch:
+        return ""
+    return f" at index {tuple(int(i) for i in np.unravel_index(flat_index, batch))}"
+
+
+def rotation_matrix(q) -> np.ndarray:
+    """Rotation ``T = Rz(psi) Ry(theta) Rx(phi)`` (paper Appendix).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 3)
+        Euler angles ``[phi, theta, psi]``, rad.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
+    flat, batch = as_batch(q, 3, "q")
+    out = np.empty((flat.shape[0], 3, 3))
+    K.batch_rotation(flat, out)
+    return out.reshape(batch + (3, 3))
+
+
+def euler_rate_matrix(q) -> np.ndarray:
+    """``E(q)`` such that the angular velocity is ``omega = E(q) q_dot``.
+
+    Columns ``[Rz(psi) Ry(theta) e_x, Rz(psi) e_y, e_z]``; singular at
+    ``theta = +-pi/2``.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 3)
+        Euler angles ``[phi, theta, psi]``, rad.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
+    flat, batch = as_batch(q, 3, "q")
+    out = np.empty((flat.shape[0], 3, 3))
+    K.batch_euler_rate(flat, out)
+    return out.reshape(batch + (3, 3))
+
+
+def _legs(platform: StewartPlatform, pose, kind: int):
+    flat, batch = as_batch(pose, 6, "pose")
+    m = flat.shape[0]
+    lv = np.empty((m, 6, 3))
+    lens = np.empty((m, 6))
+    A = np.empty((m, 6, 6)) if kind >= 0 else np.empty((m, 1, 1))
+    K.batch_legs(platform.model, flat, kind, lv, lens, A)
+    return batch, lv, lens, A
+
+
+def leg_vectors(platform: StewartPlatform, pose) -> np.ndarray:
+    """Leg vectors ``l_i = c + T b'_i - a_i`` in the base frame (Appendix).
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    pose : array_like, shape (..., 6)
+
+    Returns
+    -------
+    ndarray, shape (..., 6, 3), m
+    """
+    batch, lv, _, _ = _legs(platform, pose, -1)
+    return lv.reshape(batch + (6, 3))
+
+
+def leg_lengths(platform: StewartPlatform, pose) -> np.ndarray:
+    """Leg lengths ``lbar_i = |l_i|`` (Appendix, eq. 6): inverse kinematics.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    pose : array_like, shape (..., 6)
+
+    Returns
+    -------
+    ndarray, shape (..., 6), m
+    """
+    batch, _, lens, _ = _legs(platform, pose, -1)
+    return lens.reshape(batch + (6,))
+
+
+def jacobian(platform: StewartPlatform, pose, kind: str = "exact") -> np.ndarray:
+    """Velocity inverse kinematics ``lbar_dot = A r_dot`` (eq. 9).
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    pose : array_like, shape (..., 6)
+    kind : {"exact", "paper"}
+        ``"paper"`` is eq. (9) as printed; ``"exact"`` is ``d lbar / d r``
+        (see the module docstring).
+
+    Returns
+    -------
+    ndarray, shape (..., 6, 6)
+    """
+    code = _kind_code(kind)
+    batch, _, _, A = _legs(platform, pose, code)
+    return A.reshape(batch + (6, 6))
+
+
+def condition_number(platform: StewartPlatform, pose, kind: str = "exact") -> np.ndarray | float:
+    """2-norm condition number of the Jacobian (SI units: m and rad mixed).
+
+    Returns a float for one pose, an array of shape ``(...)`` for a batch;
+    ``inf`` where the Jacobian is singular.
+    """
+    A = jacobian(platform, pose, kind)
+    s = np.linalg.svd(A, compute_uv=False)
+    with np.errstate(divide="ignore"):
+        cond = np.where(s[..., -1] > 0, s[..., 0] / np.maximum(s[..., -1], 1e-300), np.inf)
+    return float(cond) if cond.ndim == 0 else cond
+
+
+def forward_kinematics(platform: StewartPlatform, lengths, guess=None) -> np.ndarray:
+    """Pose from leg lengths by Newton iteration with the exact Jacobian.
+
+    Converges to ``platform.fk_tolerance`` (1e-12 m / rad by default) on the
+    Newton step within ``platform.fk_max_iterations`` iterations.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    lengths : array_like, shape (..., 6)
+        Leg lengths, m.
+    guess : array_like, shape (6,) or (..., 6), optional
+        Warm start (for tracking: the previous pose).  The home pose when omitted.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+
+    Raises
+    ------
+    ForwardKinematicsError
+        If the iteration does not converge; the message gives the residual.
+    """
+    flat, batch = as_batch(lengths, 6, "lengths")
+    if np.any(flat <= 0):
+        m, i = np.argwhere(flat <= 0)[0]
+        raise EtzdError(f"lengths{_where(batch, m)}: leg {i + 1} length {flat[m, i]} is not positive")
+    if guess is None:
+        guesses = np.zeros_like(flat)
+    else:
+        g, gbatch = as_batch(guess, 6, "guess")
+        try:
+            guesses = np.ascontiguousarray(np.broadcast_to(g.reshape(gbatch + (6,)), batch + (6,)).reshape(-1, 6))
+        except ValueError:
+            raise EtzdError(f"guess: shape {gbatch + (6,)} does not match lengths {batch + (6,)}") from None
+    poses = np.empty_like(flat)
+    iterations = np.empty(flat.shape[0], dtype=np.int64)
+    K.batch_fk(platform.model, flat, guesses, poses, iterations)
+    failed = np.flatnonzero(iterations < 0)
+    if failed.size:
+        m = int(failed[0])
+        reason = "singular Jacobian" if iterations[m] == K.FK_SINGULAR else "no convergence"
+        residual = _fk_residual(platform, poses[m], flat[m])
+        raise ForwardKinematicsError(
+            f"forward kinematics{_where(batch, m)}: {reason} within {platform.fk_max_iterations} "
+            f"iterations, leg-length residual {residual:.3e} m"
+        )
+    return poses.reshape(batch + (6,))
+
+
+def _fk_residual(platform: StewartPlatform, pose: np.ndarray, target: np.ndarray) -> float:
+    if not np.all(np.isfinite(pose)):
+        return float("inf")
+    return float(np.max(np.abs(leg_lengths(platform, pose) - target)))
+
+
+def check_pose(platform: StewartPlatform, pose, max_condition: float | None = None) -> None:
+    """Raise if a pose (or any pose of a batch) is outside the workspace.
+
+    Checks every leg length against its stroke ``[min_leg_length, max_leg_length]``
+    and the exact Jacobian's condition number against ``max_condition``
+    (default ``platform.max_condition``).
+
+    Raises
+    ------
+    UnreachablePoseError
+        Naming the first pose index, the leg and its length.
+    SingularityError
+        Naming the first pose index and its condition number.
+    """
+    limit = platform.max_condition if max_condition is None else float(max_condition)
+    flat, batch = as_batch(pose, 6, "pose")
+    lens = leg_lengths(platform, flat)
+    lo, hi = platform.min_leg_length, platform.max_leg_length
+    bad = (lens < lo) | (lens > hi)
+    if np.any(bad):
+        m, i = (int(v) for v in np.argwhere(bad)[0])
+        raise UnreachablePoseError(
+            f"pose{_where(batch, m)}: leg {i + 1} length {lens[m, i]:.6f} m is outside its stroke "
+            f"[{lo[i]:.6f}, {hi[i]:.6f}] m"
+        )
+    near_gimbal = np.abs(np.cos(flat[:, 4])) < 1e-6
+    cond = np.where(near_gimbal, np.inf, condition_number(platform, flat))
+    cond = np.atleast_1d(cond)
+    over = np.flatnonzero(~(cond <= limit))
+    if over.size:
+        m = int(over[0])
+        raise SingularityError(
+            f"pose{_where(batch, m)}: Jacobian condition number {cond[m]:.4g} exceeds the limit {limit:.4g}"
+        )
