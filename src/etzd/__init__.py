@@ -12,14 +12,32 @@ from .errors import (
     TaskError,
     UnreachablePoseError,
 )
+from . import tasks
+from .controllers import ETZD, ZD, AlwaysTrigger, Controller, LyapunovTrigger, Trigger
 from .geometry import StewartPlatform
 from .kinematics import euler_rate_matrix, rotation_matrix
+from .plants import PLANTS, Plant
+from .results import SimulationResult
+from .sensors import Sensor
+from .simulate import simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
     "__version__",
     "StewartPlatform",
+    "simulate",
+    "SimulationResult",
+    "tasks",
+    "ZD",
+    "ETZD",
+    "Controller",
+    "Trigger",
+    "AlwaysTrigger",
+    "LyapunovTrigger",
+    "Sensor",
+    "Plant",
+    "PLANTS",
     "euler_rate_matrix",
     "rotation_matrix",
     "EtzdError",

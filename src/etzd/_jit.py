@@ -47,14 +47,16 @@ if HAVE_NUMBA:
     _i8 = types.int64
     _vec = types.float64[::1]
     _mat = types.float64[:, ::1]
+    _rmat = types.Array(types.float64, 2, "C", readonly=True)
     _bvec = types.boolean[::1]
     _ivec = types.int64[::1]
     #: event function ``J = trigger(params, state, k, e, e_dot)``; fires when ``J > 0``.
     TRIGGER_SIG = _f8(_vec, _vec, _i8, _vec, _vec)
     #: ``status = advance(model, pose, lengths, u, tau, work)``; 0 on success.
-    ADVANCE_SIG = _i8(_vec, _vec, _vec, _vec, _f8, _vec)
+    _work = types.float64[:, :, ::1]
+    ADVANCE_SIG = _i8(_vec, _vec, _vec, _vec, _f8, _work)
     #: ``status = twist(model, pose, lengths, u, out, work)``; 0 on success.
-    TWIST_SIG = _i8(_vec, _vec, _vec, _vec, _vec, _vec)
+    TWIST_SIG = _i8(_vec, _vec, _vec, _vec, _vec, _work)
     LOOP_SIG = _i8(
         types.FunctionType(TRIGGER_SIG),
         types.FunctionType(ADVANCE_SIG),
@@ -62,8 +64,8 @@ if HAVE_NUMBA:
         _vec,  # model
         _vec,  # trigger params
         _vec,  # trigger state
-        _mat,  # pose_desired (N, 6)
-        _mat,  # twist_desired (N, 6)
+        _rmat,  # pose_desired (N, 6), read-only
+        _rmat,  # twist_desired (N, 6), read-only
         _mat,  # measurement noise (N, 6)
         types.boolean,  # twist by backward difference
         _f8,  # lambda

@@ -119,52 +119,76 @@ def legs_into(model, pose, R, lv, lens, A, kind):
 
 
 @njit()
-def solve6_into(A, b, x, M):
-    """Solve ``A x = b`` for a 6x6 ``A`` by Gaussian elimination with partial pivoting.
+def lu6_into(A, LU, piv):
+    """LU factorisation with partial pivoting of a 6x6 ``A`` into ``LU``; row swaps in ``piv`` (6,).
 
-    ``M`` (6, 6) is scratch.  Returns 0, or 1 when a pivot is zero to working
-    precision (``A`` singular).  Neither ``A`` nor ``b`` is modified.
+    Returns 0, or 1 when a pivot is zero to working precision (``A`` singular).
     """
     n = 6
     scale = 0.0
     for i in range(n):
-        x[i] = b[i]
         for j in range(n):
-            M[i, j] = A[i, j]
+            LU[i, j] = A[i, j]
             if abs(A[i, j]) > scale:
                 scale = abs(A[i, j])
     if not scale > 0.0:
         return 1
     for col in range(n):
-        piv = col
-        big = abs(M[col, col])
+        p = col
+        big = abs(LU[col, col])
         for r in range(col + 1, n):
-            if abs(M[r, col]) > big:
-                big = abs(M[r, col])
-                piv = r
+            if abs(LU[r, col]) > big:
+                big = abs(LU[r, col])
+                p = r
         if not big > 1e-14 * scale:
             return 1
-        if piv != col:
+        piv[col] = p
+        if p != col:
             for j in range(n):
-                M[col, j], M[piv, j] = M[piv, j], M[col, j]
-            x[col], x[piv] = x[piv], x[col]
-        inv = 1.0 / M[col, col]
+                LU[col, j], LU[p, j] = LU[p, j], LU[col, j]
+        inv = 1.0 / LU[col, col]
         for r in range(col + 1, n):
-            f = M[r, col] * inv
+            f = LU[r, col] * inv
+            LU[r, col] = f
             if f != 0.0:
                 for j in range(col + 1, n):
-                    M[r, j] -= f * M[col, j]
-                x[r] -= f * x[col]
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        for j in range(i + 1, n):
-            s -= M[i, j] * x[j]
-        x[i] = s / M[i, i]
+                    LU[r, j] -= f * LU[col, j]
     return 0
 
 
 @njit()
-def fk_into(model, target, pose, R, lv, lens, A, M, f, dr):
+def lu6_solve(LU, piv, b, x):
+    """Solve ``A x = b`` from the factors of :func:`lu6_into`; ``b`` is not modified."""
+    for i in range(6):
+        x[i] = b[i]
+    for col in range(6):  # the row swaps of the factorisation, in order, then L y = P b
+        p = int(piv[col])
+        if p != col:
+            x[col], x[p] = x[p], x[col]
+    for col in range(6):
+        for r in range(col + 1, 6):
+            x[r] -= LU[r, col] * x[col]
+    for i in range(5, -1, -1):
+        s = x[i]
+        for j in range(i + 1, 6):
+            s -= LU[i, j] * x[j]
+        x[i] = s / LU[i, i]
+
+
+@njit()
+def solve6_into(A, b, x, M, piv):
+    """Solve ``A x = b`` for a 6x6 ``A``; ``M`` (6, 6) and ``piv`` (6,) are scratch.
+
+    Returns 0, or 1 when ``A`` is singular to working precision.
+    """
+    if lu6_into(A, M, piv) != 0:
+        return 1
+    lu6_solve(M, piv, b, x)
+    return 0
+
+
+@njit()
+def fk_into(model, target, pose, R, lv, lens, A, M, piv, f, dr):
     """Newton iteration ``pose <- pose - J^-1 (lbar(pose) - target)`` with the exact Jacobian.
 
     ``pose`` (6,) is the warm start on entry and the solution on exit.  Stops
@@ -177,7 +201,7 @@ def fk_into(model, target, pose, R, lv, lens, A, M, f, dr):
         legs_into(model, pose, R, lv, lens, A, KIND_EXACT)
         for i in range(6):
             f[i] = lens[i] - target[i]
-        if solve6_into(A, f, dr, M) != 0:
+        if solve6_into(A, f, dr, M, piv) != 0:
             return FK_SINGULAR
         step = 0.0
         for i in range(6):
@@ -210,12 +234,13 @@ def batch_fk(model, lengths, guesses, poses_out, iterations_out):
     lens = np.empty(6)
     A = np.empty((6, 6))
     M = np.empty((6, 6))
+    piv = np.empty(6)
     f = np.empty(6)
     dr = np.empty(6)
     for m in range(lengths.shape[0]):
         for i in range(6):
             poses_out[m, i] = guesses[m, i]
-        iterations_out[m] = fk_into(model, lengths[m], poses_out[m], R, lv, lens, A, M, f, dr)
+        iterations_out[m] = fk_into(model, lengths[m], poses_out[m], R, lv, lens, A, M, piv, f, dr)
 
 
 @njit()

@@ -1,21 +1,83 @@
-"""The ``etzd`` command line."""
+"""The ``etzd`` command line: ``describe``, ``tasks``, ``run`` (and later ``sweep``, ``reproduce``)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from . import __version__
 from .errors import EtzdError
 
-__all__ = ["main"]
+__all__ = ["main", "build_parser"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr (exit code 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def _load_platform(path: str | None):
     from .geometry import StewartPlatform
 
     return StewartPlatform.default() if path is None else StewartPlatform.from_toml(path)
+
+
+def _load_task(spec: str):
+    from . import tasks
+
+    if spec.endswith(".csv") or Path(spec).is_file():
+        return tasks.from_csv(spec)
+    return tasks.get(spec)
+
+
+def _floats(text: str, count: int, name: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise EtzdError(f"{name}: expected {count} comma-separated numbers, got {text!r}") from None
+    if len(values) != count:
+        raise EtzdError(f"{name}: expected {count} comma-separated numbers, got {len(values)}")
+    return values
+
+
+def make_controller(name: str, lam: float, gamma: float | None):
+    """``ZD(lam)`` or ``ETZD(lam, gamma)`` from a CLI name (``zd`` / ``etzd``)."""
+    from .controllers import ETZD, ZD
+
+    key = name.lower()
+    if key == "zd":
+        return ZD(lam)
+    if key == "etzd":
+        if gamma is None:
+            raise EtzdError("--gamma is required for the etzd controller")
+        return ETZD(lam, gamma)
+    raise EtzdError(f"unknown controller {name!r} (known: etzd, zd)")
+
+
+def make_sensor(args: argparse.Namespace):
+    from .sensors import Sensor
+
+    if not (args.noise_position or args.noise_orientation or args.twist != "ideal"):
+        return None
+    return Sensor(args.noise_position, args.noise_orientation, args.twist, args.seed)
+
+
+def add_run_options(parser: argparse.ArgumentParser) -> None:
+    """The options shared by ``run`` and ``sweep``: platform, plant, Jacobian, timing, sensor."""
+    parser.add_argument("--platform", metavar="TOML", help="platform file (default: the built-in default)")
+    parser.add_argument("--plant", default="legs", choices=["legs", "pose"], help="plant model (default: legs)")
+    parser.add_argument("--jacobian", default="exact", choices=["exact", "paper"], help="Jacobian (default: exact)")
+    parser.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: 5e-4)")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the task's, 8)")
+    parser.add_argument("--noise-position", type=float, default=0.0, metavar="STD", help="pose noise std, m")
+    parser.add_argument("--noise-orientation", type=float, default=0.0, metavar="STD", help="angle noise std, rad")
+    parser.add_argument("--twist", default="ideal", choices=["ideal", "difference"], help="measured twist")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
 
 
 def _cmd_describe(args: argparse.Namespace) -> int:
@@ -25,16 +87,73 @@ def _cmd_describe(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_tasks(args: argparse.Namespace) -> int:
+    from . import tasks
+
+    for name in tasks.names():
+        print(f"{name:<10} {tasks.get(name).description}")
+    return 0
+
+
+def _metrics_table(metrics: dict) -> str:
+    rows = []
+    for key, value in metrics.items():
+        text = "-" if value is None else (f"{value}" if isinstance(value, int) else f"{value:.6e}")
+        rows.append(f"  {key:<24} {text}")
+    return "\n".join(rows)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .simulate import simulate
+
+    platform = _load_platform(args.platform)
+    task = _load_task(args.task)
+    controller = make_controller(args.controller, args.lam, args.gamma)
+    initial = None if args.initial_pose is None else _floats(args.initial_pose, 6, "--initial-pose")
+    result = simulate(platform, task, controller, tau=args.tau, duration=args.duration, plant=args.plant,
+                      jacobian=args.jacobian, initial_pose=initial, sensor=make_sensor(args))  # fmt: skip
+    if args.out is not None:
+        out = Path(args.out)
+        stem = out / f"{task.name}_{controller.name.lower()}"
+        result.to_csv(stem.with_suffix(".csv"))
+        result.to_json(stem.with_suffix(".json"))
+        result.plot(str(stem), formats=("png", "svg") if args.svg else ("png",))
+    if args.json:
+        print(json.dumps({**result.metrics, "params": result.params}, allow_nan=False))
+    else:
+        print(f"{result.label} on {task.name!r}, plant {args.plant!r}, Jacobian {args.jacobian!r}, "
+              f"{len(result)} samples of {args.tau:g} s")  # fmt: skip
+        print(_metrics_table(result.metrics))
+        if args.out is not None:
+            print(f"wrote {stem}.csv, .json and figures")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="etzd",
         description="ZD and ETZD motion control of Stewart platforms (reproduction and extension of the ETZD paper).",
     )
     parser.add_argument("--version", action="version", version=f"etzd {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
     describe = sub.add_parser("describe", help="print a platform's geometry and home leg lengths")
     describe.add_argument("--platform", metavar="TOML", help="platform file (default: the built-in default)")
     describe.set_defaults(func=_cmd_describe)
+
+    sub.add_parser("tasks", help="list the built-in tasks").set_defaults(func=_cmd_tasks)
+
+    run = sub.add_parser("run", help="simulate one run and print its metrics")
+    run.add_argument("--task", required=True, help="task name (see 'etzd tasks') or a CSV file t,x,y,z,phi,theta,psi")
+    run.add_argument("--controller", default="etzd", help="etzd or zd (default: etzd)")
+    run.add_argument("--lambda", dest="lam", type=float, default=50.0, help="ZD rate lambda, 1/s (default: 50)")
+    run.add_argument("--gamma", type=float, default=None, help="ETZD trigger gamma, 1/s (required for etzd)")
+    run.add_argument("--initial-pose", metavar="X,Y,Z,PHI,THETA,PSI", help="start away from the path")
+    add_run_options(run)
+    run.add_argument("--out", metavar="DIR", help="write the CSV, JSON and figures of the run here")
+    run.add_argument("--svg", action="store_true", help="also write SVG figures")
+    run.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    run.set_defaults(func=_cmd_run)
     return parser
 
 

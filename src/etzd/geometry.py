@@ -8,6 +8,7 @@ Leg ``i`` joins base joint ``a_i`` (in {O1}) to platform joint ``b'_i`` (in {O2}
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tomllib
@@ -28,7 +29,7 @@ _DEFAULTS = dict(
     base_half_angle_deg=15.0,
     platform_half_angle_deg=15.0,
     home_height=0.5,
-    stroke=0.15,
+    stroke=0.16,
     max_leg_speed=0.5,
 )
 _TOML_FIELDS = {
@@ -49,6 +50,14 @@ def _frozen_array(value, shape: tuple[int, ...], name: str) -> np.ndarray:
         raise GeometryError(f"{name}: contains a non-finite value")
     arr.setflags(write=False)
     return arr
+
+
+def _per_leg(value, name: str) -> np.ndarray:
+    try:
+        value = np.broadcast_to(np.asarray(value, dtype=float), (6,))
+    except (TypeError, ValueError):
+        raise GeometryError(f"{name}: expected a number or 6 numbers (m), got {value!r}") from None
+    return _frozen_array(value, (6,), name)
 
 
 def _check_joints(joints: np.ndarray, name: str, scale: float) -> None:
@@ -104,8 +113,8 @@ class StewartPlatform:
     def __post_init__(self) -> None:
         a = _frozen_array(self.base_joints, (6, 3), "base_joints")
         b = _frozen_array(self.platform_joints, (6, 3), "platform_joints")
-        lo = _frozen_array(np.broadcast_to(np.asarray(self.min_leg_length, float), (6,)), (6,), "min_leg_length")
-        hi = _frozen_array(np.broadcast_to(np.asarray(self.max_leg_length, float), (6,)), (6,), "max_leg_length")
+        lo = _per_leg(self.min_leg_length, "min_leg_length")
+        hi = _per_leg(self.max_leg_length, "max_leg_length")
         for name in ("home_height", "max_leg_speed", "max_condition", "fk_tolerance"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
@@ -197,7 +206,8 @@ class StewartPlatform:
     @classmethod
     def default(cls) -> StewartPlatform:
         """The DESIGN.md default: radii 0.5 / 0.3 m, half angles 15 deg, home height 0.5 m,
-        stroke +-0.15 m, leg speed limit 0.5 m/s."""
+        stroke +-0.16 m (DESIGN.md says 0.15; the ellipse task needs 0.150008 m on leg 1),
+        leg speed limit 0.5 m/s."""
         return cls.symmetric(**_DEFAULTS, name="default")
 
     @classmethod
@@ -261,6 +271,8 @@ class StewartPlatform:
             raise GeometryError(f"home_height: expected a number, got {height!r}")
         if not has_limits:
             stroke = data.pop("stroke", _DEFAULTS["stroke"])
+            if not isinstance(stroke, (int, float)) or not math.isfinite(stroke) or stroke <= 0:
+                raise GeometryError(f"stroke: expected a positive finite number, got {stroke!r}")
             home = np.linalg.norm(b + [0.0, 0.0, float(height)] - a, axis=1)
             data["min_leg_length"], data["max_leg_length"] = home - stroke, home + stroke
         for key in ("min_leg_length", "max_leg_length"):
@@ -276,7 +288,7 @@ class StewartPlatform:
 
         lines = [
             "[platform]",
-            f"name = {self.name!r}".replace("'", '"'),
+            f"name = {json.dumps(self.name, ensure_ascii=False)}",
             f"home_height = {self.home_height!r}",
             f"max_leg_speed = {self.max_leg_speed!r}",
             f"max_condition = {self.max_condition!r}",

@@ -1,0 +1,56 @@
+"""Tracking metrics of a run (paper §3.1; definitions fixed in DESIGN.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["AXES", "compute_metrics"]
+
+AXES = ("x", "y", "z", "phi", "theta", "psi")
+
+
+def compute_metrics(error: np.ndarray, updated: np.ndarray, u: np.ndarray, tau: float) -> dict:
+    """Metrics of one run.
+
+    Parameters
+    ----------
+    error : ndarray, shape (N, 6)
+        ``r_d - r_a`` at every sample (m, rad).
+    updated : ndarray of bool, shape (N,)
+        Whether the input was recomputed at each sample.
+    u : ndarray, shape (N, 6)
+        Leg velocities applied at each sample, m/s.
+    tau : float
+        Control period, s.
+
+    Returns
+    -------
+    dict
+        ``update_count``; ``samples``; ``update_ratio``; ``MAPE`` / ``MAOE``: max
+        over samples and the three position / orientation axes of ``|e|``;
+        ``AAPE`` / ``AAOE``: the mean of ``|e|`` over samples and the three axes;
+        ``max_abs_e_<axis>``; ``min_inter_event_time`` and
+        ``mean_inter_event_time`` (s; ``None`` with fewer than two events);
+        ``final_position_error`` / ``final_orientation_error`` (max ``|e|`` over
+        the axes at the last sample); ``max_leg_speed`` (max ``|u|``, m/s).
+    """
+    abs_e = np.abs(error)
+    events = np.flatnonzero(updated)
+    gaps = np.diff(events) * tau
+    out: dict = {
+        "update_count": int(events.size),
+        "samples": int(error.shape[0]),
+        "update_ratio": float(events.size / error.shape[0]) if error.shape[0] else 0.0,
+        "MAPE": float(abs_e[:, :3].max()),
+        "AAPE": float(abs_e[:, :3].mean()),
+        "MAOE": float(abs_e[:, 3:].max()),
+        "AAOE": float(abs_e[:, 3:].mean()),
+    }
+    for i, axis in enumerate(AXES):
+        out[f"max_abs_e_{axis}"] = float(abs_e[:, i].max())
+    out["min_inter_event_time"] = float(gaps.min()) if gaps.size else None
+    out["mean_inter_event_time"] = float(gaps.mean()) if gaps.size else None
+    out["final_position_error"] = float(abs_e[-1, :3].max())
+    out["final_orientation_error"] = float(abs_e[-1, 3:].max())
+    out["max_leg_speed"] = float(np.abs(u).max())
+    return out

@@ -1,0 +1,170 @@
+"""Plants: how the platform's pose evolves under a held leg-velocity command.
+
+A plant is a pair of compiled functions with the signatures in
+:mod:`etzd._jit` (``ADVANCE_SIG``, ``TWIST_SIG``), passed to the one
+simulation loop as first-class functions:
+
+``advance(model, pose, lengths, u, tau, work) -> status``
+    move the true state (pose (6,), leg lengths (6,)) over one control period
+    ``[t_k, t_k + tau)`` with the leg velocities ``u`` (6,) held.
+``twist(model, pose, lengths, u, out, work) -> status``
+    the pose rate ``r_dot`` (6,) the held input produces at the current state.
+
+Built-in plants (DESIGN.md, "Plants"):
+
+``"pose"``
+    the paper's model, ``r_{k+1} = r_k + tau A^-1(r_k) u_k`` (forward Euler of
+    eq. 9 inverted), with the Jacobian kind chosen for the run.
+``"legs"``
+    physically consistent: ``lbar_{k+1} = lbar_k + tau u_k``, then
+    ``r_{k+1} = FK(lbar_{k+1})`` by Newton iteration warm-started at ``r_k``;
+    its twist is the exact ``A_exact^-1(r) u``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from . import _kernels as K
+from ._jit import ADVANCE_SIG, TWIST_SIG, njit
+from .errors import EtzdError
+
+__all__ = ["Plant", "PLANTS", "get_plant", "STATUS_MESSAGES", "WORK_SHAPE"]
+
+WORK_SHAPE = (6, 6, 6)
+STATUS_OK = 0
+STATUS_SINGULAR = 1
+STATUS_STROKE = 2
+STATUS_FK = 3
+STATUS_NONFINITE = 4
+STATUS_TRIGGER = 5
+
+STATUS_MESSAGES = {
+    STATUS_SINGULAR: "the Jacobian became singular",
+    STATUS_STROKE: "a leg left its stroke",
+    STATUS_FK: "forward kinematics did not converge",
+    STATUS_NONFINITE: "the state or the command became non-finite",
+    STATUS_TRIGGER: "the trigger returned a non-finite value",
+}
+
+
+# Scratch ``work`` (6, 6, 6), allocated once per run by the loop: slot 0 rotation, 1 leg vectors,
+# 2 Jacobian, 3 its LU factors; slot 4 rows: 0 leg lengths, 1 residual, 2 Newton step, 3 twist,
+# 4 pivots, 5 the pose the factors belong to; work[5, 0, 0] = 1 when those factors are valid.
+
+
+@njit()
+def _factor(model, pose, work, kind):
+    """LU factors of ``A(pose)`` in ``work[3]``, reused while ``pose`` is unchanged."""
+    cached = work[4, 5]
+    valid = work[5, 0]
+    if valid[0] == 1.0 and valid[1] == kind:
+        same = True
+        for i in range(6):
+            if cached[i] != pose[i]:
+                same = False
+                break
+        if same:
+            return STATUS_OK
+    K.legs_into(model, pose, work[0], work[1], work[4, 0], work[2], kind)
+    if K.lu6_into(work[2], work[3], work[4, 4]) != 0:
+        valid[0] = 0.0
+        return STATUS_SINGULAR
+    for i in range(6):
+        cached[i] = pose[i]
+    valid[0] = 1.0
+    valid[1] = kind
+    return STATUS_OK
+
+
+@njit()
+def _twist(model, pose, u, out, work, kind):
+    status = _factor(model, pose, work, kind)
+    if status == STATUS_OK:
+        K.lu6_solve(work[3], work[4, 4], u, out)
+    return status
+
+
+@njit()
+def _stroke_status(model, lengths):
+    for i in range(6):
+        if not (model[K.OFF_LMIN + i] <= lengths[i] <= model[K.OFF_LMAX + i]):
+            return STATUS_STROKE
+    return STATUS_OK
+
+
+@njit(TWIST_SIG)
+def pose_plant_twist(model, pose, lengths, u, out, work):
+    """``r_dot = A^-1(r) u`` with the run's Jacobian kind (the paper's model)."""
+    return _twist(model, pose, u, out, work, int(model[K.OFF_KIND]))
+
+
+@njit(ADVANCE_SIG)
+def pose_plant_advance(model, pose, lengths, u, tau, work):
+    """Forward Euler of ``r_dot = A^-1(r) u``; leg lengths follow from the new pose."""
+    twist = work[4, 3]
+    status = _twist(model, pose, u, twist, work, int(model[K.OFF_KIND]))
+    if status != STATUS_OK:
+        return status
+    for i in range(6):
+        pose[i] += tau * twist[i]
+        if not abs(pose[i]) < 1e3:
+            return STATUS_NONFINITE
+    K.legs_into(model, pose, work[0], work[1], lengths, work[2], -1)
+    return _stroke_status(model, lengths)
+
+
+@njit(TWIST_SIG)
+def legs_plant_twist(model, pose, lengths, u, out, work):
+    """``r_dot = A_exact^-1(r) u``: the true pose rate of a platform whose legs move at ``u``."""
+    return _twist(model, pose, u, out, work, K.KIND_EXACT)
+
+
+@njit(ADVANCE_SIG)
+def legs_plant_advance(model, pose, lengths, u, tau, work):
+    """Integrate the legs exactly, then warm-started Newton forward kinematics."""
+    for i in range(6):
+        lengths[i] += tau * u[i]
+        if not abs(lengths[i]) < 1e3:
+            return STATUS_NONFINITE
+    status = _stroke_status(model, lengths)
+    if status != STATUS_OK:
+        return status
+    v = work[4]
+    it = K.fk_into(model, lengths, pose, work[0], work[1], v[0], work[2], work[3], v[4], v[1], v[2])
+    work[5, 0, 0] = 0.0  # the Jacobian slots now hold FK's scratch
+    return STATUS_FK if it < 0 else STATUS_OK
+
+
+@dataclass(frozen=True)
+class Plant:
+    """A plant for :func:`etzd.simulate`: a name, a one-line description and its two kernels.
+
+    ``advance`` and ``twist`` are numba functions compiled with ``ADVANCE_SIG`` /
+    ``TWIST_SIG`` (the run is then compiled), or plain Python functions with
+    the same arguments (the same loop then runs uncompiled).
+    """
+
+    name: str
+    description: str
+    advance: Any
+    twist: Any
+
+
+PLANTS: dict[str, Plant] = {
+    "pose": Plant("pose", "the paper's model: forward Euler of r_dot = A^-1(r) u", pose_plant_advance,
+                  pose_plant_twist),
+    "legs": Plant("legs", "legs integrated exactly, pose by warm-started Newton forward kinematics",
+                  legs_plant_advance, legs_plant_twist),
+}  # fmt: skip
+
+
+def get_plant(plant: str | Plant) -> Plant:
+    """Look a plant up by name (``"pose"``, ``"legs"``), or pass a :class:`Plant` through."""
+    if isinstance(plant, Plant):
+        return plant
+    try:
+        return PLANTS[plant]
+    except (KeyError, TypeError):
+        raise EtzdError(f"plant: unknown plant {plant!r} (known: {', '.join(sorted(PLANTS))})") from None

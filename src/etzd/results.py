@@ -1,0 +1,140 @@
+"""The result of one simulation: arrays one row per sample, metrics, export, plots."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._io import atomic_write_text
+from .errors import EtzdError
+from .metrics import AXES, compute_metrics
+
+__all__ = ["SimulationResult"]
+
+
+@dataclass(eq=False)
+class SimulationResult:
+    """One run of :func:`etzd.simulate` (DESIGN.md, "The sampled-data loop").
+
+    Row ``k`` of every array belongs to sample ``t_k = k tau``: ``error[k]`` is
+    ``r_d(t_k) - r_a(t_k)`` before the input of sample ``k`` acts, ``u[k]`` is
+    the input held over ``[t_k, t_k + tau)`` and ``updated[k]`` whether it was
+    recomputed at ``t_k``.
+
+    Attributes
+    ----------
+    t : ndarray (N,)
+        Sample times, s.
+    pose_desired, twist_desired : ndarray (N, 6)
+        ``r_d`` and ``r_d_dot`` (m, rad; m/s, rad/s).
+    pose_actual, pose_measured : ndarray (N, 6)
+        True pose and what the sensor reported.
+    error : ndarray (N, 6)
+        True tracking error ``r_d - r_a``.
+    u : ndarray (N, 6)
+        Leg velocities, m/s.
+    updated : ndarray of bool (N,)
+    J : ndarray (N,)
+        The trigger's event function (eq. 4 for ETZD; 1 for ZD, which always fires).
+    leg_lengths : ndarray (N, 6)
+        True leg lengths, m.
+    tau : float
+        Control period, s.
+    params : dict
+        Everything that defines the run (task, controller, plant, ...).
+    """
+
+    t: np.ndarray
+    pose_desired: np.ndarray
+    twist_desired: np.ndarray
+    pose_actual: np.ndarray
+    pose_measured: np.ndarray
+    u: np.ndarray
+    updated: np.ndarray
+    J: np.ndarray
+    leg_lengths: np.ndarray
+    tau: float
+    params: dict = field(default_factory=dict)
+
+    @cached_property
+    def error(self) -> np.ndarray:
+        return self.pose_desired - self.pose_actual
+
+    @cached_property
+    def metrics(self) -> dict:
+        """See :func:`etzd.metrics.compute_metrics`."""
+        if self.t.size == 0:
+            raise EtzdError("this result holds no samples")
+        return compute_metrics(self.error, self.updated, self.u, self.tau)
+
+    @property
+    def update_count(self) -> int:
+        """Number of samples at which the input was computed (ZD: every sample)."""
+        return int(np.count_nonzero(self.updated))
+
+    @property
+    def label(self) -> str:
+        return str(self.params.get("label", "run"))
+
+    @property
+    def task_name(self) -> str:
+        return str(self.params.get("task", "task"))
+
+    def __len__(self) -> int:
+        return int(self.t.size)
+
+    # ------------------------------------------------------------------ export
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The per-sample arrays as named 1-D columns (the CSV's columns)."""
+        cols: dict[str, np.ndarray] = {"t": self.t}
+        for prefix, arr in (("rd_", self.pose_desired), ("ra_", self.pose_actual), ("e_", self.error)):
+            cols.update({prefix + axis: arr[:, i] for i, axis in enumerate(AXES)})
+        cols.update({f"u{i + 1}": self.u[:, i] for i in range(6)})
+        cols["updated"] = self.updated.astype(np.int64)
+        cols["J"] = self.J
+        cols.update({f"l{i + 1}": self.leg_lengths[:, i] for i in range(6)})
+        return cols
+
+    def to_csv(self, path: str | os.PathLike) -> Path:
+        """Write one row per sample (deterministic ``%.17g`` text), atomically."""
+        cols = self.columns()
+        buf = io.StringIO()
+        buf.write(",".join(cols) + "\n")
+        table = np.column_stack([c.astype(float) for c in cols.values()])
+        fmt = ["%.17g"] * table.shape[1]
+        fmt[list(cols).index("updated")] = "%d"
+        np.savetxt(buf, table, fmt=fmt, delimiter=",")
+        return atomic_write_text(path, buf.getvalue())
+
+    def summary(self) -> dict[str, Any]:
+        """``{"params": ..., "metrics": ...}``: what :meth:`to_json` writes."""
+        return {"params": self.params, "metrics": self.metrics}
+
+    def to_json(self, path: str | os.PathLike | None = None) -> str:
+        """The run's parameters and metrics as JSON; written atomically when ``path`` is given."""
+        text = json.dumps(self.summary(), indent=2, allow_nan=False) + "\n"
+        if path is not None:
+            atomic_write_text(path, text)
+        return text
+
+    def to_dataframe(self):
+        """The per-sample columns as a pandas DataFrame (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise EtzdError("to_dataframe needs pandas: pip install pandas") from None
+        return pd.DataFrame(self.columns())
+
+    def plot(self, out_prefix: str | os.PathLike | None = None, formats=("png",)):
+        """The paper's Figure 3-4 / 8-9 panels; see :func:`etzd.plotting.plot_run`."""
+        from .plotting import plot_run
+
+        return plot_run(self, out_prefix, formats=formats)

@@ -1,0 +1,652 @@
+"""Desired trajectories ("tasks"): pose ``r_d(t)`` and its analytic rate ``r_d_dot(t)``.
+
+A :class:`Task` maps times ``t`` (s, shape ``(...)``) to poses
+``[x, y, z, phi, theta, psi]`` (m, rad) of shape ``(..., 6)`` relative to the
+home pose, and to their time derivatives (m/s, rad/s).  The simulator calls
+:meth:`Task.sample` once with every sample time ``t_k = k tau``.
+
+The paper (§3) shows an ellipse and a rhomboid but gives no equations; the
+equations here are the project's, fixed in DESIGN.md ("The two tasks").  Both
+tasks make two circulations of period ``P = T / 2 = 4 s`` in the paper's
+``T = 8 s`` and start at pose 0 at ``t = 0``.
+
+Tasks are built by :func:`ellipse`, :func:`rhomboid`, :func:`from_function`
+and :func:`from_csv`, or by name from the registry :data:`TASKS` via
+:func:`get`.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .errors import TaskError
+
+__all__ = [
+    "POSE_COLUMNS",
+    "TASKS",
+    "Task",
+    "ellipse",
+    "rhomboid",
+    "from_function",
+    "from_csv",
+    "names",
+    "get",
+]
+
+#: Names of the six pose components, in order; also the CSV column names after ``t``.
+POSE_COLUMNS = ("x", "y", "z", "phi", "theta", "psi")
+
+# Times up to t_end * (1 + tol) (absolute tol below t_end = 1) are accepted and clamped to t_end,
+# so that k * tau rounding at the last sample is not an error.
+_T_END_TOL = 1e-9
+
+_FlatFunction = Callable[[np.ndarray], np.ndarray]
+
+
+def _end_tolerance(t_end: float) -> float:
+    return _T_END_TOL * max(1.0, abs(t_end))
+
+
+@dataclass(frozen=True)
+class Task:
+    """A desired trajectory: pose and twist as functions of time.
+
+    Parameters
+    ----------
+    name : str
+        Short identifier, used in error messages.
+    description : str
+        One line.
+    pose_fn, twist_fn : callable
+        Vectorised functions mapping validated times, a float array of shape
+        ``(n,)`` in s, to arrays of shape ``(n, 6)``: the pose (m, rad) and its
+        time derivative (m/s, rad/s).  Use :func:`from_function` for callables
+        that are not vectorised.
+    duration : float
+        Duration of a run of this task, s (the paper's ``T = 8 s``).
+    t_end : float or None
+        Last time at which the task is defined, s; None: defined for all
+        ``t >= 0``.  ``duration`` must not exceed it.
+    """
+
+    name: str
+    description: str
+    pose_fn: _FlatFunction = field(repr=False, compare=False)
+    twist_fn: _FlatFunction = field(repr=False, compare=False)
+    duration: float = 8.0
+    t_end: float | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise TaskError(f"task name: expected a non-empty string, got {self.name!r}")
+        if not isinstance(self.description, str) or "\n" in self.description:
+            raise TaskError(f"task '{self.name}': description must be a one-line string")
+        if not (callable(self.pose_fn) and callable(self.twist_fn)):
+            raise TaskError(f"task '{self.name}': pose_fn and twist_fn must be callable")
+        duration = _positive_float(self.duration, f"task '{self.name}': duration")
+        object.__setattr__(self, "duration", duration)
+        if self.t_end is not None:
+            t_end = _positive_float(self.t_end, f"task '{self.name}': t_end")
+            object.__setattr__(self, "t_end", t_end)
+            if duration > t_end + _end_tolerance(t_end):
+                raise TaskError(f"task '{self.name}': duration {duration} s exceeds t_end = {t_end} s")
+
+    def pose(self, t) -> np.ndarray:
+        """Desired pose ``r_d(t)``.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (...)
+            Times, s; finite, ``>= 0`` and ``<= t_end``.
+
+        Returns
+        -------
+        ndarray, shape (..., 6)
+            ``[x, y, z, phi, theta, psi]``, m and rad.
+        """
+        flat, shape = self._check_times(t)
+        return self._evaluate(self.pose_fn, "pose", flat).reshape(shape + (6,))
+
+    def twist(self, t) -> np.ndarray:
+        """Desired twist ``r_d_dot(t)``, the analytic time derivative of :meth:`pose`.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (...)
+            Times, s; finite, ``>= 0`` and ``<= t_end``.
+
+        Returns
+        -------
+        ndarray, shape (..., 6)
+            m/s and rad/s (Euler-angle rates, not the angular velocity).
+        """
+        flat, shape = self._check_times(t)
+        return self._evaluate(self.twist_fn, "twist", flat).reshape(shape + (6,))
+
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """Pose and twist at all times ``t`` at once (what the simulator calls).
+
+        Parameters
+        ----------
+        t : array_like, shape (n,) (or any shape (...))
+            Times, s; finite, ``>= 0`` and ``<= t_end``.
+
+        Returns
+        -------
+        pose, twist : ndarray, shape (n, 6)
+
+        Raises
+        ------
+        TaskError
+            A time is out of range, or the task gives a non-finite or
+            misshaped value (the message names the task and the first bad time).
+        """
+        flat, shape = self._check_times(t)
+        pose = self._evaluate(self.pose_fn, "pose", flat)
+        twist = self._evaluate(self.twist_fn, "twist", flat)
+        return pose.reshape(shape + (6,)), twist.reshape(shape + (6,))
+
+    def _check_times(self, t) -> tuple[np.ndarray, tuple[int, ...]]:
+        try:
+            arr = np.asarray(t, dtype=float)
+        except (TypeError, ValueError):
+            raise TaskError(f"task '{self.name}': times must be numbers, got {t!r}") from None
+        flat = arr.reshape(-1)
+        bad = np.flatnonzero(~np.isfinite(flat))
+        if bad.size:
+            raise TaskError(f"task '{self.name}': time {flat[bad[0]]} (index {bad[0]}) is not finite")
+        if flat.size and flat.min() < 0.0:
+            i = int(np.argmax(flat < 0.0))
+            raise TaskError(f"task '{self.name}': time {flat[i]} s (index {i}) is negative; tasks start at t = 0")
+        if self.t_end is not None and flat.size and flat.max() > self.t_end:
+            i = int(np.argmax(flat > self.t_end + _end_tolerance(self.t_end)))
+            if flat[i] > self.t_end + _end_tolerance(self.t_end):
+                raise TaskError(
+                    f"task '{self.name}': time {flat[i]} s (index {i}) is beyond the task's end t_end = {self.t_end} s"
+                )
+            flat = np.minimum(flat, self.t_end)
+        return flat, arr.shape
+
+    def _evaluate(self, fn: _FlatFunction, what: str, t: np.ndarray) -> np.ndarray:
+        try:
+            out = np.asarray(fn(t), dtype=float)
+        except TaskError:
+            raise
+        except Exception as exc:
+            span = f"t = {t[0]} s" if t.size == 1 else f"t in [{t.min()}, {t.max()}] s"
+            raise TaskError(f"task '{self.name}': {what} failed for {span}: {_one_line(exc)}") from exc
+        if out.shape != (t.size, 6):
+            first = f" (first t = {t[0]} s)" if t.size else ""
+            raise TaskError(
+                f"task '{self.name}': {what} has shape {out.shape} for {t.size} times{first}, expected {(t.size, 6)}"
+            )
+        finite = np.isfinite(out)
+        if not finite.all():
+            row, col = np.argwhere(~finite)[0]
+            raise TaskError(
+                f"task '{self.name}': {what} is not finite at t = {t[row]} s ({POSE_COLUMNS[col]} = {out[row, col]})"
+            )
+        return out
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _positive_float(value, what: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise TaskError(f"{what}: expected a number, got {value!r}") from None
+    if not (math.isfinite(number) and number > 0.0):
+        raise TaskError(f"{what}: expected a finite number > 0, got {value!r}")
+    return number
+
+
+def _finite_floats(task: str, **values) -> dict[str, float]:
+    out = {}
+    for key, value in values.items():
+        try:
+            out[key] = float(value)
+        except (TypeError, ValueError):
+            raise TaskError(f"task '{task}': {key}: expected a number, got {value!r}") from None
+        if not math.isfinite(out[key]):
+            raise TaskError(f"task '{task}': {key}: expected a finite number, got {value!r}")
+    return out
+
+
+# --- analytic tasks -------------------------------------------------------------------------------------------------
+
+
+def _phase(t: np.ndarray, period: float) -> np.ndarray:
+    """``2 pi t / period`` reduced to ``[0, 2 pi)``: numpy's sin and cos run twice as fast on it."""
+    cycles = t * (1.0 / period)
+    return (cycles - np.floor(cycles)) * (2.0 * math.pi)
+
+
+def ellipse(
+    period: float = 4.0,
+    a: float = 0.12,
+    b: float = 0.08,
+    c: float = 0.02,
+    *,
+    phi_amp: float = 0.05,
+    theta_amp: float = 0.03,
+    psi_amp: float = 0.08,
+    duration: float | None = None,
+) -> Task:
+    """Elliptical task (project's equations, DESIGN.md; the paper gives none).
+
+    With ``s = 2 pi t / P``::
+
+        x = a (cos s - 1)      y = b sin s      z = c sin s
+        phi = phi_amp sin s    theta = theta_amp (1 - cos s)    psi = psi_amp sin s
+
+    so ``x`` spans ``[-2a, 0]``, ``|y| <= b``, and the pose is 0 at ``t = 0``.
+    The twist is the analytic derivative (factor ``2 pi / P``).
+
+    Parameters
+    ----------
+    period : float
+        ``P``, s, one circulation (default ``T / 2 = 4 s``: two circulations in 8 s).
+    a, b, c : float
+        Semi-axes along x and y and the z amplitude, m.
+    phi_amp, theta_amp, psi_amp : float
+        Angle amplitudes, rad.
+    duration : float or None
+        Task duration, s; None: two circulations, ``2 P``.
+
+    Returns
+    -------
+    Task
+    """
+    p = _finite_floats("ellipse", a=a, b=b, c=c, phi_amp=phi_amp, theta_amp=theta_amp, psi_amp=psi_amp)
+    period = _positive_float(period, "task 'ellipse': period")
+    omega = 2.0 * math.pi / period
+    a, b, c = p["a"], p["b"], p["c"]
+    phi_amp, theta_amp, psi_amp = p["phi_amp"], p["theta_amp"], p["psi_amp"]
+
+    # Column by column: numpy broadcasting over a trailing axis of 6 is several times slower.
+    def pose(t: np.ndarray) -> np.ndarray:
+        s = _phase(t, period)
+        sin_s, cos_s = np.sin(s), np.cos(s)
+        out = np.empty((t.size, 6))
+        out[:, 0] = a * (cos_s - 1.0)
+        out[:, 1] = b * sin_s
+        out[:, 2] = c * sin_s
+        out[:, 3] = phi_amp * sin_s
+        out[:, 4] = theta_amp * (1.0 - cos_s)
+        out[:, 5] = psi_amp * sin_s
+        return out
+
+    def twist(t: np.ndarray) -> np.ndarray:
+        s = _phase(t, period)
+        sin_s, cos_s = omega * np.sin(s), omega * np.cos(s)
+        out = np.empty((t.size, 6))
+        out[:, 0] = -a * sin_s
+        out[:, 1] = b * cos_s
+        out[:, 2] = c * cos_s
+        out[:, 3] = phi_amp * cos_s
+        out[:, 4] = theta_amp * sin_s
+        out[:, 5] = psi_amp * cos_s
+        return out
+
+    return Task(
+        name="ellipse",
+        description=f"ellipse {2 * a:g} x {2 * b:g} m in XY, period {period:g} s",
+        pose_fn=pose,
+        twist_fn=twist,
+        duration=2.0 * period if duration is None else duration,
+    )
+
+
+def _quintic(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rest-to-rest ``s(u) = 10u^3 - 15u^4 + 6u^5`` and ``ds/du = 30u^2 (1 - u)^2``."""
+    u2 = u * u
+    return u2 * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u2 * (1.0 - u) ** 2
+
+
+def rhomboid(
+    period: float = 4.0,
+    d1: float = 0.16,
+    d2: float = 0.10,
+    *,
+    z_amp: float = 0.01,
+    phi_amp: float = 0.04,
+    theta_amp: float = 0.04,
+    psi_amp: float = 0.06,
+    duration: float | None = None,
+) -> Task:
+    """Rhomboidal task (project's equations, DESIGN.md; the paper gives none).
+
+    XY visits the vertices ``(0, 0) -> (d1/2, d2/2) -> (d1, 0) -> (d1/2, -d2/2)
+    -> (0, 0)``, each edge in ``P/4`` with the rest-to-rest quintic
+    ``s(u) = 10u^3 - 15u^4 + 6u^5``, ``u`` the local time on the edge (edge
+    index ``floor(4t/P) mod 4``), so the XY velocity is zero at the vertices.
+    With ``w = 2 pi / P``::
+
+        z = z_amp (1 - cos w t)    phi = phi_amp sin w t
+        theta = theta_amp sin 2 w t    psi = psi_amp sin w t
+
+    The pose is 0 at ``t = 0``; the twist is the analytic derivative.
+
+    Parameters
+    ----------
+    period : float
+        ``P``, s, one circulation (default ``T / 2 = 4 s``: two circulations in 8 s).
+    d1, d2 : float
+        Diagonals of the rhombus along x and y, m.
+    z_amp : float
+        z amplitude, m.
+    phi_amp, theta_amp, psi_amp : float
+        Angle amplitudes, rad.
+    duration : float or None
+        Task duration, s; None: two circulations, ``2 P``.
+
+    Returns
+    -------
+    Task
+    """
+    p = _finite_floats("rhomboid", d1=d1, d2=d2, z_amp=z_amp, phi_amp=phi_amp, theta_amp=theta_amp, psi_amp=psi_amp)
+    period = _positive_float(period, "task 'rhomboid': period")
+    omega = 2.0 * math.pi / period
+    half1, half2 = p["d1"] / 2, p["d2"] / 2
+    # Edge k runs from vertex k to vertex k + 1 (mod 4); columns: start x, start y, step x, step y.
+    vertices = np.array([[0.0, 0.0], [half1, half2], [p["d1"], 0.0], [half1, -half2]])
+    edge_table = np.hstack([vertices, np.roll(vertices, -1, axis=0) - vertices]).T.copy()
+    edge_rate = 4.0 / period  # du/dt
+    z_amp, phi_amp, theta_amp, psi_amp = p["z_amp"], p["phi_amp"], p["theta_amp"], p["psi_amp"]
+
+    def edges(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Edge table columns at each time, shape (4, n), and the local time u in [0, 1)."""
+        q = edge_rate * t
+        whole = np.floor(q)
+        k = whole.astype(np.intp) & 3  # mod 4; float remainder is several times slower
+        return np.take(edge_table, k, axis=1), q - whole
+
+    def pose(t: np.ndarray) -> np.ndarray:
+        (x0, y0, dx, dy), u = edges(t)
+        s, _ = _quintic(u)
+        wt = _phase(t, period)
+        sin_w, cos_w = np.sin(wt), np.cos(wt)
+        out = np.empty((t.size, 6))
+        out[:, 0] = x0 + s * dx
+        out[:, 1] = y0 + s * dy
+        out[:, 2] = z_amp * (1.0 - cos_w)
+        out[:, 3] = phi_amp * sin_w
+        out[:, 4] = theta_amp * 2.0 * sin_w * cos_w  # sin 2wt
+        out[:, 5] = psi_amp * sin_w
+        return out
+
+    def twist(t: np.ndarray) -> np.ndarray:
+        (_, _, dx, dy), u = edges(t)
+        _, ds = _quintic(u)
+        speed = edge_rate * ds
+        wt = _phase(t, period)
+        sin_w, cos_w = np.sin(wt), np.cos(wt)
+        out = np.empty((t.size, 6))
+        out[:, 0] = speed * dx
+        out[:, 1] = speed * dy
+        out[:, 2] = z_amp * omega * sin_w
+        out[:, 3] = phi_amp * omega * cos_w
+        out[:, 4] = theta_amp * 2.0 * omega * (cos_w - sin_w) * (cos_w + sin_w)  # d/dt sin 2wt
+        out[:, 5] = psi_amp * omega * cos_w
+        return out
+
+    return Task(
+        name="rhomboid",
+        description=f"rhombus with diagonals {p['d1']:g} x {p['d2']:g} m in XY, period {period:g} s",
+        pose_fn=pose,
+        twist_fn=twist,
+        duration=2.0 * period if duration is None else duration,
+    )
+
+
+# --- user tasks -----------------------------------------------------------------------------------------------------
+
+
+class _UserFunction:
+    """Adapts a user callable of t, vectorised ``(n,) -> (n, 6)`` or scalar ``float -> (6,)``, to the former.
+
+    Whether the callable is vectorised is decided once, by a call with 7 times
+    (a count that cannot be mistaken for the 6 pose components, as a scalar
+    callable building ``np.array([f(t), ...])`` from an array would give
+    shape ``(6, n)``); later calls still fall back to per-sample evaluation if
+    the vectorised call fails or gives the wrong shape.
+    """
+
+    def __init__(self, fn: Callable, task: str, what: str, probe_end: float):
+        self.fn, self.task, self.what = fn, task, what
+        self.probe = np.linspace(0.0, probe_end, 7)
+        self.vectorised: bool | None = None
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        if self.vectorised is None:
+            self.vectorised = self._vectorised_call(self.probe) is not None
+        if self.vectorised:
+            out = self._vectorised_call(t)
+            if out is not None:
+                return out
+        return self._per_sample(t)
+
+    def _vectorised_call(self, t: np.ndarray) -> np.ndarray | None:
+        try:
+            out = np.asarray(self.fn(t.copy()), dtype=float)
+        except Exception:
+            return None
+        return out if out.shape == (t.size, 6) else None
+
+    def _per_sample(self, t: np.ndarray) -> np.ndarray:
+        out = np.empty((t.size, 6))
+        for i, ti in enumerate(t.tolist()):
+            try:
+                row = np.asarray(self.fn(ti), dtype=float)
+            except Exception as exc:
+                raise TaskError(
+                    f"task '{self.task}': {self.what} function failed at t = {ti} s: {_one_line(exc)}"
+                ) from exc
+            if row.shape != (6,):
+                raise TaskError(
+                    f"task '{self.task}': {self.what} function returned shape {row.shape} at t = {ti} s, "
+                    "expected (6,) (or (n, 6) for n times)"
+                )
+            out[i] = row
+        return out
+
+
+def from_function(
+    pose_fn: Callable,
+    twist_fn: Callable,
+    name: str = "custom",
+    description: str = "user-defined task",
+    duration: float = 8.0,
+    t_end: float | None = None,
+) -> Task:
+    """Task from user callables of time.
+
+    Each callable may be vectorised (array of shape ``(n,)`` in s -> array
+    ``(n, 6)``) or scalar (float -> ``(6,)``): the vectorised call is tried
+    first, and per-sample calls are used if it raises or gives another shape.
+    Errors raised by the callables, wrong shapes and non-finite values become
+    :class:`~etzd.errors.TaskError` naming the task and the time.
+
+    Parameters
+    ----------
+    pose_fn : callable
+        ``t -> [x, y, z, phi, theta, psi]``, m and rad.
+    twist_fn : callable
+        ``t -> d/dt pose``, m/s and rad/s; should be the exact derivative of
+        ``pose_fn`` (it is not checked).
+    name : str
+    description : str
+        One line.
+    duration : float
+        Run duration, s.
+    t_end : float or None
+        Last time at which the callables are defined, s; None: all ``t >= 0``.
+
+    Returns
+    -------
+    Task
+    """
+    if not (callable(pose_fn) and callable(twist_fn)):
+        raise TaskError(f"task '{name}': pose_fn and twist_fn must be callable")
+    duration = _positive_float(duration, f"task '{name}': duration")
+    t_end = None if t_end is None else _positive_float(t_end, f"task '{name}': t_end")
+    probe_end = duration if t_end is None else t_end
+    return Task(
+        name=name,
+        description=description,
+        pose_fn=_UserFunction(pose_fn, name, "pose", probe_end),
+        twist_fn=_UserFunction(twist_fn, name, "twist", probe_end),
+        duration=duration,
+        t_end=t_end,
+    )
+
+
+_CSV_COLUMNS = ("t",) + POSE_COLUMNS
+_CSV_MIN_ROWS = 4
+
+
+def from_csv(path: str | os.PathLike, name: str | None = None, duration: float | None = None) -> Task:
+    """Task from a CSV of sampled poses, interpolated by cubic splines.
+
+    The first row is a header naming exactly the columns
+    ``t,x,y,z,phi,theta,psi`` in any order (missing, duplicate or extra
+    columns are rejected; surrounding spaces are ignored).  Each further
+    non-blank line holds finite numbers, in s, m and rad.  There must be at
+    least 4 rows, ``t`` must start at exactly 0 and increase strictly.
+
+    Between samples the pose is a :class:`scipy.interpolate.CubicSpline`
+    (``bc_type='not-a-knot'``, which needs no end derivatives and is exact
+    for cubics) through each column, and the twist is the spline's first
+    derivative.  The task is defined on ``[0, t_end]``, ``t_end`` the last time.
+
+    Parameters
+    ----------
+    path : str or PathLike
+    name : str or None
+        Task name; None: the file's stem.
+    duration : float or None
+        Run duration, s; None: ``t_end``.
+
+    Returns
+    -------
+    Task
+
+    Raises
+    ------
+    TaskError
+        One line naming the file and, where it applies, the line and column.
+    """
+    label = str(path)
+    lines = _read_csv_lines(path, label)
+    columns = _csv_header(lines, label)
+    times, poses = _csv_rows(lines[1:], columns, label)
+    if times.size < _CSV_MIN_ROWS:
+        raise TaskError(f"{label}: need at least {_CSV_MIN_ROWS} data rows, got {times.size}")
+    spline = CubicSpline(times, poses, axis=0, bc_type="not-a-knot")
+    velocity = spline.derivative()
+    t_end = float(times[-1])
+    return Task(
+        name=Path(path).stem if name is None else name,
+        description=f"cubic spline through {times.size} samples of {label} (t in [0, {t_end:g}] s)",
+        pose_fn=spline,
+        twist_fn=velocity,
+        duration=t_end if duration is None else duration,
+        t_end=t_end,
+    )
+
+
+def _read_csv_lines(path, label: str) -> list[tuple[int, list[str]]]:
+    """Non-blank CSV records with their (1-based) line numbers."""
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as handle:
+            reader = csv.reader(handle)
+            records = [(reader.line_num, row) for row in reader]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise TaskError(f"{label}: cannot read file: {_one_line(exc)}") from exc
+    lines = [(n, row) for n, row in records if any(cell.strip() for cell in row)]
+    if not lines:
+        raise TaskError(f"{label}: empty file (expected a header row '{','.join(_CSV_COLUMNS)}')")
+    return lines
+
+
+def _csv_header(lines: list[tuple[int, list[str]]], label: str) -> list[str]:
+    line, header = lines[0]
+    columns = [cell.strip() for cell in header]
+    expected = ",".join(_CSV_COLUMNS)
+    for column in columns:
+        if column not in _CSV_COLUMNS:
+            raise TaskError(f"{label}:{line}: unexpected column {column!r} (header must name exactly {expected})")
+        if columns.count(column) > 1:
+            raise TaskError(f"{label}:{line}: duplicate column {column!r}")
+    for column in _CSV_COLUMNS:
+        if column not in columns:
+            raise TaskError(f"{label}:{line}: missing column {column!r} (header must name exactly {expected})")
+    return columns
+
+
+def _csv_rows(lines: list[tuple[int, list[str]]], columns: list[str], label: str) -> tuple[np.ndarray, np.ndarray]:
+    order = [columns.index(c) for c in _CSV_COLUMNS]
+    values = np.empty((len(lines), len(_CSV_COLUMNS)))
+    for i, (line, row) in enumerate(lines):
+        if len(row) != len(columns):
+            raise TaskError(f"{label}:{line}: expected {len(columns)} fields, got {len(row)}")
+        for j, k in enumerate(order):
+            values[i, j] = _csv_number(row[k], label, line, _CSV_COLUMNS[j])
+        if i == 0 and values[0, 0] != 0.0:
+            raise TaskError(f"{label}:{line}: column 't': the first time must be 0, got {row[order[0]].strip()!r}")
+        if i > 0 and values[i, 0] <= values[i - 1, 0]:
+            raise TaskError(
+                f"{label}: t must be strictly increasing (line {line}: {values[i, 0]:g} after {values[i - 1, 0]:g})"
+            )
+    return values[:, 0], values[:, 1:]
+
+
+def _csv_number(text: str, label: str, line: int, column: str) -> float:
+    try:
+        number = float(text)
+    except ValueError:
+        raise TaskError(f"{label}:{line}: column {column!r}: {text.strip()!r} is not a number") from None
+    if not math.isfinite(number):
+        raise TaskError(f"{label}:{line}: column {column!r}: {text.strip()!r} is not finite")
+    return number
+
+
+# --- registry -------------------------------------------------------------------------------------------------------
+
+#: The paper's tasks (§3), by name: each value builds the task with its default parameters.
+TASKS: dict[str, Callable[[], Task]] = {
+    "ellipse": ellipse,
+    "rhomboid": rhomboid,
+}
+
+
+def names() -> list[str]:
+    """Names of the registered tasks, sorted."""
+    return sorted(TASKS)
+
+
+def get(name: str) -> Task:
+    """The registered task ``name`` with its default parameters.
+
+    Raises
+    ------
+    TaskError
+        ``name`` is not registered (the message lists the known names).
+    """
+    try:
+        factory = TASKS[name]
+    except (KeyError, TypeError):
+        raise TaskError(f"unknown task {name!r} (known: {', '.join(names())})") from None
+    return factory()
