@@ -25,7 +25,7 @@ except ImportError:  # pragma: no cover
     types = None
     HAVE_NUMBA = False
 
-__all__ = ["HAVE_NUMBA", "njit", "TRIGGER_SIG", "ADVANCE_SIG", "TWIST_SIG", "LOOP_SIG"]
+__all__ = ["HAVE_NUMBA", "njit", "TRIGGER_SIG", "ADVANCE_SIG", "LOOP_SIG"]
 
 
 def njit(signature: Any = None) -> Callable[[Callable], Callable]:
@@ -52,15 +52,13 @@ if HAVE_NUMBA:
     _ivec = types.int64[::1]
     #: event function ``J = trigger(params, state, k, e, e_dot)``; fires when ``J > 0``.
     TRIGGER_SIG = _f8(_vec, _vec, _i8, _vec, _vec)
-    #: ``status = advance(model, pose, lengths, u, tau, work)``; 0 on success.
+    #: ``status = advance(model, pose, lengths, u, tau, twist, work)``: move the state over one period
+    #: and write the twist the held ``u`` produces at the new state; 0 on success; ``work`` (6, 6, 6).
     _work = types.float64[:, :, ::1]
-    ADVANCE_SIG = _i8(_vec, _vec, _vec, _vec, _f8, _work)
-    #: ``status = twist(model, pose, lengths, u, out, work)``; 0 on success.
-    TWIST_SIG = _i8(_vec, _vec, _vec, _vec, _vec, _work)
+    ADVANCE_SIG = _i8(_vec, _vec, _vec, _vec, _f8, _vec, _work)
     LOOP_SIG = _i8(
         types.FunctionType(TRIGGER_SIG),
         types.FunctionType(ADVANCE_SIG),
-        types.FunctionType(TWIST_SIG),
         _vec,  # model
         _vec,  # trigger params
         _vec,  # trigger state
@@ -81,4 +79,4 @@ if HAVE_NUMBA:
         _ivec,  # out: status (code, step)
     )
 else:  # pragma: no cover
-    TRIGGER_SIG = ADVANCE_SIG = TWIST_SIG = LOOP_SIG = None
+    TRIGGER_SIG = ADVANCE_SIG = LOOP_SIG = None

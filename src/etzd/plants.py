@@ -1,14 +1,14 @@
 """Plants: how the platform's pose evolves under a held leg-velocity command.
 
-A plant is a pair of compiled functions with the signatures in
-:mod:`etzd._jit` (``ADVANCE_SIG``, ``TWIST_SIG``), passed to the one
-simulation loop as first-class functions:
+A plant is one compiled function with the signature
+:data:`etzd._jit.ADVANCE_SIG`, passed to the one simulation loop as a
+first-class function:
 
-``advance(model, pose, lengths, u, tau, work) -> status``
+``advance(model, pose, lengths, u, tau, twist, work) -> status``
     move the true state (pose (6,), leg lengths (6,)) over one control period
-    ``[t_k, t_k + tau)`` with the leg velocities ``u`` (6,) held.
-``twist(model, pose, lengths, u, out, work) -> status``
-    the pose rate ``r_dot`` (6,) the held input produces at the current state.
+    ``[t_k, t_k + tau)`` with the leg velocities ``u`` (6,) held, and write
+    into ``twist`` (6,) the pose rate the held ``u`` produces at the new state
+    (what an ideal sensor reads at ``t_(k+1)``, DESIGN.md step 1).
 
 Built-in plants (DESIGN.md, "Plants"):
 
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from . import _kernels as K
-from ._jit import ADVANCE_SIG, TWIST_SIG, njit
+from ._jit import ADVANCE_SIG, njit
 from .errors import EtzdError
 
 __all__ = ["Plant", "PLANTS", "get_plant", "STATUS_MESSAGES", "WORK_SHAPE"]
@@ -94,36 +94,28 @@ def _stroke_status(model, lengths):
     return STATUS_OK
 
 
-@njit(TWIST_SIG)
-def pose_plant_twist(model, pose, lengths, u, out, work):
-    """``r_dot = A^-1(r) u`` with the run's Jacobian kind (the paper's model)."""
-    return _twist(model, pose, u, out, work, int(model[K.OFF_KIND]))
-
-
 @njit(ADVANCE_SIG)
-def pose_plant_advance(model, pose, lengths, u, tau, work):
-    """Forward Euler of ``r_dot = A^-1(r) u``; leg lengths follow from the new pose."""
-    twist = work[4, 3]
-    status = _twist(model, pose, u, twist, work, int(model[K.OFF_KIND]))
+def pose_plant_advance(model, pose, lengths, u, tau, twist, work):
+    """Forward Euler of ``r_dot = A^-1(r) u`` with the run's Jacobian kind (the paper's model)."""
+    kind = int(model[K.OFF_KIND])
+    rate = work[4, 3]
+    status = _twist(model, pose, u, rate, work, kind)
     if status != STATUS_OK:
         return status
     for i in range(6):
-        pose[i] += tau * twist[i]
+        pose[i] += tau * rate[i]
         if not abs(pose[i]) < 1e3:
             return STATUS_NONFINITE
     K.legs_into(model, pose, work[0], work[1], lengths, work[2], -1)
-    return _stroke_status(model, lengths)
-
-
-@njit(TWIST_SIG)
-def legs_plant_twist(model, pose, lengths, u, out, work):
-    """``r_dot = A_exact^-1(r) u``: the true pose rate of a platform whose legs move at ``u``."""
-    return _twist(model, pose, u, out, work, K.KIND_EXACT)
+    status = _stroke_status(model, lengths)
+    if status != STATUS_OK:
+        return status
+    return _twist(model, pose, u, twist, work, kind)  # factors kept for the next period
 
 
 @njit(ADVANCE_SIG)
-def legs_plant_advance(model, pose, lengths, u, tau, work):
-    """Integrate the legs exactly, then warm-started Newton forward kinematics."""
+def legs_plant_advance(model, pose, lengths, u, tau, twist, work):
+    """Integrate the legs exactly, warm-started Newton FK; twist ``A_exact^-1(r) u``."""
     for i in range(6):
         lengths[i] += tau * u[i]
         if not abs(lengths[i]) < 1e3:
@@ -132,31 +124,31 @@ def legs_plant_advance(model, pose, lengths, u, tau, work):
     if status != STATUS_OK:
         return status
     v = work[4]
+    work[5, 0, 0] = 0.0  # FK overwrites the Jacobian slots
     it = K.fk_into(model, lengths, pose, work[0], work[1], v[0], work[2], work[3], v[4], v[1], v[2])
-    work[5, 0, 0] = 0.0  # the Jacobian slots now hold FK's scratch
-    return STATUS_FK if it < 0 else STATUS_OK
+    if it < 0:
+        return STATUS_FK
+    return _twist(model, pose, u, twist, work, K.KIND_EXACT)
 
 
 @dataclass(frozen=True)
 class Plant:
-    """A plant for :func:`etzd.simulate`: a name, a one-line description and its two kernels.
+    """A plant for :func:`etzd.simulate`: a name, a one-line description and its kernel.
 
-    ``advance`` and ``twist`` are numba functions compiled with ``ADVANCE_SIG`` /
-    ``TWIST_SIG`` (the run is then compiled), or plain Python functions with
-    the same arguments (the same loop then runs uncompiled).
+    ``advance`` is a numba function compiled with ``ADVANCE_SIG`` (the run is
+    then compiled), or a plain Python function of the same arguments (the
+    same loop then runs uncompiled).
     """
 
     name: str
     description: str
     advance: Any
-    twist: Any
 
 
 PLANTS: dict[str, Plant] = {
-    "pose": Plant("pose", "the paper's model: forward Euler of r_dot = A^-1(r) u", pose_plant_advance,
-                  pose_plant_twist),
+    "pose": Plant("pose", "the paper's model: forward Euler of r_dot = A^-1(r) u", pose_plant_advance),
     "legs": Plant("legs", "legs integrated exactly, pose by warm-started Newton forward kinematics",
-                  legs_plant_advance, legs_plant_twist),
+                  legs_plant_advance),
 }  # fmt: skip
 
 

@@ -27,7 +27,7 @@ __all__ = ["simulate"]
 
 
 @njit(LOOP_SIG)
-def _loop(trigger, advance, twist_of, model, trigger_params, trigger_state, pose_d, twist_d, noise,
+def _loop(trigger, advance, model, trigger_params, trigger_state, pose_d, twist_d, noise,
           fd_twist, lam, tau, pose0, lengths0, pose_actual, pose_measured, u_out, updated, J_out,
           lengths_out, status):  # fmt: skip
     """Run the loop; return the number of complete rows, with ``status = [code, step]``.
@@ -49,6 +49,7 @@ def _loop(trigger, advance, twist_of, model, trigger_params, trigger_state, pose
     meas = np.empty(6)
     prev = np.empty(6)
     twist = np.zeros(6)
+    plant_twist = np.zeros(6)  # the held input's twist at the current state: zero before the first update
     e = np.empty(6)
     e_dot = np.empty(6)
     v = np.empty(6)
@@ -62,12 +63,9 @@ def _loop(trigger, advance, twist_of, model, trigger_params, trigger_state, pose
         if fd_twist:
             for i in range(6):
                 twist[i] = (meas[i] - prev[i]) / tau if k > 0 else 0.0
-        elif k > 0:
-            code = twist_of(model, pose, lengths, u, twist, work)
-            if code != 0:
-                status[0] = code
-                status[1] = k
-                return k
+        else:
+            for i in range(6):
+                twist[i] = plant_twist[i]
         for i in range(6):
             e[i] = pose_d[k, i] - meas[i]
             e_dot[i] = twist_d[k, i] - twist[i]
@@ -96,7 +94,7 @@ def _loop(trigger, advance, twist_of, model, trigger_params, trigger_state, pose
                 status[0] = STATUS_NONFINITE
                 status[1] = k
                 return k
-        code = advance(model, pose, lengths, u, tau, work)
+        code = advance(model, pose, lengths, u, tau, plant_twist, work)
         if code != 0:
             status[0] = code
             status[1] = k
@@ -287,14 +285,12 @@ def simulate(
     )
     status = np.zeros(2, dtype=np.int64)
     trigger = controller.trigger
-    can_compile = HAVE_NUMBA and trigger.compiled and all(
-        hasattr(f, "signatures") for f in (plant.advance, plant.twist)
-    )
+    can_compile = HAVE_NUMBA and trigger.compiled and hasattr(plant.advance, "signatures")
     if compiled and not can_compile:
         raise EtzdError("compiled=True needs numba and a trigger and plant compiled with the etzd signatures")
     use_compiled = can_compile if compiled is None else compiled
     loop = _loop if use_compiled else _loop.py_func
-    rows = loop(trigger.kernel_function, plant.advance, plant.twist, model, np.ascontiguousarray(trigger.params, float),
+    rows = loop(trigger.kernel_function, plant.advance, model, np.ascontiguousarray(trigger.params, float),
                 controller.state, pose_d, twist_d, noise, fd_twist, controller.lam, tau, pose0,
                 platform.leg_lengths(pose0), out["pose_actual"], out["pose_measured"], out["u"], out["updated"],
                 out["J"], out["leg_lengths"], status)  # fmt: skip
