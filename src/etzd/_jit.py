@@ -28,16 +28,21 @@ except ImportError:  # pragma: no cover
 __all__ = ["HAVE_NUMBA", "njit", "TRIGGER_SIG", "ADVANCE_SIG", "LOOP_SIG"]
 
 
-def njit(signature: Any = None) -> Callable[[Callable], Callable]:
-    """Compile with ``numba.njit(cache=True)`` when numba is present."""
+def njit(signature: Any = None, inline: bool = False) -> Callable[[Callable], Callable]:
+    """Compile with ``numba.njit(cache=True)`` when numba is present.
+
+    ``inline=True`` inlines the function into its compiled callers (numba IR
+    inlining), for the small kernels of the inner loop.
+    """
 
     def wrap(func: Callable) -> Callable:
         if not HAVE_NUMBA:
             func.py_func = func  # type: ignore[attr-defined]
             return func
+        options = {"cache": True, "inline": "always" if inline else "never"}
         if signature is None:
-            return numba.njit(cache=True)(func)
-        return numba.njit(signature, cache=True)(func)
+            return numba.njit(**options)(func)
+        return numba.njit(signature, **options)(func)
 
     return wrap
 

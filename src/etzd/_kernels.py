@@ -118,7 +118,7 @@ def legs_into(model, pose, R, lv, lens, A, kind):
             A[i, 4] = -w0 * sp + w1 * cp
 
 
-@njit()
+@njit(inline=True)
 def lu6_into(A, LU, piv):
     """LU factorisation with partial pivoting of a 6x6 ``A`` into ``LU``; row swaps in ``piv`` (6,).
 
@@ -156,7 +156,7 @@ def lu6_into(A, LU, piv):
     return 0
 
 
-@njit()
+@njit(inline=True)
 def lu6_solve(LU, piv, b, x):
     """Solve ``A x = b`` from the factors of :func:`lu6_into`; ``b`` is not modified."""
     for i in range(6):

@@ -54,7 +54,7 @@ STATUS_MESSAGES = {
 # 4 pivots, 5 the pose the factors belong to; work[5, 0, 0] = 1 when those factors are valid.
 
 
-@njit()
+@njit(inline=True)
 def _factor(model, pose, work, kind):
     """LU factors of ``A(pose)`` in ``work[3]``, reused while ``pose`` is unchanged."""
     cached = work[4, 5]
@@ -78,7 +78,7 @@ def _factor(model, pose, work, kind):
     return STATUS_OK
 
 
-@njit()
+@njit(inline=True)
 def _twist(model, pose, u, out, work, kind):
     status = _factor(model, pose, work, kind)
     if status == STATUS_OK:
@@ -86,7 +86,7 @@ def _twist(model, pose, u, out, work, kind):
     return status
 
 
-@njit()
+@njit(inline=True)
 def _stroke_status(model, lengths):
     for i in range(6):
         if not (model[K.OFF_LMIN + i] <= lengths[i] <= model[K.OFF_LMAX + i]):

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["plot_run", "plot_sweep"]
+__all__ = ["plot_run", "plot_sweep", "save_figure"]
 
 # Okabe & Ito (2008), "Color universal design".
 _BLUE, _VERMILLION, _ORANGE, _SKY_BLUE = "#0072B2", "#D55E00", "#E69F00", "#56B4E9"
@@ -494,3 +494,13 @@ def _sweep_heading(table: Sequence[Mapping[str, Any]], param: str) -> str:
     tasks = sorted({str(row["task"]) for row in table if "task" in row})
     symbol = {"gamma": "γ", "lambda": "λ"}.get(param, param)
     return f"{tasks[0] + ': ' if len(tasks) == 1 else ''}metrics over {symbol}"
+
+
+def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence[str] = ("png",)) -> list[Path]:
+    """Save a figure returned by :func:`plot_run` / :func:`plot_sweep` (``out_path=None``) under the
+    etzd style, atomically, once per format; ``out_path``'s suffix is replaced by each format's."""
+    chosen = _check_formats(formats)
+    path = Path(out_path)
+    stem = path.with_suffix("") if path.suffix.lstrip(".").lower() in FORMATS else path
+    with _style():
+        return _save_all(fig, stem, chosen)
