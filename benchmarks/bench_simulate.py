@@ -60,13 +60,13 @@ def main() -> None:
         for make in (lambda: etzd.ZD(50), lambda: etzd.ETZD(50, 15)):
             controller = make()
             etzd.simulate(platform, task, controller, plant=plant)
-            fast = median_ms(lambda c=controller: etzd.simulate(platform, task, c, plant=plant), 15)
+            fast = median_ms(lambda c=controller, p=plant: etzd.simulate(platform, task, c, plant=p), 15)
             print(f"  {controller.name:<4} plant {plant:<4} compiled       {fast:8.1f} ms   (target <= "
                   f"{TARGETS[plant]:.0f} ms)")  # fmt: skip
     for plant in ("pose", "legs"):
         controller = etzd.ETZD(50, 15)
-        compiled = median_ms(lambda: etzd.simulate(platform, task, controller, plant=plant), 15)
-        slow = median_ms(lambda: reference_simulate(platform, task, etzd.ETZD(50, 15), plant=plant), 1)
+        compiled = median_ms(lambda c=controller, p=plant: etzd.simulate(platform, task, c, plant=p), 15)
+        slow = median_ms(lambda p=plant: reference_simulate(platform, task, etzd.ETZD(50, 15), plant=p), 1)
         print(f"  ETZD plant {plant:<4} per-sample numpy loop {slow:8.0f} ms   ratio {slow / compiled:6.0f}x")
     print(f"  etzd run end to end (warm cache): {cli_seconds():.2f} s  (target <= 3 s)")
 

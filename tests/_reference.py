@@ -25,8 +25,7 @@ def reference_simulate(platform, task, controller, tau=5e-4, duration=8.0, plant
         twist = np.zeros(6) if k == 0 else np.linalg.solve(platform.jacobian(pose, plant_kind), u)
         e = pose_d[k] - pose
         e_dot = twist_d[k] - twist
-        current = pose.copy()
-        u, out["updated"][k] = controller.step(k, e, e_dot, twist_d[k], lambda: platform.jacobian(current, jacobian))
+        u, out["updated"][k] = controller.step(k, e, e_dot, twist_d[k], lambda at=pose: platform.jacobian(at, jacobian))
         out["u"][k] = u
         if plant == "pose":
             pose = pose + tau * np.linalg.solve(platform.jacobian(pose, jacobian), u)

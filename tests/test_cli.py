@@ -20,8 +20,9 @@ def run_cli(capsys, *argv):
 
 
 def test_run_json_equals_api(capsys):
-    code, out, err = run_cli(capsys, "run", "--task", "rhomboid", "--controller", "etzd", "--gamma", "15",
-                             "--lambda", "50", "--duration", "0.5", "--plant", "pose", "--jacobian", "paper", "--json")  # fmt: skip
+    argv = ["run", "--task", "rhomboid", "--controller", "etzd", "--gamma", "15", "--lambda", "50",
+            "--duration", "0.5", "--plant", "pose", "--jacobian", "paper", "--json"]  # fmt: skip
+    code, out, err = run_cli(capsys, *argv)
     assert code == 0, err
     data = json.loads(out)
     api = etzd.simulate(etzd.StewartPlatform.default(), "rhomboid", etzd.ETZD(50, 15), duration=0.5, plant="pose",

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _reference import reference_simulate
 
 import etzd
+from _reference import reference_simulate
 from etzd import ETZD, ZD, Sensor, simulate, tasks
 from etzd._jit import TRIGGER_SIG, njit
 from etzd.controllers import Controller, Trigger
@@ -269,3 +269,15 @@ def test_failure_mid_run_keeps_the_samples():
     assert 0 < len(partial) < 1000
     assert np.all(np.isfinite(partial.pose_actual))
     assert partial.metrics["update_count"] == len(partial)
+
+
+def test_to_dataframe_or_clear_error():
+    res = simulate(PLATFORM, "rhomboid", ZD(50), duration=0.01)
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(EtzdError, match="pandas"):
+            res.to_dataframe()
+    else:
+        frame = res.to_dataframe()
+        assert len(frame) == 20 and "e_x" in frame.columns
