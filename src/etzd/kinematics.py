@@ -77,6 +77,13 @@ def _where(batch: tuple[int, ...], flat_index: int) -> str:
     return f" at index {tuple(int(i) for i in np.unravel_index(flat_index, batch))}"
 
 
+def _angles_to_matrices(q, batch_kernel) -> np.ndarray:
+    flat, batch = as_batch(q, 3, "q")
+    out = np.empty((flat.shape[0], 3, 3))
+    batch_kernel(flat, out)
+    return out.reshape(batch + (3, 3))
+
+
 def rotation_matrix(q) -> np.ndarray:
     """Rotation ``T = Rz(psi) Ry(theta) Rx(phi)`` (paper Appendix).
 
@@ -89,10 +96,7 @@ def rotation_matrix(q) -> np.ndarray:
     -------
     ndarray, shape (..., 3, 3)
     """
-    flat, batch = as_batch(q, 3, "q")
-    out = np.empty((flat.shape[0], 3, 3))
-    K.batch_rotation(flat, out)
-    return out.reshape(batch + (3, 3))
+    return _angles_to_matrices(q, K.batch_rotation)
 
 
 def euler_rate_matrix(q) -> np.ndarray:
@@ -110,10 +114,7 @@ def euler_rate_matrix(q) -> np.ndarray:
     -------
     ndarray, shape (..., 3, 3)
     """
-    flat, batch = as_batch(q, 3, "q")
-    out = np.empty((flat.shape[0], 3, 3))
-    K.batch_euler_rate(flat, out)
-    return out.reshape(batch + (3, 3))
+    return _angles_to_matrices(q, K.batch_euler_rate)
 
 
 def _legs(platform: StewartPlatform, pose, kind: int):
