@@ -281,3 +281,15 @@ def test_to_dataframe_or_clear_error():
     else:
         frame = res.to_dataframe()
         assert len(frame) == 20 and "e_x" in frame.columns
+
+
+def test_tasks_with_equal_names_are_not_confused():
+    """Sampled tasks are cached per object: two user tasks named alike must give their own paths."""
+    up = tasks.from_function(lambda t: np.outer(t, [0, 0, 0.01, 0, 0, 0]), lambda t: np.tile([0, 0, 0.01, 0, 0, 0],
+                             (len(t), 1)))  # fmt: skip
+    down = tasks.from_function(lambda t: np.outer(t, [0, 0, -0.01, 0, 0, 0]), lambda t: np.tile([0, 0, -0.01, 0, 0, 0],
+                               (len(t), 1)))  # fmt: skip
+    assert up.name == down.name
+    a = simulate(PLATFORM, up, ZD(50), duration=0.1)
+    b = simulate(PLATFORM, down, ZD(50), duration=0.1)
+    assert a.pose_desired[-1, 2] > 0 > b.pose_desired[-1, 2]

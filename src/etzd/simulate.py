@@ -9,7 +9,6 @@ compiled (and cached on disk), otherwise its Python definition
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 
@@ -113,8 +112,7 @@ def _number(name: str, value, positive: bool = True) -> float:
     return value
 
 
-@lru_cache(maxsize=16)
-def _sampled_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     t = np.arange(n) * tau
     pose_d, twist_d = task.sample(t)
     pose_d = np.ascontiguousarray(pose_d, dtype=float)
@@ -135,7 +133,10 @@ def _check_task_poses(platform: StewartPlatform, task, pose_d: np.ndarray, tau: 
             f"{lengths[k, i]:.6f} m, outside its stroke [{platform.min_leg_length[i]:.6f}, "
             f"{platform.max_leg_length[i]:.6f}] m"
         )
-    cond = np.linalg.cond(platform.jacobian(pose_d, "exact"))
+    A = platform.jacobian(pose_d, "exact")
+    eig = np.linalg.eigvalsh(np.swapaxes(A, -1, -2) @ A)  # cond = sqrt of A^T A's, faster than an SVD each
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cond = np.where(eig[:, 0] > 0, np.sqrt(eig[:, -1] / eig[:, 0]), np.inf)
     over = np.flatnonzero(~(cond <= platform.max_condition) | (np.abs(np.cos(pose_d[:, 4])) < 1e-6))
     if over.size:
         k = int(over[0])
@@ -145,25 +146,25 @@ def _check_task_poses(platform: StewartPlatform, task, pose_d: np.ndarray, tau: 
         )
 
 
-_checked_setups: set = set()
+# Sweeps simulate one task thousands of times: its samples and its workspace check are kept per task
+# *object* (identity, not equality: two user tasks may share a name), for the last few setups.
+_task_cache: dict = {}
 
 
 def _task_arrays(platform: StewartPlatform, task, tau: float, n: int, check: bool):
-    """Sample the task at ``t_k`` (cached when the task is hashable) and check it once per setup."""
-    try:
-        hash(task)
-    except TypeError:
-        pose_d, twist_d = _sampled_task.__wrapped__(task, tau, n)
-        if check:
-            _check_task_poses(platform, task, pose_d, tau)
-        return pose_d, twist_d
-    pose_d, twist_d = _sampled_task(task, tau, n)
-    key = (platform.model.tobytes(), platform.max_condition, task, tau, n)
-    if check and key not in _checked_setups:
+    """Sample the task at ``t_k`` and check it against the platform, once per (task, tau, N, platform)."""
+    key = (id(task), tau, n)
+    entry = _task_cache.get(key)
+    if entry is None or entry["task"] is not task:
+        if len(_task_cache) >= 16:
+            _task_cache.clear()
+        entry = {"task": task, "arrays": _sample_task(task, tau, n), "checked": set()}
+        _task_cache[key] = entry
+    pose_d, twist_d = entry["arrays"]
+    platform_key = (platform.model.tobytes(), platform.max_condition)
+    if check and platform_key not in entry["checked"]:
         _check_task_poses(platform, task, pose_d, tau)
-        if len(_checked_setups) > 64:
-            _checked_setups.clear()
-        _checked_setups.add(key)
+        entry["checked"].add(platform_key)
     return pose_d, twist_d
 
 
