@@ -293,3 +293,25 @@ def test_tasks_with_equal_names_are_not_confused():
     a = simulate(PLATFORM, up, ZD(50), duration=0.1)
     b = simulate(PLATFORM, down, ZD(50), duration=0.1)
     assert a.pose_desired[-1, 2] > 0 > b.pose_desired[-1, 2]
+
+
+def test_core_works_without_numba():
+    """Without numba (or with NUMBA_DISABLE_JIT=1) the same loop runs in Python and gives the same run."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, json; sys.modules['numba'] = None\n"
+        "import etzd\n"
+        "assert not etzd._jit.HAVE_NUMBA\n"
+        "r = etzd.simulate(etzd.StewartPlatform.default(), 'rhomboid', etzd.ETZD(50, 15), duration=0.05)\n"
+        "print(json.dumps({'u': r.u[-1].tolist(), 'n': r.update_count}))\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "0"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True).stdout
+    ref = simulate(PLATFORM, "rhomboid", ETZD(50, 15), duration=0.05)
+    data = json.loads(out)
+    assert data["n"] == ref.update_count
+    np.testing.assert_allclose(data["u"], ref.u[-1], rtol=0, atol=1e-14)

@@ -40,9 +40,10 @@ def njit(signature: Any = None, inline: bool = False) -> Callable[[Callable], Ca
             func.py_func = func  # type: ignore[attr-defined]
             return func
         options = {"cache": True, "inline": "always" if inline else "never"}
-        if signature is None:
-            return numba.njit(**options)(func)
-        return numba.njit(signature, **options)(func)
+        compiled = numba.njit(**options)(func) if signature is None else numba.njit(signature, **options)(func)
+        if not hasattr(compiled, "py_func"):  # NUMBA_DISABLE_JIT=1 returns the function itself
+            compiled.py_func = compiled
+        return compiled
 
     return wrap
 
