@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from . import tasks
+from .controllers import ETZD, ZD, AlwaysTrigger, Controller, LyapunovTrigger, Trigger
 from .errors import (
     ConfigError,
     EtzdError,
@@ -12,8 +14,6 @@ from .errors import (
     TaskError,
     UnreachablePoseError,
 )
-from . import tasks
-from .controllers import ETZD, ZD, AlwaysTrigger, Controller, LyapunovTrigger, Trigger
 from .geometry import StewartPlatform
 from .kinematics import euler_rate_matrix, rotation_matrix
 from .plants import PLANTS, Plant

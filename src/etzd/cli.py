@@ -1,10 +1,11 @@
-"""The ``etzd`` command line: ``describe``, ``tasks``, ``run`` (and later ``sweep``, ``reproduce``)."""
+"""The ``etzd`` command line: ``describe``, ``tasks``, ``run``, ``sweep``, ``reproduce``."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -129,6 +130,129 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sensor_tuple(args: argparse.Namespace):
+    sensor = make_sensor(args)
+    return None if sensor is None else (sensor.position_std, sensor.orientation_std, sensor.twist, sensor.seed)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    formats = tuple(f.strip().lower() for f in text.split(",") if f.strip())
+    bad = [f for f in formats if f not in ("png", "svg", "pdf")]
+    if not formats or bad:
+        raise argparse.ArgumentTypeError(f"expected a comma list of png, svg, pdf, got {text!r}")
+    return formats
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from . import tasks
+    from .sweep import parse_values, run_sweep, sweep_specs
+
+    values = parse_values(args.values)
+    platform = None
+    if args.platform is not None:
+        _load_platform(args.platform)  # validate once, here
+        platform = args.platform
+    tasks.get(args.task)  # registered tasks only: the runs name their task
+    specs = sweep_specs(args.task, args.controller.split(","), args.param, values, args.lam, args.gamma,
+                        plant=args.plant, jacobian=args.jacobian, tau=args.tau, duration=args.duration,
+                        sensor=_sensor_tuple(args), platform=platform)  # fmt: skip
+    start = time.perf_counter()
+    out = run_sweep(specs, args.param, args.out, name=args.name, workers=args.workers, resume=args.resume,
+                    progress=not args.quiet, formats=args.formats)  # fmt: skip
+    if not args.quiet:
+        print(
+            f"{len(out.rows)} runs ({out.simulated} simulated, {out.recalled} resumed) in "
+            f"{time.perf_counter() - start:.1f} s; wrote {out.csv} and {', '.join(p.name for p in out.figures)}"
+        )
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from . import experiments
+
+    if args.list:
+        for name in experiments.names():
+            exp = experiments.get(name)
+            print(f"{name:<14} {exp.section:<9} {exp.description}")
+        return 0
+    if args.out is None:
+        raise EtzdError("--out is required (the folder to write the figures, CSVs and report.md into)")
+    only = None if args.only is None else [n.strip() for n in args.only.split(",") if n.strip()]
+    if only is not None and not only:
+        raise EtzdError("--only: expected a comma list of experiment names (see 'etzd reproduce --list')")
+    start = time.perf_counter()
+    result = experiments.reproduce(args.out, only=only, workers=args.workers, resume=args.resume,
+                                   progress=not args.quiet, duration=args.duration, points=args.points,
+                                   plant=args.plant, jacobian=args.jacobian, sensor=_sensor_tuple(args),
+                                   tau=args.tau, formats=args.formats)  # fmt: skip
+    if not args.quiet:
+        print(
+            f"{len(result.summaries)} experiments, {result.distinct_runs} runs ({result.simulated} simulated, "
+            f"{result.recalled} resumed) in {time.perf_counter() - start:.1f} s; report: {result.report}"
+        )
+    return 0
+
+
+def _add_batch_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: all cores)")
+    parser.add_argument("--resume", action="store_true", help="reuse the finished runs in OUT/runs/")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
+
+
+def _add_sweep_parser(sub) -> None:
+    sweep = sub.add_parser("sweep", help="simulate a parameter sweep; write one tidy CSV and a plot per metric")
+    sweep.add_argument("--task", required=True, help="task name (see 'etzd tasks')")
+    sweep.add_argument("--controller", default="etzd", help="etzd, zd or zd,etzd (default: etzd)")
+    sweep.add_argument("--param", required=True, choices=["gamma", "lambda"], help="the swept parameter")
+    sweep.add_argument(
+        "--values",
+        required=True,
+        metavar="START:STOP:STEP|A,B,C",
+        help="values of the swept parameter (a range includes STOP when it lands on the grid)",
+    )
+    sweep.add_argument("--lambda", dest="lam", type=float, default=50.0, help="lambda when sweeping gamma (default 50)")
+    sweep.add_argument("--gamma", type=float, default=None, help="gamma of ETZD when sweeping lambda")
+    add_run_options(sweep)
+    sweep.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    sweep.add_argument("--name", default=None, help="file stem (default: sweep_<task>_<param>)")
+    sweep.add_argument("--formats", type=_formats, default=("png",), help="figure formats (default: png)")
+    _add_batch_options(sweep)
+    sweep.set_defaults(func=_cmd_sweep)
+
+
+def _add_reproduce_parser(sub) -> None:
+    rep = sub.add_parser("reproduce", help="reproduce the paper's figures and tables, and write report.md")
+    rep.add_argument("--out", metavar="DIR", help="output folder (figures, CSVs, report.md, runs/)")
+    rep.add_argument("--only", metavar="NAMES", help="comma list of experiments (see --list)")
+    rep.add_argument("--list", action="store_true", help="list the experiments and exit")
+    rep.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the paper's 8)")
+    rep.add_argument(
+        "--points", type=_positive_int, default=None, help="points of every sweep grid (default: full resolution)"
+    )
+    rep.add_argument("--plant", default="pose", choices=["legs", "pose"], help="plant of the figures (default: pose)")
+    rep.add_argument(
+        "--jacobian", default="paper", choices=["exact", "paper"], help="Jacobian of the figures (default: paper)"
+    )
+    rep.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: 5e-4)")
+    rep.add_argument("--noise-position", type=float, default=0.0, metavar="STD", help="pose noise std, m")
+    rep.add_argument("--noise-orientation", type=float, default=0.0, metavar="STD", help="angle noise std, rad")
+    rep.add_argument("--twist", default="ideal", choices=["ideal", "difference"], help="measured twist")
+    rep.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
+    rep.add_argument("--formats", type=_formats, default=("png", "svg"), help="figure formats (default: png,svg)")
+    _add_batch_options(rep)
+    rep.set_defaults(func=_cmd_reproduce)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="etzd",
@@ -154,6 +278,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--svg", action="store_true", help="also write SVG figures")
     run.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     run.set_defaults(func=_cmd_run)
+    _add_sweep_parser(sub)
+    _add_reproduce_parser(sub)
     return parser
 
 

@@ -44,7 +44,9 @@ __all__ = [
     "Trace",
     "Progress",
     "parse_values",
-    "spec_columns",
+    "record_row",
+    "sweep_specs",
+    "check_specs",
     "METRIC_COLUMNS",
     "CSV_COLUMNS",
     "rows_to_csv",
@@ -156,8 +158,15 @@ class RunSpec:
             object.__setattr__(self, "gamma", None)
         elif self.gamma is None:
             raise EtzdError("gamma is required for the ETZD controller")
+        # Numbers as floats, so that 50 and 50.0 name the same run and print the same.
+        for attr in ("lam", "gamma", "tau", "duration"):
+            value = getattr(self, attr)
+            if value is not None:
+                object.__setattr__(self, attr, _as_float(value, attr))
         if self.sensor is not None:
-            object.__setattr__(self, "sensor", tuple(self.sensor))
+            pos, ori, twist, seed = self.sensor
+            object.__setattr__(self, "sensor", (_as_float(pos, "noise"), _as_float(ori, "noise"), str(twist),
+                                                None if seed is None else int(seed)))  # fmt: skip
 
     def resolved(self) -> RunSpec:
         """This spec with ``duration`` set (the task's own when None) and the platform path absolute."""
@@ -191,8 +200,10 @@ class RunSpec:
                 "noise_position": pos, "noise_orientation": ori, "twist": twist, "seed": seed}  # fmt: skip
 
 
-def spec_columns(spec: RunSpec) -> dict:
-    return spec.columns()
+def _as_float(value: Any, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise EtzdError(f"{name}: expected a number, got {value!r}")
+    return float(value)
 
 
 @lru_cache(maxsize=32)
@@ -217,7 +228,8 @@ def _cached(kind: str, name: str | None, build: Callable[[], Any]) -> Any:
 def _platform(path: str | None):
     from .geometry import StewartPlatform
 
-    return _cached("platform", path, StewartPlatform.default if path is None else lambda: StewartPlatform.from_toml(path))
+    build = StewartPlatform.default if path is None else lambda: StewartPlatform.from_toml(path)
+    return _cached("platform", path, build)
 
 
 def _task(name: str):
@@ -393,6 +405,11 @@ class Runner:
 
     # -------------------------------------------------------------- public
 
+    @property
+    def distinct(self) -> int:
+        """Number of distinct runs this runner holds (simulated or recalled)."""
+        return len(self._records)
+
     def metrics(self, specs: Sequence[RunSpec], label: str = "runs") -> list[dict]:
         """The records ``{"spec": columns, "metrics": dict | None, "error": str | None}``, in order."""
         specs = [s.resolved() for s in specs]
@@ -523,7 +540,8 @@ def record_row(record: Mapping[str, Any]) -> dict:
     return {**record["spec"], **{m: metrics.get(m) for m in METRIC_COLUMNS}, "error": record.get("error")}
 
 
-def rows_to_csv(rows: Iterable[Mapping[str, Any]], path: str | os.PathLike, columns: Sequence[str] | None = None) -> Path:
+def rows_to_csv(rows: Iterable[Mapping[str, Any]], path: str | os.PathLike,
+                columns: Sequence[str] | None = None) -> Path:  # fmt: skip
     """Write rows as CSV (``\\n`` line ends, floats as ``repr``), atomically; columns default to the first row's."""
     rows = list(rows)
     columns = list(columns if columns is not None else (rows[0] if rows else []))
@@ -595,6 +613,16 @@ def check_specs(specs: Sequence[RunSpec]) -> None:
                         f"unstable; keep lambda below {2.0 / worst.tau:g}")  # fmt: skip
 
 
+def _sweep_title(specs: Sequence[RunSpec], param: str) -> str:
+    first = specs[0]
+    controllers = " vs ".join(dict.fromkeys(s.controller for s in specs))
+    symbol = {"gamma": "γ", "lambda": "λ"}[param]
+    fixed = f"λ = {first.lam:g}" if param == "gamma" else ("" if first.gamma is None else f"γ = {first.gamma:g}")
+    noise = "" if first.sensor is None else ", noisy sensor"
+    model = f"plant {first.plant!r}, Jacobian {first.jacobian!r}{noise}"
+    return f"{first.task}: {controllers} over {symbol} ({', '.join(x for x in (fixed, model) if x)})"
+
+
 def run_sweep(specs: Sequence[RunSpec], param: str, out: str | os.PathLike, name: str | None = None,
               workers: int | None = None, resume: bool = False, progress: bool = True,
               formats: Sequence[str] = ("png",), title: str | None = None) -> SweepOutput:  # fmt: skip
@@ -612,8 +640,11 @@ def run_sweep(specs: Sequence[RunSpec], param: str, out: str | os.PathLike, name
     good = [r for r in rows if r["error"] is None]
     figures = []
     if good:
+        title = title if title is not None else _sweep_title(specs, param)
         figures = plot_sweep(good, param, out / f"{name}.png", log_x=False, title=title, formats=formats)
     failed = [r for r in rows if r["error"] is not None]
     if failed:
-        raise EtzdError(f"{len(failed)} of {len(rows)} runs failed (rows kept in {csv_path}); first: {failed[0]['error']}")
+        raise EtzdError(
+            f"{len(failed)} of {len(rows)} runs failed (rows kept in {csv_path}); first: {failed[0]['error']}"
+        )
     return SweepOutput(csv_path, list(figures), rows, runner.simulated, runner.recalled)

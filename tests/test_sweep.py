@@ -1,0 +1,201 @@
+"""Tests of etzd.sweep and `etzd sweep`: value parsing, tidy CSV, determinism, parallel = serial, resume."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+import etzd.sweep as sweep_mod
+from etzd.cli import main
+from etzd.errors import EtzdError
+from etzd.sweep import CSV_COLUMNS, Progress, Runner, RunSpec, parse_values, run_sweep, sweep_specs
+
+DURATION = 0.05  # 100 samples: fast, yet ETZD holds the input at some of them
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("1:5:1", [1.0, 2.0, 3.0, 4.0, 5.0]),
+        ("1:10:3", [1.0, 4.0, 7.0, 10.0]),
+        ("1:9:3", [1.0, 4.0, 7.0]),  # stop not on the grid: left out
+        ("0.1:0.3:0.1", [0.1, 0.2, 0.3]),  # no binary noise, stop kept
+        ("5:5:1", [5.0]),
+        ("10,20,15", [10.0, 20.0, 15.0]),
+        (" 2.5 ", [2.5]),
+    ],
+)
+def test_parse_values(text, expected):
+    assert parse_values(text) == expected
+
+
+def test_parse_values_paper_grids():
+    assert len(parse_values("1:100:1")) == 100
+    values = parse_values("10:2500:10")
+    assert len(values) == 250 and values[0] == 10.0 and values[-1] == 2500.0
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "expected start:stop:step"),
+        ("1:2", "expected start:stop:step"),
+        ("a:2:1", "not a number"),
+        ("1:2:0", "step must be positive"),
+        ("1:2:-1", "step must be positive"),
+        ("3:1:1", "below start"),
+        ("1,,2", "not a number"),
+        ("1,nan", "not finite"),
+        ("1,inf", "not finite"),
+        ("1,2,1", "given twice"),
+        ("0:1e9:1", "more than"),
+    ],
+)
+def test_parse_values_errors(text, message):
+    with pytest.raises(EtzdError, match=message):
+        parse_values(text)
+
+
+def test_spec_key_names_the_run():
+    a = RunSpec("rhomboid", "etzd", 50, 15).resolved()
+    assert a.controller == "ETZD" and a.duration == 8.0
+    assert a.key() == RunSpec("rhomboid", "ETZD", 50.0, 15.0, duration=8.0).resolved().key()
+    assert a.key() != RunSpec("rhomboid", "ETZD", 50, 16).resolved().key()
+    # ZD has no gamma: the same run whatever gamma is passed.
+    assert RunSpec("rhomboid", "ZD", 50, 15).key() == RunSpec("rhomboid", "ZD", 50).key()
+    with pytest.raises(EtzdError, match="gamma is required"):
+        RunSpec("rhomboid", "ETZD", 50)
+    with pytest.raises(EtzdError, match="unknown controller"):
+        RunSpec("rhomboid", "PID", 50)
+
+
+def _specs(values=(10.0, 40.0, 70.0, 100.0, 130.0, 160.0)):
+    return sweep_specs("rhomboid", ["zd", "etzd"], "lambda", list(values), None, 15.0, duration=DURATION)
+
+
+def test_sweep_csv_is_tidy_and_deterministic(tmp_path):
+    out = run_sweep(_specs((10.0, 50.0)), "lambda", tmp_path / "a", workers=1, progress=False)
+    lines = out.csv.read_text().splitlines()
+    assert lines[0].split(",") == list(CSV_COLUMNS)
+    assert len(lines) == 1 + 4  # two controllers x two lambdas
+    rows = out.rows
+    assert [r["controller"] for r in rows] == ["ZD", "ZD", "ETZD", "ETZD"]
+    assert rows[0]["gamma"] is None and rows[2]["gamma"] == 15.0
+    assert rows[0]["update_count"] == rows[0]["samples"] == 100
+    assert all(r["plant"] == "pose" and r["jacobian"] == "paper" and r["duration"] == DURATION for r in rows)
+    assert (tmp_path / "a" / "sweep_rhomboid_lambda.png").is_file()
+    again = run_sweep(_specs((10.0, 50.0)), "lambda", tmp_path / "b", workers=1, progress=False)
+    assert again.csv.read_bytes() == out.csv.read_bytes()
+
+
+def test_parallel_equals_serial(tmp_path):
+    serial = run_sweep(_specs(), "lambda", tmp_path / "serial", workers=1, progress=False)
+    parallel = run_sweep(_specs(), "lambda", tmp_path / "parallel", workers=2, progress=False)
+    assert parallel.simulated == serial.simulated == 12
+    assert parallel.csv.read_bytes() == serial.csv.read_bytes()
+
+
+class _Interrupt:
+    """Stands in for ``_simulate_one``: counts calls and raises KeyboardInterrupt after ``limit``."""
+
+    def __init__(self, real, limit=None):
+        self.real, self.limit, self.calls = real, limit, 0
+
+    def __call__(self, spec):
+        if self.limit is not None and self.calls >= self.limit:
+            raise KeyboardInterrupt
+        self.calls += 1
+        return self.real(spec)
+
+
+def test_resume_after_interrupt(tmp_path, monkeypatch):
+    reference = run_sweep(_specs(), "lambda", tmp_path / "reference", workers=1, progress=False)
+    real = sweep_mod._simulate_one
+    monkeypatch.setattr(sweep_mod, "_simulate_one", _Interrupt(real, limit=5))
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(_specs(), "lambda", tmp_path / "run", workers=1, progress=False)
+    assert len(list((tmp_path / "run" / "runs").glob("*.json"))) == 5
+    assert not (tmp_path / "run" / "sweep_rhomboid_lambda.csv").exists()
+    assert not list((tmp_path / "run").rglob("*.tmp"))  # nothing half-written
+    counter = _Interrupt(real)
+    monkeypatch.setattr(sweep_mod, "_simulate_one", counter)
+    resumed = run_sweep(_specs(), "lambda", tmp_path / "run", workers=1, progress=False, resume=True)
+    assert counter.calls == 12 - 5 and resumed.simulated == 7 and resumed.recalled == 5
+    assert resumed.csv.read_bytes() == reference.csv.read_bytes()
+    # Resuming a finished sweep simulates nothing.
+    done = run_sweep(_specs(), "lambda", tmp_path / "run", workers=2, progress=False, resume=True)
+    assert counter.calls == 7 and done.simulated == 0
+    assert done.csv.read_bytes() == reference.csv.read_bytes()
+
+
+def test_runner_shares_runs():
+    runner = Runner(None, workers=1, progress=False)
+    specs = _specs((10.0, 50.0))
+    first = runner.metrics(specs)
+    second = runner.metrics(specs[::-1])
+    assert runner.simulated == 4 and second == first[::-1]
+    trace = runner.trace(specs[-1])
+    assert trace.update_count == trace.metrics["update_count"] == first[-1]["metrics"]["update_count"]
+
+
+def test_progress_only_on_a_terminal():
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    quiet = io.StringIO()
+    bar = Progress(3, "x", stream=quiet)
+    bar.advance(3)
+    bar.close()
+    assert quiet.getvalue() == ""
+    tty = Tty()
+    bar = Progress(3, "x", stream=tty)
+    bar.advance(3)
+    bar.close()
+    assert "3/3" in tty.getvalue() and "runs/s" in tty.getvalue()
+    off = Tty()
+    bar = Progress(3, "x", stream=off, enabled=False)
+    bar.advance(3)
+    assert off.getvalue() == ""
+
+
+def test_cli_sweep(tmp_path, capsys):
+    code = main(["sweep", "--task", "ellipse", "--controller", "etzd", "--param", "gamma", "--values", "10,20",
+                 "--lambda", "50", "--plant", "pose", "--jacobian", "paper", "--duration", str(DURATION),
+                 "--out", str(tmp_path), "--workers", "1", "--quiet"])  # fmt: skip
+    assert code == 0
+    assert capsys.readouterr().out == ""
+    lines = (tmp_path / "sweep_ellipse_gamma.csv").read_text().splitlines()
+    assert len(lines) == 3 and lines[1].startswith("ellipse,ETZD,pose,paper,0.0005,0.05,50.0,10.0,")
+    assert (tmp_path / "sweep_ellipse_gamma.png").is_file()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--values", "1:0:1"], "below start"),
+        (["--values", "x"], "not a number"),
+        (["--values", "0,10"], "must be positive"),
+        (["--task", "square"], "unknown task"),
+        (["--controller", "pid"], "unknown controller"),
+        (["--controller", "zd"], "ZD has no gamma"),
+        (["--param", "lambda", "--values", "10,20"], "--gamma is required"),
+        (["--param", "lambda", "--gamma", "5", "--values", "4000"], "unstable"),
+        (["--param", "mu"], "invalid choice"),
+        (["--workers", "0"], "positive integer"),
+    ],
+)
+def test_cli_sweep_bad_input(tmp_path, capsys, args, message):
+    base = {"--task": "rhomboid", "--controller": "etzd", "--param": "gamma", "--values": "10,20"}
+    for flag, value in zip(args[::2], args[1::2], strict=True):
+        base[flag] = value
+    argv = ["sweep", *[x for kv in base.items() for x in kv], "--out", str(tmp_path), "--duration", "0.01"]
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse errors
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code != 0
+    assert len(err.strip().splitlines()) == 1 and message in err
+    assert not list(tmp_path.glob("*.csv"))
