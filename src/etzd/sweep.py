@@ -27,6 +27,7 @@ import os
 import signal
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
@@ -117,7 +118,7 @@ def parse_values(text: str, name: str = "--values") -> list[float]:
         values = [_clean(_number(p, name)) for p in text.split(",")]
         if len(values) > MAX_VALUES:
             raise EtzdError(f"{name}: {len(values)} values is more than {MAX_VALUES}")
-    duplicates = sorted({v for v in values if values.count(v) > 1})
+    duplicates = sorted(v for v, n in Counter(values).items() if n > 1)
     if duplicates:
         raise EtzdError(f"{name}: value {duplicates[0]:g} is given twice")
     return values
