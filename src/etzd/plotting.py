@@ -470,8 +470,10 @@ def plot_sweep(
     _check_table(table, param, group, panels)
     colors = _group_colors(_group_order(list({str(row[group]) for row in table})))
     with _style():
-        fig = _new_figure((4.3 * len(panels), 3.9))
-        axes = fig.subplots(1, len(panels), squeeze=False, sharex=True)[0]
+        ncols = 2 if len(panels) == 4 else len(panels)  # four panels as the paper's 2 x 2 (Figures 6, 11)
+        nrows = -(-len(panels) // ncols)
+        fig = _new_figure((4.3 * ncols, 3.9 * nrows))
+        axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True).ravel()
         for letter, ax, panel in zip("abcdefghijklmnopqrstuvwxyz", axes, panels, strict=False):
             _sweep_panel(ax, table, param, group, panel, colors, log_y)
             ax.set_title(f"({letter}) " + " & ".join(_metric_title(m) for m in panel))
