@@ -97,3 +97,11 @@ def test_version_and_help():
     assert proc.returncode == 0 and etzd.__version__ in proc.stdout
     proc = subprocess.run([sys.executable, "-m", "etzd", "--help"], capture_output=True, text=True)
     assert proc.returncode == 0 and "run" in proc.stdout
+
+
+def test_unwritable_output_is_one_line(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    code, _, err = run_cli(capsys, "run", "--task", "rhomboid", "--gamma", "15", "--duration", "0.01",
+                           "--out", str(blocker / "sub"))  # fmt: skip
+    assert code != 0 and len(err.strip().splitlines()) == 1 and "file" in err, err

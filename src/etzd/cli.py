@@ -294,6 +294,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except EtzdError as exc:
         print(f"etzd: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # an output folder that cannot be created or written, a full disk, ...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"etzd: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("etzd: interrupted", file=sys.stderr)
         return 130
