@@ -116,8 +116,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.out is not None:
         out = Path(args.out)
         stem = out / f"{task.name}_{controller.name.lower()}"
-        result.to_csv(stem.with_suffix(".csv"))
-        result.to_json(stem.with_suffix(".json"))
+        result.to_csv(f"{stem}.csv")
+        result.to_json(f"{stem}.json")
         result.plot(str(stem), formats=("png", "svg") if args.svg else ("png",))
     if args.json:
         print(json.dumps({**result.metrics, "params": result.params}, allow_nan=False))

@@ -481,7 +481,7 @@ def fig12(ctx: Context) -> dict:
 
 
 # --------------------------------------------------------------------------------------------
-# The paper's numbers under four models (the report's side-by-side table)
+# The paper's numbers under every model of MODEL_VARIANTS (the report's side-by-side table)
 # --------------------------------------------------------------------------------------------
 
 
@@ -521,7 +521,7 @@ def _variant_numbers(ctx: Context, plant: str, jacobian: str, sensor: tuple | No
 
 
 @experiment("models", "§3.1-3.2", "the paper's published numbers under the paper's and the consistent model, "
-            "with and without sensor noise")  # fmt: skip
+            "with and without sensor noise, and the paper's Jacobian on the real plant")  # fmt: skip
 def models(ctx: Context) -> dict:
     variants = []
     rows = []
@@ -561,7 +561,7 @@ def _models_figures(ctx: Context, variants: Sequence[dict]) -> None:
                               sensor=sensor) for lam in ctx.grid(fine_grid if fine else coarse_grid)]  # fmt: skip
             rows += [{**row, "model": variant["label"]} for row in ctx.sweep_rows(specs, f"models {task}")]
         rows_to_csv(rows, ctx.path(f"models-{task}.csv"), ["model", *CSV_COLUMNS])
-        title = f"{task}: ETZD (γ = {gamma:g}) under the four models"
+        title = f"{task}: ETZD (γ = {gamma:g}) under {len(MODEL_VARIANTS)} models"
         fig = plot_sweep(rows, "lambda", None, metrics=(("update_count",), ("MAPE",), ("MAOE",)), group="model",
                          title=title)  # fmt: skip
         ctx.figure(fig, f"models-{task}")

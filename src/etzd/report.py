@@ -36,7 +36,7 @@ PAPER_CLAIMS = {
     "fig10": "as Figure 5, with a different growth rate of the update count.",
     "fig11": "as Figure 6: MAPE and MAOE fall exponentially with λ, ETZD's a little above ZD's.",
     "fig12": "ETZD's update count is lowest near λ = 2000; λ = 1960 balances errors and updates.",
-    "models": "(not in the paper: the paper's numbers recomputed under four models).",
+    "models": "(not in the paper: the paper's numbers recomputed under the models of the table above).",
 }
 
 
