@@ -480,6 +480,13 @@ def plot_sweep(
             ax.set_xlabel(_PARAM_LABELS.get(param, param))
             if log_x:
                 ax.set_xscale("log")
+        if len(colors) > 3 and all(len(panel) == 1 for panel in panels):
+            # many groups: one legend for the figure, below the panels, instead of one over each curve set
+            handles, labels = axes[0].get_legend_handles_labels()
+            for ax in axes:
+                if ax.get_legend() is not None:
+                    ax.get_legend().remove()
+            fig.legend(handles, labels, loc="outside lower center", ncols=len(labels))
         fig.suptitle(title if title is not None else _sweep_heading(table, param))
         _finish(fig)
         if out_path is None:
