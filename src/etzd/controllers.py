@@ -24,11 +24,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 from ._jit import TRIGGER_SIG, njit
+from ._validate import positive_number
 from .errors import EtzdError
 
 __all__ = ["Trigger", "AlwaysTrigger", "LyapunovTrigger", "Controller", "ZD", "ETZD", "CONTROLLERS"]
@@ -49,15 +49,6 @@ def lyapunov_kernel(params, state, k, e, e_dot):
         v += e[i] * e[i]
         v_dot += e[i] * e_dot[i]
     return v_dot + params[0] * 0.5 * v
-
-
-def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise EtzdError(f"{name}: expected a positive number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0:
-        raise EtzdError(f"{name}: expected a positive finite number, got {value!r}")
-    return value
 
 
 class Trigger:
@@ -122,7 +113,7 @@ class LyapunovTrigger(Trigger):
     kernel = lyapunov_kernel
 
     def __init__(self, gamma: float) -> None:
-        self.gamma = _positive("gamma", gamma)
+        self.gamma = positive_number("gamma", gamma)
         self.params = np.array([self.gamma])
 
     def describe(self) -> str:
@@ -146,7 +137,7 @@ class Controller:
     name = "controller"
 
     def __init__(self, lam: float, trigger: Trigger) -> None:
-        self.lam = _positive("lambda", lam)
+        self.lam = positive_number("lambda", lam)
         if not isinstance(trigger, Trigger):
             raise EtzdError(f"trigger: expected an etzd Trigger, got {trigger!r}")
         self.trigger = trigger

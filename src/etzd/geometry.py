@@ -169,7 +169,7 @@ class StewartPlatform:
         base_half_angle_deg: float = 15.0,
         platform_half_angle_deg: float = 15.0,
         home_height: float = 0.5,
-        stroke: float = 0.15,
+        stroke: float = 0.16,
         max_leg_speed: float = 0.5,
         **options,
     ) -> StewartPlatform:

@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _kernels as K
 from ._jit import HAVE_NUMBA, LOOP_SIG, njit
+from ._validate import positive_number
 from .controllers import Controller
 from .errors import EtzdError, SimulationError, SingularityError, TaskError, UnreachablePoseError
 from .geometry import StewartPlatform
@@ -101,15 +102,6 @@ def _loop(trigger, advance, model, trigger_params, trigger_state, pose_d, twist_
     status[0] = 0
     status[1] = n
     return n
-
-
-def _number(name: str, value, positive: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise EtzdError(f"{name}: expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or (positive and value <= 0):
-        raise EtzdError(f"{name}: expected a positive finite number, got {value!r}")
-    return value
 
 
 def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -253,8 +245,8 @@ def simulate(
     if not isinstance(controller, Controller):
         raise EtzdError(f"controller: expected an etzd controller (ZD, ETZD, ...), got {controller!r}")
     task = _resolve_task(task)
-    tau = _number("tau", tau)
-    duration = _number("duration", task.duration if duration is None else duration)
+    tau = positive_number("tau", tau)
+    duration = positive_number("duration", task.duration if duration is None else duration)
     if tau * controller.lam >= 2.0:
         raise EtzdError(
             f"tau * lambda = {tau * controller.lam:g} >= 2: the sampled ZD loop e_(k+1) = (1 - tau lambda) e_k "

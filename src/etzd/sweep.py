@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ._io import atomic_path, atomic_write_text
+from ._validate import real_number
 from .errors import EtzdError
 
 __all__ = [
@@ -202,9 +203,7 @@ class RunSpec:
 
 
 def _as_float(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise EtzdError(f"{name}: expected a number, got {value!r}")
-    return float(value)
+    return real_number(name, value)
 
 
 @lru_cache(maxsize=32)
