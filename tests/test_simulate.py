@@ -263,7 +263,7 @@ def test_task_outside_workspace_reported_with_time_before_running():
 def test_failure_mid_run_keeps_the_samples():
     escape = tasks.from_function(lambda t: np.outer(t, [0, 0, 1.0, 0, 0, 0]), lambda t: np.tile([0, 0, 1.0, 0, 0, 0],
                                  (len(t), 1)), name="escape")  # fmt: skip
-    with pytest.raises(SimulationError, match=r"step \d+ \(t = .* s\): a leg left its stroke") as info:
+    with pytest.raises(SimulationError, match=r"step \d+ \(t = .* s\): a leg left its stroke \(leg \d reaches") as info:
         simulate(PLATFORM, escape, ZD(50), duration=0.5, check_task=False)
     partial = info.value.result
     assert 0 < len(partial) < 1000

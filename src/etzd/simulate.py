@@ -19,7 +19,16 @@ from .controllers import Controller
 from .errors import EtzdError, SimulationError, SingularityError, TaskError, UnreachablePoseError
 from .geometry import StewartPlatform
 from .kinematics import JACOBIAN_KINDS, as_batch
-from .plants import STATUS_MESSAGES, STATUS_NONFINITE, STATUS_OK, STATUS_TRIGGER, WORK_SHAPE, Plant, get_plant
+from .plants import (
+    STATUS_MESSAGES,
+    STATUS_NONFINITE,
+    STATUS_OK,
+    STATUS_STROKE,
+    STATUS_TRIGGER,
+    WORK_SHAPE,
+    Plant,
+    get_plant,
+)
 from .results import SimulationResult
 from .sensors import Sensor
 
@@ -287,7 +296,29 @@ def simulate(
                 controller.state, pose_d, twist_d, noise, fd_twist, controller.lam, tau, pose0,
                 platform.leg_lengths(pose0), out["pose_actual"], out["pose_measured"], out["u"], out["updated"],
                 out["J"], out["leg_lengths"], status)  # fmt: skip
-    params = {
+    params = _run_params(task, controller, plant, jacobian, tau, duration, n, pose0, sensor, platform)
+    result = SimulationResult(
+        t=np.arange(rows) * tau,
+        pose_desired=pose_d[:rows],
+        twist_desired=twist_d[:rows],
+        tau=tau,
+        params=params,
+        **{key: arr[:rows] for key, arr in out.items()},
+    )
+    if int(status[0]) != STATUS_OK:
+        step = int(status[1])
+        raise SimulationError(
+            f"simulation stopped at step {step} (t = {step * tau:.6g} s): {STATUS_MESSAGES[int(status[0])]}"
+            f"{_leg_detail(platform, result, int(status[0]))}; {rows} samples kept in exc.result",
+            result=result,
+            step=step,
+        )
+    return result
+
+
+def _run_params(task, controller, plant, jacobian, tau, duration, n, pose0, sensor, platform) -> dict:
+    """Everything that defines a run, JSON-able (``SimulationResult.params``)."""
+    return {
         "task": task.name,
         "controller": controller.name,
         **{k: v for k, v in controller.as_dict().items() if k != "controller"},
@@ -301,20 +332,16 @@ def simulate(
         "sensor": None if sensor is None else sensor.as_dict(),
         "platform": platform.name,
     }
-    result = SimulationResult(
-        t=np.arange(rows) * tau,
-        pose_desired=pose_d[:rows],
-        twist_desired=twist_d[:rows],
-        tau=tau,
-        params=params,
-        **{key: arr[:rows] for key, arr in out.items()},
-    )
-    if int(status[0]) != STATUS_OK:
-        step = int(status[1])
-        raise SimulationError(
-            f"simulation stopped at step {step} (t = {step * tau:.6g} s): {STATUS_MESSAGES[int(status[0])]}"
-            f"; {rows} samples kept in exc.result",
-            result=result,
-            step=step,
-        )
-    return result
+
+
+def _leg_detail(platform: StewartPlatform, result: SimulationResult, code: int) -> str:
+    """For a stroke exit: which leg, from the last row's lengths and the input held over that period."""
+    if code != STATUS_STROKE or len(result) == 0:
+        return ""
+    lengths = result.leg_lengths[-1] + result.tau * result.u[-1]
+    low, high = platform.min_leg_length, platform.max_leg_length
+    out = np.flatnonzero((lengths < low) | (lengths > high))
+    if out.size == 0:
+        return ""
+    i = int(out[0])
+    return f" (leg {i + 1} reaches {lengths[i]:.6f} m, stroke [{low[i]:.6f}, {high[i]:.6f}] m)"
