@@ -35,9 +35,15 @@ def ellipse_path(n: int) -> np.ndarray:
     t = np.arange(n) * TAU
     s = 2 * np.pi * t / 4.0
     return np.column_stack(
-        [0.12 * (np.cos(s) - 1), 0.08 * np.sin(s), 0.02 * np.sin(s),
-         0.05 * np.sin(s), 0.03 * (1 - np.cos(s)), 0.08 * np.sin(s)]
-    )  # fmt: skip
+        [
+            0.12 * (np.cos(s) - 1),
+            0.08 * np.sin(s),
+            0.02 * np.sin(s),
+            0.05 * np.sin(s),
+            0.03 * (1 - np.cos(s)),
+            0.08 * np.sin(s),
+        ]
+    )
 
 
 def bench_fk_tracking(platform: etzd.StewartPlatform, steps: int, repeats: int) -> tuple[float, float]:
@@ -75,14 +81,19 @@ def main(argv: list[str] | None = None) -> None:
     rows.append(("jacobian, one pose", f"{one * 1e6:8.2f} us", "<= 20 us", one <= 20e-6))
     many = median_per_call(lambda: platform.jacobian(batch), number=5, repeats=args.repeats)
     rows.append(
-        ("jacobian, 10 000 poses", f"{many / 1e4 * 1e6:8.3f} us/pose ({many * 1e3:.2f} ms total)", "<= 0.5 us/pose",
-         many / 1e4 <= 0.5e-6)
-    )  # fmt: skip
+        (
+            "jacobian, 10 000 poses",
+            f"{many / 1e4 * 1e6:8.3f} us/pose ({many * 1e3:.2f} ms total)",
+            "<= 0.5 us/pose",
+            many / 1e4 <= 0.5e-6,
+        )
+    )
     ll = median_per_call(lambda: platform.leg_lengths(pose), number=1000, repeats=args.repeats)
     rows.append(("leg_lengths, one pose", f"{ll * 1e6:8.2f} us", "(no target)", None))
     fk, fk90 = bench_fk_tracking(platform, steps=2000, repeats=max(1, args.repeats // 10))
-    rows.append(("forward_kinematics, warm start", f"{fk * 1e6:8.2f} us (p90 {fk90 * 1e6:.2f} us)", "<= 50 us",
-                 fk <= 50e-6))  # fmt: skip
+    rows.append(
+        ("forward_kinematics, warm start", f"{fk * 1e6:8.2f} us (p90 {fk90 * 1e6:.2f} us)", "<= 50 us", fk <= 50e-6)
+    )
 
     print(f"etzd {etzd.__version__}, numpy {np.__version__}, medians of {args.repeats} blocks")
     for name, measured, target, ok in rows:

@@ -40,8 +40,10 @@ def main() -> int:
         seconds = reproduce(out, extra)
         log = (out / "timings.log").read_text(encoding="utf-8")
     runs = re.search(r"runs: (\d+) distinct, (\d+) simulated", log)
-    print(f"etzd reproduce (full resolution, {os.cpu_count()} cores, workers {args.workers or 'all'}): "
-          f"{seconds:.1f} s wall")  # fmt: skip
+    print(
+        f"etzd reproduce (full resolution, {os.cpu_count()} cores, workers {args.workers or 'all'}): "
+        f"{seconds:.1f} s wall"
+    )
     if runs:
         print(f"simulated runs: {runs.group(2)} ({runs.group(1)} distinct)")
     print(log.rstrip())

@@ -36,17 +36,22 @@ def first_call_seconds(cold: bool) -> float:
     env = dict(os.environ)
     if cold:
         env["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="etzd-numba-")
-    code = ("import time; t = time.perf_counter(); import etzd; "
-            "etzd.simulate(etzd.StewartPlatform.default(), 'rhomboid', etzd.ETZD(50, 15)); "
-            "print(time.perf_counter() - t)")  # fmt: skip
+    code = (
+        "import time; t = time.perf_counter(); import etzd; "
+        "etzd.simulate(etzd.StewartPlatform.default(), 'rhomboid', etzd.ETZD(50, 15)); "
+        "print(time.perf_counter() - t)"
+    )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
     return float(proc.stdout)
 
 
 def cli_seconds() -> float:
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "etzd", "run", "--task", "rhomboid", "--gamma", "15", "--lambda", "50",
-                    "--json"], capture_output=True, check=True)  # fmt: skip
+    subprocess.run(
+        [sys.executable, "-m", "etzd", "run", "--task", "rhomboid", "--gamma", "15", "--lambda", "50", "--json"],
+        capture_output=True,
+        check=True,
+    )
     return time.perf_counter() - start
 
 
@@ -61,8 +66,10 @@ def main() -> None:
             controller = make()
             etzd.simulate(platform, task, controller, plant=plant)
             fast = median_ms(lambda c=controller, p=plant: etzd.simulate(platform, task, c, plant=p), 15)
-            print(f"  {controller.name:<4} plant {plant:<4} compiled       {fast:8.1f} ms   (target <= "
-                  f"{TARGETS[plant]:.0f} ms)")  # fmt: skip
+            print(
+                f"  {controller.name:<4} plant {plant:<4} compiled       {fast:8.1f} ms   (target <= "
+                f"{TARGETS[plant]:.0f} ms)"
+            )
     for plant in ("pose", "legs"):
         controller = etzd.ETZD(50, 15)
         compiled = median_ms(lambda c=controller, p=plant: etzd.simulate(platform, task, c, plant=p), 15)

@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def reference_simulate(platform, task, controller, tau=5e-4, duration=8.0, plant="legs", jacobian="exact",
-                       initial_pose=None):  # fmt: skip
+def reference_simulate(
+    platform, task, controller, tau=5e-4, duration=8.0, plant="legs", jacobian="exact", initial_pose=None
+):
     n = int(round(duration / tau))
     t = np.arange(n) * tau
     pose_d, twist_d = task.sample(t)

@@ -20,21 +20,50 @@ def run_cli(capsys, *argv):
 
 
 def test_run_json_equals_api(capsys):
-    argv = ["run", "--task", "rhomboid", "--controller", "etzd", "--gamma", "15", "--lambda", "50",
-            "--duration", "0.5", "--plant", "pose", "--jacobian", "paper", "--json"]  # fmt: skip
+    argv = [
+        "run",
+        "--task",
+        "rhomboid",
+        "--controller",
+        "etzd",
+        "--gamma",
+        "15",
+        "--lambda",
+        "50",
+        "--duration",
+        "0.5",
+        "--plant",
+        "pose",
+        "--jacobian",
+        "paper",
+        "--json",
+    ]
     code, out, err = run_cli(capsys, *argv)
     assert code == 0, err
     data = json.loads(out)
-    api = etzd.simulate(etzd.StewartPlatform.default(), "rhomboid", etzd.ETZD(50, 15), duration=0.5, plant="pose",
-                        jacobian="paper").metrics  # fmt: skip
+    api = etzd.simulate(
+        etzd.StewartPlatform.default(), "rhomboid", etzd.ETZD(50, 15), duration=0.5, plant="pose", jacobian="paper"
+    ).metrics
     for key in ("update_count", "MAPE", "AAPE", "MAOE", "AAOE"):
         assert data[key] == api[key]
     assert data["params"]["gamma"] == 15 and data["params"]["plant"] == "pose"
 
 
 def test_run_table_and_outputs(capsys, tmp_path):
-    code, out, err = run_cli(capsys, "run", "--task", "ellipse", "--controller", "zd", "--lambda", "100",
-                             "--duration", "0.2", "--out", str(tmp_path))  # fmt: skip
+    code, out, err = run_cli(
+        capsys,
+        "run",
+        "--task",
+        "ellipse",
+        "--controller",
+        "zd",
+        "--lambda",
+        "100",
+        "--duration",
+        "0.2",
+        "--out",
+        str(tmp_path),
+    )
     assert code == 0, err
     assert "update_count" in out and "MAPE" in out
     for name in ("ellipse_zd.csv", "ellipse_zd.json", "ellipse_zd_pose.png", "ellipse_zd_errors.png"):
@@ -48,8 +77,9 @@ def test_run_from_csv_task(capsys, tmp_path):
     pose = task.pose(t)
     path = tmp_path / "path.csv"
     np.savetxt(path, np.column_stack([t, pose]), delimiter=",", header="t,x,y,z,phi,theta,psi", comments="")
-    code, out, err = run_cli(capsys, "run", "--task", str(path), "--gamma", "25", "--lambda", "100",
-                             "--duration", "0.5", "--json")  # fmt: skip
+    code, out, err = run_cli(
+        capsys, "run", "--task", str(path), "--gamma", "25", "--lambda", "100", "--duration", "0.5", "--json"
+    )
     assert code == 0, err
     assert json.loads(out)["samples"] == 1000
 
@@ -86,8 +116,9 @@ def test_malformed_csv_one_line(capsys, tmp_path):
 
 
 def test_argparse_errors_are_one_line():
-    proc = subprocess.run([sys.executable, "-m", "etzd", "run", "--task", "rhomboid", "--lambda", "x"],
-                          capture_output=True, text=True)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "etzd", "run", "--task", "rhomboid", "--lambda", "x"], capture_output=True, text=True
+    )
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "--lambda" in proc.stderr
 
@@ -102,6 +133,7 @@ def test_version_and_help():
 def test_unwritable_output_is_one_line(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
-    code, _, err = run_cli(capsys, "run", "--task", "rhomboid", "--gamma", "15", "--duration", "0.01",
-                           "--out", str(blocker / "sub"))  # fmt: skip
+    code, _, err = run_cli(
+        capsys, "run", "--task", "rhomboid", "--gamma", "15", "--duration", "0.01", "--out", str(blocker / "sub")
+    )
     assert code != 0 and len(err.strip().splitlines()) == 1 and "file" in err, err

@@ -137,8 +137,23 @@ def test_cli_reproduce_list(capsys):
 
 
 def test_cli_reproduce_only(tmp_path, capsys):
-    code = main(["reproduce", "--out", str(tmp_path), "--only", "table-ellipse", "--duration", "0.1",
-                 "--points", "2", "--formats", "png", "--workers", "1"])  # fmt: skip
+    code = main(
+        [
+            "reproduce",
+            "--out",
+            str(tmp_path),
+            "--only",
+            "table-ellipse",
+            "--duration",
+            "0.1",
+            "--points",
+            "2",
+            "--formats",
+            "png",
+            "--workers",
+            "1",
+        ]
+    )
     assert code == 0
     assert "1 experiments" in capsys.readouterr().out
     assert (tmp_path / "table-ellipse.csv").is_file() and (tmp_path / "report.md").is_file()

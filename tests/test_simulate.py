@@ -33,10 +33,9 @@ def hold_task():
 @pytest.mark.parametrize("task", [hold_task(), ramp_task()], ids=["hold", "ramp"])
 def test_theorem1_pose_plant_geometric_decay(jacobian, task):
     lam, tau = 50.0, 5e-4
-    res = simulate(PLATFORM, task, ZD(lam), tau=tau, duration=0.3, plant="pose", jacobian=jacobian,
-                   initial_pose=OFFSET)  # fmt: skip
+    res = simulate(PLATFORM, task, ZD(lam), tau=tau, duration=0.3, plant="pose", jacobian=jacobian, initial_pose=OFFSET)
     k = np.arange(len(res))
-    expected = (res.error[0] * (1 - tau * lam) ** k[:, None])
+    expected = res.error[0] * (1 - tau * lam) ** k[:, None]
     np.testing.assert_allclose(res.error, expected, rtol=1e-9, atol=1e-15 * np.abs(res.error[0]).max())
     assert res.update_count == len(res)
 
@@ -64,8 +63,9 @@ def test_paper_jacobian_on_the_real_plant_is_not_exponential():
     """The paper's Jacobian mis-maps Euler rates: on plant 'legs' the orientation decay deviates."""
     lam, tau = 50.0, 5e-4
     offset = np.array([0, 0, 0, 0.1, 0.1, 0.1])
-    res = simulate(PLATFORM, hold_task(), ZD(lam), tau=tau, duration=0.05, plant="legs", jacobian="paper",
-                   initial_pose=offset)  # fmt: skip
+    res = simulate(
+        PLATFORM, hold_task(), ZD(lam), tau=tau, duration=0.05, plant="legs", jacobian="paper", initial_pose=offset
+    )
     expected = res.error[0] * (1 - tau * lam) ** np.arange(len(res))[:, None]
     assert np.abs(res.error - expected).max() > 1e-4
 
@@ -111,8 +111,9 @@ def test_held_input_is_held_between_events():
 def test_matches_reference_numpy_loop(plant, jacobian, make):
     task = tasks.get("ellipse")
     res = simulate(PLATFORM, task, make(), duration=0.1, plant=plant, jacobian=jacobian, initial_pose=OFFSET / 10)
-    ref = reference_simulate(PLATFORM, task, make(), duration=0.1, plant=plant, jacobian=jacobian,
-                             initial_pose=OFFSET / 10)  # fmt: skip
+    ref = reference_simulate(
+        PLATFORM, task, make(), duration=0.1, plant=plant, jacobian=jacobian, initial_pose=OFFSET / 10
+    )
     np.testing.assert_array_equal(res.updated, ref["updated"])
     np.testing.assert_allclose(res.pose_actual, ref["pose_actual"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(res.u, ref["u"], rtol=0, atol=1e-11)
@@ -137,8 +138,6 @@ def test_compiled_and_python_loops_are_the_same_definition():
 
 def _threshold_py(params, state, k, e, e_dot):
     return float(np.max(np.abs(e)) - params[0])
-
-
 
 
 @njit(TRIGGER_SIG)
@@ -261,8 +260,9 @@ def test_task_outside_workspace_reported_with_time_before_running():
 
 
 def test_failure_mid_run_keeps_the_samples():
-    escape = tasks.from_function(lambda t: np.outer(t, [0, 0, 1.0, 0, 0, 0]), lambda t: np.tile([0, 0, 1.0, 0, 0, 0],
-                                 (len(t), 1)), name="escape")  # fmt: skip
+    escape = tasks.from_function(
+        lambda t: np.outer(t, [0, 0, 1.0, 0, 0, 0]), lambda t: np.tile([0, 0, 1.0, 0, 0, 0], (len(t), 1)), name="escape"
+    )
     with pytest.raises(SimulationError, match=r"step \d+ \(t = .* s\): a leg left its stroke \(leg \d reaches") as info:
         simulate(PLATFORM, escape, ZD(50), duration=0.5, check_task=False)
     partial = info.value.result
@@ -285,10 +285,12 @@ def test_to_dataframe_or_clear_error():
 
 def test_tasks_with_equal_names_are_not_confused():
     """Sampled tasks are cached per object: two user tasks named alike must give their own paths."""
-    up = tasks.from_function(lambda t: np.outer(t, [0, 0, 0.01, 0, 0, 0]), lambda t: np.tile([0, 0, 0.01, 0, 0, 0],
-                             (len(t), 1)))  # fmt: skip
-    down = tasks.from_function(lambda t: np.outer(t, [0, 0, -0.01, 0, 0, 0]), lambda t: np.tile([0, 0, -0.01, 0, 0, 0],
-                               (len(t), 1)))  # fmt: skip
+    up = tasks.from_function(
+        lambda t: np.outer(t, [0, 0, 0.01, 0, 0, 0]), lambda t: np.tile([0, 0, 0.01, 0, 0, 0], (len(t), 1))
+    )
+    down = tasks.from_function(
+        lambda t: np.outer(t, [0, 0, -0.01, 0, 0, 0]), lambda t: np.tile([0, 0, -0.01, 0, 0, 0], (len(t), 1))
+    )
     assert up.name == down.name
     a = simulate(PLATFORM, up, ZD(50), duration=0.1)
     b = simulate(PLATFORM, down, ZD(50), duration=0.1)

@@ -161,9 +161,32 @@ def test_progress_only_on_a_terminal():
 
 
 def test_cli_sweep(tmp_path, capsys):
-    code = main(["sweep", "--task", "ellipse", "--controller", "etzd", "--param", "gamma", "--values", "10,20",
-                 "--lambda", "50", "--plant", "pose", "--jacobian", "paper", "--duration", str(DURATION),
-                 "--out", str(tmp_path), "--workers", "1", "--quiet"])  # fmt: skip
+    code = main(
+        [
+            "sweep",
+            "--task",
+            "ellipse",
+            "--controller",
+            "etzd",
+            "--param",
+            "gamma",
+            "--values",
+            "10,20",
+            "--lambda",
+            "50",
+            "--plant",
+            "pose",
+            "--jacobian",
+            "paper",
+            "--duration",
+            str(DURATION),
+            "--out",
+            str(tmp_path),
+            "--workers",
+            "1",
+            "--quiet",
+        ]
+    )
     assert code == 0
     assert capsys.readouterr().out == ""
     lines = (tmp_path / "sweep_ellipse_gamma.csv").read_text().splitlines()

@@ -25,20 +25,25 @@ def task(request) -> tasks.Task:
 def _ellipse_pose(t):
     s = 2 * np.pi * t / PERIOD
     return np.stack(
-        [0.12 * (np.cos(s) - 1), 0.08 * np.sin(s), 0.02 * np.sin(s),
-         0.05 * np.sin(s), 0.03 * (1 - np.cos(s)), 0.08 * np.sin(s)],
+        [
+            0.12 * (np.cos(s) - 1),
+            0.08 * np.sin(s),
+            0.02 * np.sin(s),
+            0.05 * np.sin(s),
+            0.03 * (1 - np.cos(s)),
+            0.08 * np.sin(s),
+        ],
         axis=-1,
-    )  # fmt: skip
+    )
 
 
 def _ellipse_twist(t):
     w = 2 * np.pi / PERIOD
     s = w * t
     return w * np.stack(
-        [-0.12 * np.sin(s), 0.08 * np.cos(s), 0.02 * np.cos(s),
-         0.05 * np.cos(s), 0.03 * np.sin(s), 0.08 * np.cos(s)],
+        [-0.12 * np.sin(s), 0.08 * np.cos(s), 0.02 * np.cos(s), 0.05 * np.cos(s), 0.03 * np.sin(s), 0.08 * np.cos(s)],
         axis=-1,
-    )  # fmt: skip
+    )
 
 
 # --- shared properties of every registered task --------------------------------------------------------------------

@@ -111,8 +111,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
     task = _load_task(args.task)
     controller = make_controller(args.controller, args.lam, args.gamma)
     initial = None if args.initial_pose is None else _floats(args.initial_pose, 6, "--initial-pose")
-    result = simulate(platform, task, controller, tau=args.tau, duration=args.duration, plant=args.plant,
-                      jacobian=args.jacobian, initial_pose=initial, sensor=make_sensor(args))  # fmt: skip
+    result = simulate(
+        platform,
+        task,
+        controller,
+        tau=args.tau,
+        duration=args.duration,
+        plant=args.plant,
+        jacobian=args.jacobian,
+        initial_pose=initial,
+        sensor=make_sensor(args),
+    )
     if args.out is not None:
         out = Path(args.out)
         stem = out / f"{task.name}_{controller.name.lower()}"
@@ -122,8 +131,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({**result.metrics, "params": result.params}, allow_nan=False))
     else:
-        print(f"{result.label} on {task.name!r}, plant {args.plant!r}, Jacobian {args.jacobian!r}, "
-              f"{len(result)} samples of {args.tau:g} s")  # fmt: skip
+        print(
+            f"{result.label} on {task.name!r}, plant {args.plant!r}, Jacobian {args.jacobian!r}, "
+            f"{len(result)} samples of {args.tau:g} s"
+        )
         print(_metrics_table(result.metrics))
         if args.out is not None:
             print(f"wrote {stem}.csv, .json and figures")
@@ -163,12 +174,31 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         _load_platform(args.platform)  # validate once, here
         platform = args.platform
     tasks.get(args.task)  # registered tasks only: the runs name their task
-    specs = sweep_specs(args.task, args.controller.split(","), args.param, values, args.lam, args.gamma,
-                        plant=args.plant, jacobian=args.jacobian, tau=args.tau, duration=args.duration,
-                        sensor=_sensor_tuple(args), platform=platform)  # fmt: skip
+    specs = sweep_specs(
+        args.task,
+        args.controller.split(","),
+        args.param,
+        values,
+        args.lam,
+        args.gamma,
+        plant=args.plant,
+        jacobian=args.jacobian,
+        tau=args.tau,
+        duration=args.duration,
+        sensor=_sensor_tuple(args),
+        platform=platform,
+    )
     start = time.perf_counter()
-    out = run_sweep(specs, args.param, args.out, name=args.name, workers=args.workers, resume=args.resume,
-                    progress=not args.quiet, formats=args.formats)  # fmt: skip
+    out = run_sweep(
+        specs,
+        args.param,
+        args.out,
+        name=args.name,
+        workers=args.workers,
+        resume=args.resume,
+        progress=not args.quiet,
+        formats=args.formats,
+    )
     if not args.quiet:
         print(
             f"{len(out.rows)} runs ({out.simulated} simulated, {out.recalled} resumed) in "
@@ -191,10 +221,20 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if only is not None and not only:
         raise EtzdError("--only: expected a comma list of experiment names (see 'etzd reproduce --list')")
     start = time.perf_counter()
-    result = experiments.reproduce(args.out, only=only, workers=args.workers, resume=args.resume,
-                                   progress=not args.quiet, duration=args.duration, points=args.points,
-                                   plant=args.plant, jacobian=args.jacobian, sensor=_sensor_tuple(args),
-                                   tau=args.tau, formats=args.formats)  # fmt: skip
+    result = experiments.reproduce(
+        args.out,
+        only=only,
+        workers=args.workers,
+        resume=args.resume,
+        progress=not args.quiet,
+        duration=args.duration,
+        points=args.points,
+        plant=args.plant,
+        jacobian=args.jacobian,
+        sensor=_sensor_tuple(args),
+        tau=args.tau,
+        formats=args.formats,
+    )
     if not args.quiet:
         print(
             f"{len(result.summaries)} experiments, {result.distinct_runs} runs ({result.simulated} simulated, "

@@ -48,16 +48,26 @@ __all__ = [
 #: The numbers the paper publishes (§3.1 Table 2 and text; §3.2 text).
 PAPER: dict[str, Any] = {
     "table2": {
-        "ZD": {"update_count": 16000, "MAPE": 2.785563e-6, "AAPE": 2.827976e-6, "MAOE": 1.088682e-6,
-               "AAOE": 5.521308e-7},
-        "ETZD": {"update_count": 13080, "MAPE": 3.062545e-6, "AAPE": 1.313731e-6, "MAOE": 2.827936e-6,
-                 "AAOE": 5.566368e-7},
+        "ZD": {
+            "update_count": 16000,
+            "MAPE": 2.785563e-6,
+            "AAPE": 2.827976e-6,
+            "MAOE": 1.088682e-6,
+            "AAOE": 5.521308e-7,
+        },
+        "ETZD": {
+            "update_count": 13080,
+            "MAPE": 3.062545e-6,
+            "AAPE": 1.313731e-6,
+            "MAOE": 2.827936e-6,
+            "AAOE": 5.566368e-7,
+        },
     },
     "rhomboid_bounds": {"position": 3e-6, "orientation": 3e-6},
     "ellipse": {"update_count": 12440, "update_ratio": 0.7775, "position": 3e-6, "orientation": 1.5e-6},
     "argmin_lambda": {"rhomboid": 1000.0, "ellipse": 2000.0},
     "samples": 16000,
-}  # fmt: skip
+}
 
 #: The noisy sensor of the report: N(0, (1 um)^2) on positions, N(0, (1 urad)^2) on angles, the twist
 #: as the backward difference of the measured poses, seed 0.
@@ -101,8 +111,9 @@ class Experiment:
 EXPERIMENTS: dict[str, Experiment] = {}
 
 
-def experiment(name: str, section: str, description: str,
-               traces: Callable[[Context], list[RunSpec]] | None = None) -> Callable:  # fmt: skip
+def experiment(
+    name: str, section: str, description: str, traces: Callable[[Context], list[RunSpec]] | None = None
+) -> Callable:
     """Register ``func`` as the experiment ``name`` reproducing paper ``section``; ``traces(ctx)`` names
     the runs whose per-sample arrays it plots (computed first, so that no sweep simulates them twice)."""
 
@@ -172,8 +183,13 @@ class Context:
         return [float(f"{end * i / count:.12g}") for i in range(1, count + 1)]
 
     def model(self) -> dict:
-        return {"plant": self.plant, "jacobian": self.jacobian, "sensor": _sensor_dict(self.sensor),
-                "tau": self.tau, "duration": self.duration}  # fmt: skip
+        return {
+            "plant": self.plant,
+            "jacobian": self.jacobian,
+            "sensor": _sensor_dict(self.sensor),
+            "tau": self.tau,
+            "duration": self.duration,
+        }
 
     def path(self, name: str) -> Path:
         self.files.append(name)
@@ -246,9 +262,12 @@ def _error_experiment(ctx: Context, task: str, params: dict, number: int) -> dic
     columns["update_count_etzd"] = np.cumsum(trace.updated)
     columns["update_count_zd"] = np.arange(1, trace.t.size + 1)
     _write_columns(ctx.path(f"fig{number}.csv"), columns, ("updated", "update_count_etzd", "update_count_zd"))
-    return {"params": params, "metrics": _run_metrics(trace),
-            "max_abs_position_error": trace.metrics["MAPE"],
-            "max_abs_orientation_error": trace.metrics["MAOE"]}  # fmt: skip
+    return {
+        "params": params,
+        "metrics": _run_metrics(trace),
+        "max_abs_position_error": trace.metrics["MAPE"],
+        "max_abs_orientation_error": trace.metrics["MAOE"],
+    }
 
 
 _SWEEP_SUMMARY = ("update_count", "MAPE", "AAPE", "MAOE", "AAOE")
@@ -272,16 +291,21 @@ def _series_summary(rows: Sequence[dict], param: str) -> dict:
     return out
 
 
-def _sweep_experiment(ctx: Context, number: int, specs: Sequence[RunSpec], param: str, panels, title: str,
-                      fixed: dict) -> dict:  # fmt: skip
+def _sweep_experiment(
+    ctx: Context, number: int, specs: Sequence[RunSpec], param: str, panels, title: str, fixed: dict
+) -> dict:
     from .plotting import plot_sweep
 
     rows = ctx.sweep_rows(specs, f"fig{number}")
     rows_to_csv(rows, ctx.path(f"fig{number}.csv"), CSV_COLUMNS)
     ctx.figure(plot_sweep(rows, param, None, metrics=panels, title=title), f"fig{number}")
     values = [r[param] for r in rows]
-    return {"param": param, "fixed": fixed, "grid": {"min": min(values), "max": max(values),
-            "points": len(set(values))}, "series": _series_summary(rows, param)}  # fmt: skip
+    return {
+        "param": param,
+        "fixed": fixed,
+        "grid": {"min": min(values), "max": max(values), "points": len(set(values))},
+        "series": _series_summary(rows, param),
+    }
 
 
 def _lambda_specs(ctx: Context, task: str, gamma: float, grid: str, **model) -> list[RunSpec]:
@@ -328,22 +352,31 @@ def fig4(ctx: Context) -> dict:
 def fig5(ctx: Context) -> dict:
     specs = [ctx.spec("rhomboid", "ETZD", 50.0, g) for g in ctx.grid("fig5")]
     title = f"Figure 5: rhomboid, ETZD, λ = 50, γ ∈ (0, 100] ({_model_title(ctx)})"
-    return _sweep_experiment(ctx, 5, specs, "gamma", (("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE")),
-                             title, {"lambda": 50.0})  # fmt: skip
+    return _sweep_experiment(
+        ctx, 5, specs, "gamma", (("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE")), title, {"lambda": 50.0}
+    )
 
 
 @experiment("fig6", "§3.1", "rhomboid, ZD vs ETZD γ=15: MAPE, MAOE, AAPE, AAOE over λ ∈ (0, 2000]")
 def fig6(ctx: Context) -> dict:
     title = f"Figure 6: rhomboid, ZD vs ETZD, γ = 15, λ ∈ (0, 2000] ({_model_title(ctx)})"
-    return _sweep_experiment(ctx, 6, _lambda_specs(ctx, "rhomboid", 15.0, "fig6"), "lambda",
-                             (("MAPE",), ("MAOE",), ("AAPE",), ("AAOE",)), title, {"gamma": 15.0})  # fmt: skip
+    return _sweep_experiment(
+        ctx,
+        6,
+        _lambda_specs(ctx, "rhomboid", 15.0, "fig6"),
+        "lambda",
+        (("MAPE",), ("MAOE",), ("AAPE",), ("AAOE",)),
+        title,
+        {"gamma": 15.0},
+    )
 
 
 @experiment("fig7", "§3.1", "rhomboid, ZD vs ETZD γ=15: control update count over λ ∈ (0, 2000]")
 def fig7(ctx: Context) -> dict:
     title = f"Figure 7: rhomboid, ZD vs ETZD, γ = 15\n({_model_title(ctx)})"
-    return _sweep_experiment(ctx, 7, _lambda_specs(ctx, "rhomboid", 15.0, "fig6"), "lambda",
-                             (("update_count",),), title, {"gamma": 15.0})  # fmt: skip
+    return _sweep_experiment(
+        ctx, 7, _lambda_specs(ctx, "rhomboid", 15.0, "fig6"), "lambda", (("update_count",),), title, {"gamma": 15.0}
+    )
 
 
 def _table_rows(paper: dict, ours: dict) -> list[dict]:
@@ -454,30 +487,42 @@ def table_ellipse(ctx: Context) -> dict:
         {"quantity": "ZD MAOE (rad)", "paper": None, "ours": zd["MAOE"]},
     ]
     rows_to_csv(rows, ctx.path("table-ellipse.csv"), ["quantity", "paper", "ours"])
-    return {"params": ELLIPSE, "ours": {"ETZD": _run_metrics(etzd), "ZD": {k: zd[k] for k in _SWEEP_SUMMARY}},
-            "paper": paper}  # fmt: skip
+    return {
+        "params": ELLIPSE,
+        "ours": {"ETZD": _run_metrics(etzd), "ZD": {k: zd[k] for k in _SWEEP_SUMMARY}},
+        "paper": paper,
+    }
 
 
 @experiment("fig10", "§3.2", "ellipse, ETZD λ=50: update count, MAPE/AAPE, MAOE/AAOE over γ ∈ (0, 50]")
 def fig10(ctx: Context) -> dict:
     specs = [ctx.spec("ellipse", "ETZD", 50.0, g) for g in ctx.grid("fig10")]
     title = f"Figure 10: ellipse, ETZD, λ = 50, γ ∈ (0, 50] ({_model_title(ctx)})"
-    return _sweep_experiment(ctx, 10, specs, "gamma", (("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE")),
-                             title, {"lambda": 50.0})  # fmt: skip
+    return _sweep_experiment(
+        ctx, 10, specs, "gamma", (("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE")), title, {"lambda": 50.0}
+    )
 
 
 @experiment("fig11", "§3.2", "ellipse, ZD vs ETZD γ=25: MAPE, MAOE, AAPE, AAOE over λ ∈ (0, 2500]")
 def fig11(ctx: Context) -> dict:
     title = f"Figure 11: ellipse, ZD vs ETZD, γ = 25, λ ∈ (0, 2500] ({_model_title(ctx)})"
-    return _sweep_experiment(ctx, 11, _lambda_specs(ctx, "ellipse", 25.0, "fig11"), "lambda",
-                             (("MAPE",), ("MAOE",), ("AAPE",), ("AAOE",)), title, {"gamma": 25.0})  # fmt: skip
+    return _sweep_experiment(
+        ctx,
+        11,
+        _lambda_specs(ctx, "ellipse", 25.0, "fig11"),
+        "lambda",
+        (("MAPE",), ("MAOE",), ("AAPE",), ("AAOE",)),
+        title,
+        {"gamma": 25.0},
+    )
 
 
 @experiment("fig12", "§3.2", "ellipse, ZD vs ETZD γ=25: control update count over λ ∈ (0, 2500]")
 def fig12(ctx: Context) -> dict:
     title = f"Figure 12: ellipse, ZD vs ETZD, γ = 25\n({_model_title(ctx)})"
-    return _sweep_experiment(ctx, 12, _lambda_specs(ctx, "ellipse", 25.0, "fig11"), "lambda",
-                             (("update_count",),), title, {"gamma": 25.0})  # fmt: skip
+    return _sweep_experiment(
+        ctx, 12, _lambda_specs(ctx, "ellipse", 25.0, "fig11"), "lambda", (("update_count",),), title, {"gamma": 25.0}
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -502,45 +547,75 @@ def _variant_numbers(ctx: Context, plant: str, jacobian: str, sensor: tuple | No
     r_zd, r_et, e_zd, e_et = ctx.sweep_rows(single, "models")
     out: dict[str, Any] = {
         "rhomboid": {"ZD": {k: r_zd[k] for k in _SWEEP_SUMMARY}, "ETZD": {k: r_et[k] for k in _SWEEP_SUMMARY}},
-        "ellipse": {"ZD": {k: e_zd[k] for k in _SWEEP_SUMMARY},
-                    "ETZD": {k: e_et[k] for k in (*_SWEEP_SUMMARY, "update_ratio")}},
+        "ellipse": {
+            "ZD": {k: e_zd[k] for k in _SWEEP_SUMMARY},
+            "ETZD": {k: e_et[k] for k in (*_SWEEP_SUMMARY, "update_ratio")},
+        },
         "argmin": {},
-    }  # fmt: skip
-    for task, gamma, fine_grid, coarse_grid in (("rhomboid", 15.0, "fig6", "models-rhomboid"),
-                                                ("ellipse", 25.0, "fig11", "models-ellipse")):  # fmt: skip
+    }
+    for task, gamma, fine_grid, coarse_grid in (
+        ("rhomboid", 15.0, "fig6", "models-rhomboid"),
+        ("ellipse", 25.0, "fig11", "models-ellipse"),
+    ):
         grid = ctx.grid(fine_grid if fine else coarse_grid)
         specs = [ctx.spec(task, "ETZD", lam, gamma, **model) for lam in grid]
         rows = ctx.sweep_rows(specs, f"models {task}")
         counts = [r["update_count"] for r in rows]
         low = min(counts)
-        out["argmin"][task] = {"gamma": gamma, "grid_min": grid[0], "grid_max": grid[-1], "grid_points": len(grid),
-                               "min_update_count": low, "max_update_count": max(counts),
-                               "argmin_lambda": [r["lambda"] for r in rows if r["update_count"] == low],
-                               "at_paper_lambda": _nearest(rows, PAPER["argmin_lambda"][task])}  # fmt: skip
+        out["argmin"][task] = {
+            "gamma": gamma,
+            "grid_min": grid[0],
+            "grid_max": grid[-1],
+            "grid_points": len(grid),
+            "min_update_count": low,
+            "max_update_count": max(counts),
+            "argmin_lambda": [r["lambda"] for r in rows if r["update_count"] == low],
+            "at_paper_lambda": _nearest(rows, PAPER["argmin_lambda"][task]),
+        }
     return out
 
 
-@experiment("models", "§3.1-3.2", "the paper's published numbers under the paper's and the consistent model, "
-            "with and without sensor noise, and the paper's Jacobian on the real plant")  # fmt: skip
+@experiment(
+    "models",
+    "§3.1-3.2",
+    "the paper's published numbers under the paper's and the consistent model, "
+    "with and without sensor noise, and the paper's Jacobian on the real plant",
+)
 def models(ctx: Context) -> dict:
     variants = []
     rows = []
     for label, plant, jacobian, sensor in MODEL_VARIANTS:
         fine = (plant, jacobian, sensor) == ("pose", "paper", None)
         numbers = _variant_numbers(ctx, plant, jacobian, sensor, fine)
-        variants.append({"label": label, "plant": plant, "jacobian": jacobian, "sensor": _sensor_dict(sensor),
-                         "numbers": numbers})  # fmt: skip
+        variants.append(
+            {"label": label, "plant": plant, "jacobian": jacobian, "sensor": _sensor_dict(sensor), "numbers": numbers}
+        )
         for task, block in (("rhomboid", numbers["rhomboid"]), ("ellipse", numbers["ellipse"])):
             for controller, metrics in block.items():
                 for metric, value in metrics.items():
-                    rows.append({"model": label, "plant": plant, "jacobian": jacobian,
-                                 "noise": "" if sensor is None else "noisy", "task": task,
-                                 "quantity": f"{controller} {metric}", "value": value})  # fmt: skip
+                    rows.append(
+                        {
+                            "model": label,
+                            "plant": plant,
+                            "jacobian": jacobian,
+                            "noise": "" if sensor is None else "noisy",
+                            "task": task,
+                            "quantity": f"{controller} {metric}",
+                            "value": value,
+                        }
+                    )
         for task, block in numbers["argmin"].items():
-            rows.append({"model": label, "plant": plant, "jacobian": jacobian,
-                         "noise": "" if sensor is None else "noisy", "task": task,
-                         "quantity": "ETZD argmin_lambda update_count",
-                         "value": block["argmin_lambda"][0]})  # fmt: skip
+            rows.append(
+                {
+                    "model": label,
+                    "plant": plant,
+                    "jacobian": jacobian,
+                    "noise": "" if sensor is None else "noisy",
+                    "task": task,
+                    "quantity": "ETZD argmin_lambda update_count",
+                    "value": block["argmin_lambda"][0],
+                }
+            )
     rows_to_csv(rows, ctx.path("models.csv"), list(rows[0]))
     _models_figures(ctx, variants)
     return {"variants": variants, "paper": PAPER, "noise_sensor": _sensor_dict(NOISE_SENSOR)}
@@ -550,20 +625,25 @@ def _models_figures(ctx: Context, variants: Sequence[dict]) -> None:
     """ETZD update count and MAPE over lambda under each model (runs already computed)."""
     from .plotting import plot_sweep
 
-    for task, gamma, fine_grid, coarse_grid in (("rhomboid", 15.0, "fig6", "models-rhomboid"),
-                                                ("ellipse", 25.0, "fig11", "models-ellipse")):  # fmt: skip
+    for task, gamma, fine_grid, coarse_grid in (
+        ("rhomboid", 15.0, "fig6", "models-rhomboid"),
+        ("ellipse", 25.0, "fig11", "models-ellipse"),
+    ):
         rows = []
         for variant in variants:
             sensor = variant["sensor"]
             sensor = None if sensor is None else tuple(sensor.values())
             fine = (variant["plant"], variant["jacobian"], sensor) == ("pose", "paper", None)
-            specs = [ctx.spec(task, "ETZD", lam, gamma, plant=variant["plant"], jacobian=variant["jacobian"],
-                              sensor=sensor) for lam in ctx.grid(fine_grid if fine else coarse_grid)]  # fmt: skip
+            specs = [
+                ctx.spec(task, "ETZD", lam, gamma, plant=variant["plant"], jacobian=variant["jacobian"], sensor=sensor)
+                for lam in ctx.grid(fine_grid if fine else coarse_grid)
+            ]
             rows += [{**row, "model": variant["label"]} for row in ctx.sweep_rows(specs, f"models {task}")]
         rows_to_csv(rows, ctx.path(f"models-{task}.csv"), ["model", *CSV_COLUMNS])
         title = f"{task}: ETZD (γ = {gamma:g}) under {len(MODEL_VARIANTS)} models"
-        fig = plot_sweep(rows, "lambda", None, metrics=(("update_count",), ("MAPE",), ("MAOE",)), group="model",
-                         title=title)  # fmt: skip
+        fig = plot_sweep(
+            rows, "lambda", None, metrics=(("update_count",), ("MAPE",), ("MAOE",)), group="model", title=title
+        )
         ctx.figure(fig, f"models-{task}")
 
 
@@ -611,23 +691,43 @@ def run_one(name: str, ctx: Context) -> dict:
     ctx.out.mkdir(parents=True, exist_ok=True)
     local = replace(ctx, files=[])
     body = exp.func(local)
-    summary = {"name": exp.name, "section": exp.section, "description": exp.description,
-               "model": local.model(), "points": local.points, "files": local.files, **body}  # fmt: skip
+    summary = {
+        "name": exp.name,
+        "section": exp.section,
+        "description": exp.description,
+        "model": local.model(),
+        "points": local.points,
+        "files": local.files,
+        **body,
+    }
     atomic_write_text(ctx.out / f"{name}.json", json.dumps(summary, indent=1, allow_nan=False) + "\n")
     return summary
 
 
-def run(name: str, out: str | os.PathLike, workers: int | None = None, resume: bool = False,
-        progress: bool = True, **options) -> dict:  # fmt: skip
+def run(
+    name: str,
+    out: str | os.PathLike,
+    workers: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    **options,
+) -> dict:
     """Run one registered experiment into ``out`` (options: duration, points, plant, jacobian,
     sensor, tau, formats); return its summary."""
     runner = Runner(Path(out) / "runs", workers=workers, resume=resume, progress=progress)
     return run_one(name, _context(out, runner, options))
 
 
-def reproduce(out: str | os.PathLike, only: Sequence[str] | None = None, workers: int | None = None,
-              resume: bool = False, progress: bool = True, report: bool = True,
-              runner: Runner | None = None, **options) -> Reproduction:  # fmt: skip
+def reproduce(
+    out: str | os.PathLike,
+    only: Sequence[str] | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    report: bool = True,
+    runner: Runner | None = None,
+    **options,
+) -> Reproduction:
     """Run the registered experiments (all, or ``only``) into ``out``, then write ``report.md``
     and ``timings.log``.  Runs go to ``out/runs/``; ``resume=True`` reuses the finished ones."""
     chosen = names() if not only else list(dict.fromkeys(only))
@@ -653,8 +753,7 @@ def reproduce(out: str | os.PathLike, only: Sequence[str] | None = None, workers
         start = time.perf_counter()
         report_path = build_report(out)
         seconds["report"] = time.perf_counter() - start
-    result = Reproduction(out, summaries, runner.simulated, runner.recalled, runner.distinct, seconds,
-                          report_path)  # fmt: skip
+    result = Reproduction(out, summaries, runner.simulated, runner.recalled, runner.distinct, seconds, report_path)
     _write_timings(result, runner)
     return result
 
@@ -662,6 +761,8 @@ def reproduce(out: str | os.PathLike, only: Sequence[str] | None = None, workers
 def _write_timings(result: Reproduction, runner: Runner) -> None:
     lines = [f"{name:<14} {sec:8.2f} s" for name, sec in result.seconds.items()]
     lines.append(f"{'total':<14} {sum(result.seconds.values()):8.2f} s")
-    lines.append(f"runs: {result.distinct_runs} distinct, {result.simulated} simulated, {result.recalled} recalled; "
-                 f"{runner.seconds:.2f} s simulating on {runner.workers} workers")  # fmt: skip
+    lines.append(
+        f"runs: {result.distinct_runs} distinct, {result.simulated} simulated, {result.recalled} recalled; "
+        f"{runner.seconds:.2f} s simulating on {runner.workers} workers"
+    )
     atomic_write_text(result.out / "timings.log", "\n".join(lines) + "\n")

@@ -33,10 +33,22 @@ _DEFAULTS = dict(
     max_leg_speed=0.5,
 )
 _TOML_FIELDS = {
-    "name", "base_joints", "platform_joints", "home_height", "stroke", "min_leg_length",
-    "max_leg_length", "max_leg_speed", "max_condition", "fk_tolerance", "fk_max_iterations",
-    "base_radius", "platform_radius", "base_half_angle_deg", "platform_half_angle_deg",
-}  # fmt: skip
+    "name",
+    "base_joints",
+    "platform_joints",
+    "home_height",
+    "stroke",
+    "min_leg_length",
+    "max_leg_length",
+    "max_leg_speed",
+    "max_condition",
+    "fk_tolerance",
+    "fk_max_iterations",
+    "base_radius",
+    "platform_radius",
+    "base_half_angle_deg",
+    "platform_half_angle_deg",
+}
 
 
 def _frozen_array(value, shape: tuple[int, ...], name: str) -> np.ndarray:
@@ -183,8 +195,7 @@ class StewartPlatform:
         ``stroke`` is the half-range of every leg about its home length, m.
         Other keyword arguments are passed to the constructor.
         """
-        for name, value in (("base_radius", base_radius), ("platform_radius", platform_radius),
-                            ("stroke", stroke)):  # fmt: skip
+        for name, value in (("base_radius", base_radius), ("platform_radius", platform_radius), ("stroke", stroke)):
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise GeometryError(f"{name}: expected a positive finite number, got {value!r}")
         k = np.repeat(np.arange(3), 2)

@@ -147,9 +147,10 @@ class Plant:
 
 PLANTS: dict[str, Plant] = {
     "pose": Plant("pose", "the paper's model: forward Euler of r_dot = A^-1(r) u", pose_plant_advance),
-    "legs": Plant("legs", "legs integrated exactly, pose by warm-started Newton forward kinematics",
-                  legs_plant_advance),
-}  # fmt: skip
+    "legs": Plant(
+        "legs", "legs integrated exactly, pose by warm-started Newton forward kinematics", legs_plant_advance
+    ),
+}
 
 
 def get_plant(plant: str | Plant) -> Plant:

@@ -122,8 +122,13 @@ def _comparison_rows(paper: dict, variants: Sequence[dict]) -> list[list[str]]:
     t2 = paper["table2"]
     rows: list[list[str]] = []
     for controller in ("ZD", "ETZD"):
-        for metric, unit in (("update_count", ""), ("MAPE", " (m)"), ("AAPE", " (m)"), ("MAOE", " (rad)"),
-                             ("AAOE", " (rad)")):  # fmt: skip
+        for metric, unit in (
+            ("update_count", ""),
+            ("MAPE", " (m)"),
+            ("AAPE", " (m)"),
+            ("MAOE", " (rad)"),
+            ("AAOE", " (rad)"),
+        ):
             cells = [f"rhomboid {controller} {metric}{unit}", _fmt(t2[controller][metric])]
             cells += [_fmt(v["numbers"]["rhomboid"][controller][metric]) for v in variants]
             rows.append(cells)
@@ -172,8 +177,10 @@ def _grid_text(variants: Sequence[dict]) -> str:
     for v in variants:
         b = v["numbers"]["argmin"]["rhomboid"]
         e = v["numbers"]["argmin"]["ellipse"]
-        parts.append(f"{v['label']}: {b['grid_points']} λ values in [{b['grid_min']:g}, {b['grid_max']:g}] (rhomboid), "
-                     f"{e['grid_points']} in [{e['grid_min']:g}, {e['grid_max']:g}] (ellipse)")  # fmt: skip
+        parts.append(
+            f"{v['label']}: {b['grid_points']} λ values in [{b['grid_min']:g}, {b['grid_max']:g}] (rhomboid), "
+            f"{e['grid_points']} in [{e['grid_min']:g}, {e['grid_max']:g}] (ellipse)"
+        )
     return "; ".join(parts)
 
 
@@ -263,18 +270,22 @@ def _noise_sentence(noisy: dict, base: dict | None, paper: dict) -> str:
 def _update_sentence(summaries: dict, base: dict, paper: dict) -> str:
     n = base["numbers"]["rhomboid"]["ZD"]["update_count"]
     r, e = base["numbers"]["rhomboid"]["ETZD"], base["numbers"]["ellipse"]["ETZD"]
-    text = (f"**Update counts.** Noise-free, our ETZD recomputes the input at {r['update_count']} of {n} samples "
-            f"({_pct(r['update_count'] / n)}) on the rhomboid and {e['update_count']} ({_pct(e['update_count'] / n)}) "
-            f"on the ellipse, against the paper's {paper['table2']['ETZD']['update_count']} and "
-            f"{paper['ellipse']['update_count']}. A literal sampled implementation of eq. (4)–(5) lags in steady state "
-            f"by e ≈ τ r̈_d/(2λ), for which ė ≈ λe and J = V̇ + γV ≈ (λ + γ/2)\\|e\\|² > 0 whenever the path "
-            f"accelerates")  # fmt: skip
+    text = (
+        f"**Update counts.** Noise-free, our ETZD recomputes the input at {r['update_count']} of {n} samples "
+        f"({_pct(r['update_count'] / n)}) on the rhomboid and {e['update_count']} ({_pct(e['update_count'] / n)}) "
+        f"on the ellipse, against the paper's {paper['table2']['ETZD']['update_count']} and "
+        f"{paper['ellipse']['update_count']}. A literal sampled implementation of eq. (4)–(5) lags in steady state "
+        f"by e ≈ τ r̈_d/(2λ), for which ė ≈ λe and J = V̇ + γV ≈ (λ + γ/2)\\|e\\|² > 0 whenever the path "
+        f"accelerates"
+    )
     lag = summaries.get("table2", {}).get("lag")
     if lag and lag.get("lag_ratio_median") is not None:
-        text += (f"; measured on our ZD rhomboid run (λ = 50): \\|e\\| / (τ\\|r̈_d\\|/(2λ)) has median "
-                 f"{lag['lag_ratio_median']:.3f} (5–95%: {lag['lag_ratio_p05']:.3f}–{lag['lag_ratio_p95']:.3f}), and "
-                 f"J evaluated along that run (γ = {lag['gamma']:g}) is positive at "
-                 f"{_pct(lag['J_positive_fraction'])} of the samples")  # fmt: skip
+        text += (
+            f"; measured on our ZD rhomboid run (λ = 50): \\|e\\| / (τ\\|r̈_d\\|/(2λ)) has median "
+            f"{lag['lag_ratio_median']:.3f} (5–95%: {lag['lag_ratio_p05']:.3f}–{lag['lag_ratio_p95']:.3f}), and "
+            f"J evaluated along that run (γ = {lag['gamma']:g}) is positive at "
+            f"{_pct(lag['J_positive_fraction'])} of the samples"
+        )
     return text + (
         ". The paper's lower counts need something its equations do not contain (noise, a different "
         "discretisation, or a different measured twist); it does not say which."
@@ -307,20 +318,26 @@ def _ratio_sentence(base: dict, noisy: dict, t2: dict) -> str:
 def _argmin_sentence(base: dict, noisy: dict, paper: dict, variants: Sequence[dict]) -> str:
     b, nz = base["numbers"]["argmin"], noisy["numbers"]["argmin"]
     interior = any(
-        v["numbers"]["argmin"][t]["argmin_lambda"][0] not in (v["numbers"]["argmin"][t]["grid_min"],
-                                                             v["numbers"]["argmin"][t]["grid_max"])
+        v["numbers"]["argmin"][t]["argmin_lambda"][0]
+        not in (v["numbers"]["argmin"][t]["grid_min"], v["numbers"]["argmin"][t]["grid_max"])
         and v["numbers"]["argmin"][t]["min_update_count"] != v["numbers"]["argmin"][t]["max_update_count"]
-        for v in variants for t in ("rhomboid", "ellipse")
-    )  # fmt: skip
-    return (f"**The λ with the fewest updates.** The paper finds λ = {paper['argmin_lambda']['rhomboid']:g} "
-            f"(rhomboid, γ = 15) and λ = {paper['argmin_lambda']['ellipse']:g} (ellipse, γ = 25). Noise-free, our "
-            f"rhomboid count {_where(b['rhomboid'])}, and our ellipse count {_where(b['ellipse'])}: the lag "
-            f"e ≈ τr̈_d/(2λ) keeps J > 0 wherever r̈_d ≠ 0, whatever λ. With noise the rhomboid count "
-            f"{_where(nz['rhomboid'])} and the ellipse count {_where(nz['ellipse'])}: a larger λ shrinks the lag "
-            f"ε ∝ 1/λ against the fixed noise σ, so the always-positive noise part of J wins more often (see "
-            f"\"Sensor noise\"). "
-            + ("We find an interior minimum under at least one model." if interior
-               else "We find no interior minimum under any of the models."))  # fmt: skip
+        for v in variants
+        for t in ("rhomboid", "ellipse")
+    )
+    return (
+        f"**The λ with the fewest updates.** The paper finds λ = {paper['argmin_lambda']['rhomboid']:g} "
+        f"(rhomboid, γ = 15) and λ = {paper['argmin_lambda']['ellipse']:g} (ellipse, γ = 25). Noise-free, our "
+        f"rhomboid count {_where(b['rhomboid'])}, and our ellipse count {_where(b['ellipse'])}: the lag "
+        f"e ≈ τr̈_d/(2λ) keeps J > 0 wherever r̈_d ≠ 0, whatever λ. With noise the rhomboid count "
+        f"{_where(nz['rhomboid'])} and the ellipse count {_where(nz['ellipse'])}: a larger λ shrinks the lag "
+        f"ε ∝ 1/λ against the fixed noise σ, so the always-positive noise part of J wins more often (see "
+        f'"Sensor noise"). '
+        + (
+            "We find an interior minimum under at least one model."
+            if interior
+            else "We find no interior minimum under any of the models."
+        )
+    )
 
 
 def _model_sentence(base: dict, legs: dict) -> str:
@@ -365,16 +382,20 @@ def _ours(name: str, s: dict) -> str:
             first, last = block["first"], block["last"]
             key = s["param"]
             fewest = f"fewest {block['min_update_count']} at {param} = {block['argmin_update_count'][0]:g}"
-            parts.append(f"{controller}: update count {first['update_count']} at {param} = {first[key]:g} → "
-                         f"{last['update_count']} at {param} = {last[key]:g} ({fewest}); "
-                         f"MAPE {_e(first['MAPE'])} → {_e(last['MAPE'])} m; MAOE {_e(first['MAOE'])} → "
-                         f"{_e(last['MAOE'])} rad")  # fmt: skip
+            parts.append(
+                f"{controller}: update count {first['update_count']} at {param} = {first[key]:g} → "
+                f"{last['update_count']} at {param} = {last[key]:g} ({fewest}); "
+                f"MAPE {_e(first['MAPE'])} → {_e(last['MAPE'])} m; MAOE {_e(first['MAOE'])} → "
+                f"{_e(last['MAOE'])} rad"
+            )
         return "; ".join(parts) + "."
     if "metrics" in s:
         m = s["metrics"]
-        return (f"ETZD {m['update_count']} updates of {m['samples']} ({_pct(m['update_ratio'])}); max\\|e_pos\\| "
-                f"{_e(m['MAPE'])} m, max\\|e_ori\\| {_e(m['MAOE'])} rad; AAPE {_e(m['AAPE'])} m, "
-                f"AAOE {_e(m['AAOE'])} rad.")  # fmt: skip
+        return (
+            f"ETZD {m['update_count']} updates of {m['samples']} ({_pct(m['update_ratio'])}); max\\|e_pos\\| "
+            f"{_e(m['MAPE'])} m, max\\|e_ori\\| {_e(m['MAOE'])} rad; AAPE {_e(m['AAPE'])} m, "
+            f"AAOE {_e(m['AAOE'])} rad."
+        )
     if name == "table2":
         rows = [
             [metric, _fmt(s["paper"][c][metric]), _fmt(s["ours"][c][metric])]
@@ -386,10 +407,12 @@ def _ours(name: str, s: dict) -> str:
     if name == "table-ellipse":
         et = s["ours"]["ETZD"]
         p = s["paper"]
-        rows = [["ETZD update count", str(p["update_count"]), str(et["update_count"])],
-                ["share of ZD's updates", _pct(p["update_ratio"]), _pct(et["update_ratio"])],
-                ["max\\|e_pos\\| (m)", f"< {p['position']:g}", _e(et["MAPE"])],
-                ["max\\|e_ori\\| (rad)", f"< {p['orientation']:g}", _e(et["MAOE"])]]  # fmt: skip
+        rows = [
+            ["ETZD update count", str(p["update_count"]), str(et["update_count"])],
+            ["share of ZD's updates", _pct(p["update_ratio"]), _pct(et["update_ratio"])],
+            ["max\\|e_pos\\| (m)", f"< {p['position']:g}", _e(et["MAPE"])],
+            ["max\\|e_ori\\| (rad)", f"< {p['orientation']:g}", _e(et["MAOE"])],
+        ]
         return "\n\n" + _table(["quantity", "paper", "ours"], rows)
     if name == "models":
         return "see the side-by-side table above; the figures show ETZD's update count and errors over λ per model."
@@ -404,14 +427,19 @@ def _section(name: str, s: dict) -> str:
             lines += [f"![{name}]({f})", ""]
     if name != "models":
         duration = f", duration {model['duration']:g} s" if model["duration"] is not None else ""
-        lines.append(f"Model: plant `{model['plant']}`, Jacobian `{model['jacobian']}`, sensor "
-                     f"{_sensor_text(model['sensor'])}, τ = {model['tau']:g} s{duration}.")  # fmt: skip
+        lines.append(
+            f"Model: plant `{model['plant']}`, Jacobian `{model['jacobian']}`, sensor "
+            f"{_sensor_text(model['sensor'])}, τ = {model['tau']:g} s{duration}."
+        )
         lines.append("")
     if "grid" in s:
         g = s["grid"]
         fixed = ", ".join(f"{'γ' if k == 'gamma' else 'λ'} = {v:g}" for k, v in s["fixed"].items())
-        lines += [f"Grid: {g['points']} values of {'γ' if s['param'] == 'gamma' else 'λ'} in [{g['min']:g}, "
-                  f"{g['max']:g}], {fixed}.", ""]  # fmt: skip
+        lines += [
+            f"Grid: {g['points']} values of {'γ' if s['param'] == 'gamma' else 'λ'} in [{g['min']:g}, "
+            f"{g['max']:g}], {fixed}.",
+            "",
+        ]
     lines += [f"Paper: {PAPER_CLAIMS.get(name, '')}", "", f"Ours: {_ours(name, s)}", ""]
     data = [f for f in s["files"] if not f.endswith(".png")]
     lines += ["Files: " + ", ".join(f"[{f}]({f})" for f in data), ""]

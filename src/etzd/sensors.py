@@ -56,5 +56,9 @@ class Sensor:
         return rng.standard_normal((n, 6)) * std
 
     def as_dict(self) -> dict:
-        return {"position_std": self.position_std, "orientation_std": self.orientation_std,
-                "twist": self.twist, "seed": self.seed}  # fmt: skip
+        return {
+            "position_std": self.position_std,
+            "orientation_std": self.orientation_std,
+            "twist": self.twist,
+            "seed": self.seed,
+        }

@@ -36,9 +36,28 @@ __all__ = ["simulate"]
 
 
 @njit(LOOP_SIG)
-def _loop(trigger, advance, model, trigger_params, trigger_state, pose_d, twist_d, noise,
-          fd_twist, lam, tau, pose0, lengths0, pose_actual, pose_measured, u_out, updated, J_out,
-          lengths_out, status):  # fmt: skip
+def _loop(
+    trigger,
+    advance,
+    model,
+    trigger_params,
+    trigger_state,
+    pose_d,
+    twist_d,
+    noise,
+    fd_twist,
+    lam,
+    tau,
+    pose0,
+    lengths0,
+    pose_actual,
+    pose_measured,
+    u_out,
+    updated,
+    J_out,
+    lengths_out,
+    status,
+):
     """Run the loop; return the number of complete rows, with ``status = [code, step]``.
 
     At sample ``k``: measure pose (+ noise) and twist (held input, or backward
@@ -292,10 +311,28 @@ def simulate(
         raise EtzdError("compiled=True needs numba and a trigger and plant compiled with the etzd signatures")
     use_compiled = can_compile if compiled is None else compiled
     loop = _loop if use_compiled else _loop.py_func
-    rows = loop(trigger.kernel_function, plant.advance, model, np.ascontiguousarray(trigger.params, float),
-                controller.state, pose_d, twist_d, noise, fd_twist, controller.lam, tau, pose0,
-                platform.leg_lengths(pose0), out["pose_actual"], out["pose_measured"], out["u"], out["updated"],
-                out["J"], out["leg_lengths"], status)  # fmt: skip
+    rows = loop(
+        trigger.kernel_function,
+        plant.advance,
+        model,
+        np.ascontiguousarray(trigger.params, float),
+        controller.state,
+        pose_d,
+        twist_d,
+        noise,
+        fd_twist,
+        controller.lam,
+        tau,
+        pose0,
+        platform.leg_lengths(pose0),
+        out["pose_actual"],
+        out["pose_measured"],
+        out["u"],
+        out["updated"],
+        out["J"],
+        out["leg_lengths"],
+        status,
+    )
     params = _run_params(task, controller, plant, jacobian, tau, duration, n, pose0, sensor, platform)
     result = SimulationResult(
         t=np.arange(rows) * tau,

@@ -57,14 +57,40 @@ __all__ = [
 ]
 
 SWEEP_PARAMS = ("gamma", "lambda")
-SPEC_COLUMNS = ("task", "controller", "plant", "jacobian", "tau", "duration", "lambda", "gamma",
-                "noise_position", "noise_orientation", "twist", "seed")  # fmt: skip
+SPEC_COLUMNS = (
+    "task",
+    "controller",
+    "plant",
+    "jacobian",
+    "tau",
+    "duration",
+    "lambda",
+    "gamma",
+    "noise_position",
+    "noise_orientation",
+    "twist",
+    "seed",
+)
 METRIC_COLUMNS = (
-    "update_count", "samples", "update_ratio", "MAPE", "AAPE", "MAOE", "AAOE",
-    "max_abs_e_x", "max_abs_e_y", "max_abs_e_z", "max_abs_e_phi", "max_abs_e_theta", "max_abs_e_psi",
-    "min_inter_event_time", "mean_inter_event_time", "final_position_error", "final_orientation_error",
+    "update_count",
+    "samples",
+    "update_ratio",
+    "MAPE",
+    "AAPE",
+    "MAOE",
+    "AAOE",
+    "max_abs_e_x",
+    "max_abs_e_y",
+    "max_abs_e_z",
+    "max_abs_e_phi",
+    "max_abs_e_theta",
+    "max_abs_e_psi",
+    "min_inter_event_time",
+    "mean_inter_event_time",
+    "final_position_error",
+    "final_orientation_error",
     "max_leg_speed",
-)  # fmt: skip
+)
 CSV_COLUMNS = SPEC_COLUMNS + METRIC_COLUMNS + ("error",)
 MAX_VALUES = 100_000
 
@@ -167,8 +193,11 @@ class RunSpec:
                 object.__setattr__(self, attr, _as_float(value, attr))
         if self.sensor is not None:
             pos, ori, twist, seed = self.sensor
-            object.__setattr__(self, "sensor", (_as_float(pos, "noise"), _as_float(ori, "noise"), str(twist),
-                                                None if seed is None else int(seed)))  # fmt: skip
+            object.__setattr__(
+                self,
+                "sensor",
+                (_as_float(pos, "noise"), _as_float(ori, "noise"), str(twist), None if seed is None else int(seed)),
+            )
 
     def resolved(self) -> RunSpec:
         """This spec with ``duration`` set (the task's own when None) and the platform path absolute."""
@@ -197,9 +226,20 @@ class RunSpec:
     def columns(self) -> dict:
         """The spec as the CSV's leading columns (:data:`SPEC_COLUMNS`)."""
         pos, ori, twist, seed = self.sensor if self.sensor is not None else (0.0, 0.0, "ideal", None)
-        return {"task": self.task, "controller": self.controller, "plant": self.plant, "jacobian": self.jacobian,
-                "tau": self.tau, "duration": self.duration, "lambda": self.lam, "gamma": self.gamma,
-                "noise_position": pos, "noise_orientation": ori, "twist": twist, "seed": seed}  # fmt: skip
+        return {
+            "task": self.task,
+            "controller": self.controller,
+            "plant": self.plant,
+            "jacobian": self.jacobian,
+            "tau": self.tau,
+            "duration": self.duration,
+            "lambda": self.lam,
+            "gamma": self.gamma,
+            "noise_position": pos,
+            "noise_orientation": ori,
+            "twist": twist,
+            "seed": seed,
+        }
 
 
 def _as_float(value: Any, name: str) -> float:
@@ -246,8 +286,16 @@ def _simulate_one(spec: RunSpec):
 
     controller = ZD(spec.lam) if spec.controller == "ZD" else ETZD(spec.lam, spec.gamma)
     sensor = None if spec.sensor is None else Sensor(*spec.sensor)
-    return simulate(_platform(spec.platform), _task(spec.task), controller, tau=spec.tau, duration=spec.duration,
-                    plant=spec.plant, jacobian=spec.jacobian, sensor=sensor)  # fmt: skip
+    return simulate(
+        _platform(spec.platform),
+        _task(spec.task),
+        controller,
+        tau=spec.tau,
+        duration=spec.duration,
+        plant=spec.plant,
+        jacobian=spec.jacobian,
+        sensor=sensor,
+    )
 
 
 def _run_record(spec: RunSpec, keep_trace: bool) -> tuple[dict, dict | None]:
@@ -298,9 +346,17 @@ class Trace:
         n = len(arrays["updated"])
         t = np.arange(n) * spec.tau
         pose_d, twist_d = _task(spec.task).sample(t)
-        return cls(spec, t, np.asarray(pose_d), np.asarray(twist_d), np.asarray(arrays["pose_actual"]),
-                   np.asarray(arrays["u"]), np.asarray(arrays["updated"], dtype=bool), np.asarray(arrays["J"]),
-                   dict(metrics))  # fmt: skip
+        return cls(
+            spec,
+            t,
+            np.asarray(pose_d),
+            np.asarray(twist_d),
+            np.asarray(arrays["pose_actual"]),
+            np.asarray(arrays["u"]),
+            np.asarray(arrays["updated"], dtype=bool),
+            np.asarray(arrays["J"]),
+            dict(metrics),
+        )
 
     @property
     def error(self) -> np.ndarray:
@@ -355,8 +411,10 @@ class Progress:
         width = 28
         filled = int(width * self.done / self.total)
         eta = "--:--" if not math.isfinite(left) else f"{int(left) // 60:02d}:{int(left) % 60:02d}"
-        self.stream.write(f"\r{self.label:<14} [{'#' * filled}{'.' * (width - filled)}] "
-                          f"{self.done}/{self.total} {rate:6.1f} runs/s  {eta} left ")  # fmt: skip
+        self.stream.write(
+            f"\r{self.label:<14} [{'#' * filled}{'.' * (width - filled)}] "
+            f"{self.done}/{self.total} {rate:6.1f} runs/s  {eta} left "
+        )
         self.stream.flush()
 
     def close(self) -> None:
@@ -389,8 +447,13 @@ class Runner:
         Draw a progress bar on stderr (only when it is a terminal).
     """
 
-    def __init__(self, store: str | os.PathLike | None = None, workers: int | None = None, resume: bool = False,
-                 progress: bool = True) -> None:  # fmt: skip
+    def __init__(
+        self,
+        store: str | os.PathLike | None = None,
+        workers: int | None = None,
+        resume: bool = False,
+        progress: bool = True,
+    ) -> None:
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
             raise EtzdError(f"workers: expected a positive integer, got {workers!r}")
         self.store = None if store is None else Path(store)
@@ -540,8 +603,9 @@ def record_row(record: Mapping[str, Any]) -> dict:
     return {**record["spec"], **{m: metrics.get(m) for m in METRIC_COLUMNS}, "error": record.get("error")}
 
 
-def rows_to_csv(rows: Iterable[Mapping[str, Any]], path: str | os.PathLike,
-                columns: Sequence[str] | None = None) -> Path:  # fmt: skip
+def rows_to_csv(
+    rows: Iterable[Mapping[str, Any]], path: str | os.PathLike, columns: Sequence[str] | None = None
+) -> Path:
     """Write rows as CSV (``\\n`` line ends, floats as ``repr``), atomically; columns default to the first row's."""
     rows = list(rows)
     columns = list(columns if columns is not None else (rows[0] if rows else []))
@@ -569,8 +633,15 @@ class SweepOutput:
     recalled: int
 
 
-def sweep_specs(task: str, controllers: Sequence[str], param: str, values: Sequence[float], lam: float | None,
-                gamma: float | None, **common) -> list[RunSpec]:  # fmt: skip
+def sweep_specs(
+    task: str,
+    controllers: Sequence[str],
+    param: str,
+    values: Sequence[float],
+    lam: float | None,
+    gamma: float | None,
+    **common,
+) -> list[RunSpec]:
     """The runs of a sweep of ``param`` ("gamma" or "lambda") over ``values``, for each controller."""
     if param not in SWEEP_PARAMS:
         raise EtzdError(f"--param: expected one of {', '.join(SWEEP_PARAMS)}, got {param!r}")
@@ -609,8 +680,10 @@ def check_specs(specs: Sequence[RunSpec]) -> None:
             raise EtzdError(f"--duration: expected a positive number, got {spec.duration!r}")
     worst = max(specs, key=lambda s: s.lam * s.tau)
     if worst.lam * worst.tau >= 2.0:
-        raise EtzdError(f"lambda {worst.lam:g} with tau {worst.tau:g}: tau * lambda >= 2 makes the sampled ZD loop "
-                        f"unstable; keep lambda below {2.0 / worst.tau:g}")  # fmt: skip
+        raise EtzdError(
+            f"lambda {worst.lam:g} with tau {worst.tau:g}: tau * lambda >= 2 makes the sampled ZD loop "
+            f"unstable; keep lambda below {2.0 / worst.tau:g}"
+        )
 
 
 def _sweep_title(specs: Sequence[RunSpec], param: str) -> str:
@@ -623,9 +696,17 @@ def _sweep_title(specs: Sequence[RunSpec], param: str) -> str:
     return f"{first.task}: {controllers} over {symbol} ({', '.join(x for x in (fixed, model) if x)})"
 
 
-def run_sweep(specs: Sequence[RunSpec], param: str, out: str | os.PathLike, name: str | None = None,
-              workers: int | None = None, resume: bool = False, progress: bool = True,
-              formats: Sequence[str] = ("png",), title: str | None = None) -> SweepOutput:  # fmt: skip
+def run_sweep(
+    specs: Sequence[RunSpec],
+    param: str,
+    out: str | os.PathLike,
+    name: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    formats: Sequence[str] = ("png",),
+    title: str | None = None,
+) -> SweepOutput:
     """Run ``specs``, write ``<out>/<name>.csv`` (one row per run) and a figure of every metric
     against ``param``; per-run files go to ``<out>/runs/``."""
     from .plotting import plot_sweep
