@@ -348,35 +348,43 @@ def fig4(ctx: Context) -> dict:
     return _error_experiment(ctx, "rhomboid", RHOMBOID, 4)
 
 
+_GAMMA_PANELS = (("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE"))
+_ERROR_PANELS = (("MAPE",), ("MAOE",), ("AAPE",), ("AAOE",))
+_COUNT_PANELS = (("update_count",),)
+
+
+def _gamma_figure(ctx: Context, task: str, number: int, grid: str) -> dict:
+    """ETZD at lambda = 50 over the gamma grid (Figures 5 and 10)."""
+    end = GRIDS[grid][0]
+    specs = [ctx.spec(task, "ETZD", 50.0, g) for g in ctx.grid(grid)]
+    title = f"Figure {number}: {task}, ETZD, λ = 50, γ ∈ (0, {end:g}] ({_model_title(ctx)})"
+    return _sweep_experiment(ctx, number, specs, "gamma", _GAMMA_PANELS, title, {"lambda": 50.0})
+
+
+def _lambda_figure(ctx: Context, task: str, number: int, gamma: float, grid: str, panels) -> dict:
+    """ZD vs ETZD over the lambda grid: errors (Figures 6, 11) or update counts (Figures 7, 12)."""
+    end = GRIDS[grid][0]
+    if panels is _COUNT_PANELS:
+        title = f"Figure {number}: {task}, ZD vs ETZD, γ = {gamma:g}\n({_model_title(ctx)})"
+    else:
+        title = f"Figure {number}: {task}, ZD vs ETZD, γ = {gamma:g}, λ ∈ (0, {end:g}] ({_model_title(ctx)})"
+    specs = _lambda_specs(ctx, task, gamma, grid)
+    return _sweep_experiment(ctx, number, specs, "lambda", panels, title, {"gamma": gamma})
+
+
 @experiment("fig5", "§3.1", "rhomboid, ETZD λ=50: update count, MAPE/AAPE, MAOE/AAOE over γ ∈ (0, 100]")
 def fig5(ctx: Context) -> dict:
-    specs = [ctx.spec("rhomboid", "ETZD", 50.0, g) for g in ctx.grid("fig5")]
-    title = f"Figure 5: rhomboid, ETZD, λ = 50, γ ∈ (0, 100] ({_model_title(ctx)})"
-    return _sweep_experiment(
-        ctx, 5, specs, "gamma", (("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE")), title, {"lambda": 50.0}
-    )
+    return _gamma_figure(ctx, "rhomboid", 5, "fig5")
 
 
 @experiment("fig6", "§3.1", "rhomboid, ZD vs ETZD γ=15: MAPE, MAOE, AAPE, AAOE over λ ∈ (0, 2000]")
 def fig6(ctx: Context) -> dict:
-    title = f"Figure 6: rhomboid, ZD vs ETZD, γ = 15, λ ∈ (0, 2000] ({_model_title(ctx)})"
-    return _sweep_experiment(
-        ctx,
-        6,
-        _lambda_specs(ctx, "rhomboid", 15.0, "fig6"),
-        "lambda",
-        (("MAPE",), ("MAOE",), ("AAPE",), ("AAOE",)),
-        title,
-        {"gamma": 15.0},
-    )
+    return _lambda_figure(ctx, "rhomboid", 6, 15.0, "fig6", _ERROR_PANELS)
 
 
 @experiment("fig7", "§3.1", "rhomboid, ZD vs ETZD γ=15: control update count over λ ∈ (0, 2000]")
 def fig7(ctx: Context) -> dict:
-    title = f"Figure 7: rhomboid, ZD vs ETZD, γ = 15\n({_model_title(ctx)})"
-    return _sweep_experiment(
-        ctx, 7, _lambda_specs(ctx, "rhomboid", 15.0, "fig6"), "lambda", (("update_count",),), title, {"gamma": 15.0}
-    )
+    return _lambda_figure(ctx, "rhomboid", 7, 15.0, "fig6", _COUNT_PANELS)
 
 
 def _table_rows(paper: dict, ours: dict) -> list[dict]:
@@ -496,33 +504,17 @@ def table_ellipse(ctx: Context) -> dict:
 
 @experiment("fig10", "§3.2", "ellipse, ETZD λ=50: update count, MAPE/AAPE, MAOE/AAOE over γ ∈ (0, 50]")
 def fig10(ctx: Context) -> dict:
-    specs = [ctx.spec("ellipse", "ETZD", 50.0, g) for g in ctx.grid("fig10")]
-    title = f"Figure 10: ellipse, ETZD, λ = 50, γ ∈ (0, 50] ({_model_title(ctx)})"
-    return _sweep_experiment(
-        ctx, 10, specs, "gamma", (("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE")), title, {"lambda": 50.0}
-    )
+    return _gamma_figure(ctx, "ellipse", 10, "fig10")
 
 
 @experiment("fig11", "§3.2", "ellipse, ZD vs ETZD γ=25: MAPE, MAOE, AAPE, AAOE over λ ∈ (0, 2500]")
 def fig11(ctx: Context) -> dict:
-    title = f"Figure 11: ellipse, ZD vs ETZD, γ = 25, λ ∈ (0, 2500] ({_model_title(ctx)})"
-    return _sweep_experiment(
-        ctx,
-        11,
-        _lambda_specs(ctx, "ellipse", 25.0, "fig11"),
-        "lambda",
-        (("MAPE",), ("MAOE",), ("AAPE",), ("AAOE",)),
-        title,
-        {"gamma": 25.0},
-    )
+    return _lambda_figure(ctx, "ellipse", 11, 25.0, "fig11", _ERROR_PANELS)
 
 
 @experiment("fig12", "§3.2", "ellipse, ZD vs ETZD γ=25: control update count over λ ∈ (0, 2500]")
 def fig12(ctx: Context) -> dict:
-    title = f"Figure 12: ellipse, ZD vs ETZD, γ = 25\n({_model_title(ctx)})"
-    return _sweep_experiment(
-        ctx, 12, _lambda_specs(ctx, "ellipse", 25.0, "fig11"), "lambda", (("update_count",),), title, {"gamma": 25.0}
-    )
+    return _lambda_figure(ctx, "ellipse", 12, 25.0, "fig11", _COUNT_PANELS)
 
 
 # --------------------------------------------------------------------------------------------
