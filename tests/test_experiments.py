@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import etzd.sweep as sweep_mod
+from _interrupt import Interrupt
 from etzd import experiments
 from etzd.cli import main
 from etzd.report import build_report
@@ -89,26 +90,15 @@ def test_reproduction_is_byte_identical(reproduction, tmp_path):
     assert set(again.summaries) == {"table2", "fig7"}
 
 
-class _Interrupt:
-    def __init__(self, real, limit=None):
-        self.real, self.limit, self.calls = real, limit, 0
-
-    def __call__(self, spec):
-        if self.limit is not None and self.calls >= self.limit:
-            raise KeyboardInterrupt
-        self.calls += 1
-        return self.real(spec)
-
-
 def test_resume_reproduction(reproduction, tmp_path, monkeypatch):
     only = ["fig3", "fig5", "fig6", "fig7"]  # 1 trace + 3 + 6 runs (fig7 shares fig6's)
     real = sweep_mod._simulate_one
-    monkeypatch.setattr(sweep_mod, "_simulate_one", _Interrupt(real, limit=4))
+    monkeypatch.setattr(sweep_mod, "_simulate_one", Interrupt(real, limit=4))
     with pytest.raises(KeyboardInterrupt):
         experiments.reproduce(tmp_path, only=only, workers=1, progress=False, **OPTIONS)
     assert len(list((tmp_path / "runs").glob("*.json"))) == 4
     assert not list(tmp_path.rglob("*.tmp"))
-    counter = _Interrupt(real)
+    counter = Interrupt(real)
     monkeypatch.setattr(sweep_mod, "_simulate_one", counter)
     resumed = experiments.reproduce(tmp_path, only=only, workers=1, progress=False, resume=True, **OPTIONS)
     assert counter.calls == resumed.simulated == 10 - 4 and resumed.recalled == 4

@@ -7,6 +7,7 @@ import io
 import pytest
 
 import etzd.sweep as sweep_mod
+from _interrupt import Interrupt
 from etzd.cli import main
 from etzd.errors import EtzdError
 from etzd.sweep import CSV_COLUMNS, Progress, Runner, RunSpec, parse_values, run_sweep, sweep_specs
@@ -96,29 +97,16 @@ def test_parallel_equals_serial(tmp_path):
     assert parallel.csv.read_bytes() == serial.csv.read_bytes()
 
 
-class _Interrupt:
-    """Stands in for ``_simulate_one``: counts calls and raises KeyboardInterrupt after ``limit``."""
-
-    def __init__(self, real, limit=None):
-        self.real, self.limit, self.calls = real, limit, 0
-
-    def __call__(self, spec):
-        if self.limit is not None and self.calls >= self.limit:
-            raise KeyboardInterrupt
-        self.calls += 1
-        return self.real(spec)
-
-
 def test_resume_after_interrupt(tmp_path, monkeypatch):
     reference = run_sweep(_specs(), "lambda", tmp_path / "reference", workers=1, progress=False)
     real = sweep_mod._simulate_one
-    monkeypatch.setattr(sweep_mod, "_simulate_one", _Interrupt(real, limit=5))
+    monkeypatch.setattr(sweep_mod, "_simulate_one", Interrupt(real, limit=5))
     with pytest.raises(KeyboardInterrupt):
         run_sweep(_specs(), "lambda", tmp_path / "run", workers=1, progress=False)
     assert len(list((tmp_path / "run" / "runs").glob("*.json"))) == 5
     assert not (tmp_path / "run" / "sweep_rhomboid_lambda.csv").exists()
     assert not list((tmp_path / "run").rglob("*.tmp"))  # nothing half-written
-    counter = _Interrupt(real)
+    counter = Interrupt(real)
     monkeypatch.setattr(sweep_mod, "_simulate_one", counter)
     resumed = run_sweep(_specs(), "lambda", tmp_path / "run", workers=1, progress=False, resume=True)
     assert counter.calls == 12 - 5 and resumed.simulated == 7 and resumed.recalled == 5
