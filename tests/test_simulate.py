@@ -8,7 +8,7 @@ import pytest
 import etzd
 from _reference import reference_simulate
 from etzd import ETZD, ZD, Sensor, simulate, tasks
-from etzd._jit import TRIGGER_SIG, njit
+from etzd._core.jit import TRIGGER_SIG, njit
 from etzd.controllers import Controller, Trigger
 from etzd.errors import EtzdError, SimulationError, SingularityError, UnreachablePoseError
 
@@ -307,7 +307,7 @@ def test_core_works_without_numba():
     code = (
         "import sys, json; sys.modules['numba'] = None\n"
         "import etzd\n"
-        "assert not etzd._jit.HAVE_NUMBA\n"
+        "assert not etzd._core.jit.HAVE_NUMBA\n"
         "r = etzd.simulate(etzd.StewartPlatform.default(), 'rhomboid', etzd.ETZD(50, 15), duration=0.05)\n"
         "print(json.dumps({'u': r.u[-1].tolist(), 'n': r.update_count}))\n"
     )

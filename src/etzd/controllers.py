@@ -14,7 +14,7 @@ and at the first sample (no earlier input exists), and held otherwise.
   ``V_dot = e.e_dot`` (eq. 4): the ETZD controller of eq. (5).
 
 A trigger's ``kernel(params, state, k, e, e_dot) -> J`` is a numba function
-compiled with :data:`etzd._jit.TRIGGER_SIG` (the simulation loop is then
+compiled with :data:`etzd._core.jit.TRIGGER_SIG` (the simulation loop is then
 compiled) or a plain Python function of the same arguments (the same loop
 then runs uncompiled).  ``state`` is a float array the trigger may use as
 memory; it is zeroed by :meth:`Controller.reset` and before every run.
@@ -27,7 +27,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._jit import TRIGGER_SIG, njit
+from ._core.jit import TRIGGER_SIG, njit
 from ._validate import positive_number
 from .errors import EtzdError
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _kernels as K
 from . import kinematics
+from ._core import layout as L
 from .errors import ConfigError, EtzdError, GeometryError
 
 __all__ = ["StewartPlatform"]
@@ -143,15 +143,15 @@ class StewartPlatform:
         for i in range(6):
             if not 0 < lo[i] < hi[i]:
                 raise GeometryError(f"leg {i + 1}: stroke [{lo[i]}, {hi[i]}] m is not 0 < min < max")
-        model = np.zeros(K.MODEL_SIZE)
-        model[K.OFF_A : K.OFF_A + 18] = a.ravel()
-        model[K.OFF_B : K.OFF_B + 18] = b.ravel()
-        model[K.OFF_C + 2] = self.home_height
-        model[K.OFF_LMIN : K.OFF_LMIN + 6] = lo
-        model[K.OFF_LMAX : K.OFF_LMAX + 6] = hi
-        model[K.OFF_KIND] = K.KIND_EXACT
-        model[K.OFF_TOL] = self.fk_tolerance
-        model[K.OFF_MAXIT] = self.fk_max_iterations
+        model = np.zeros(L.MODEL_SIZE)
+        model[L.OFF_A : L.OFF_A + 18] = a.ravel()
+        model[L.OFF_B : L.OFF_B + 18] = b.ravel()
+        model[L.OFF_C + 2] = self.home_height
+        model[L.OFF_LMIN : L.OFF_LMIN + 6] = lo
+        model[L.OFF_LMAX : L.OFF_LMAX + 6] = hi
+        model[L.OFF_KIND] = L.KIND_EXACT
+        model[L.OFF_TOL] = self.fk_tolerance
+        model[L.OFF_MAXIT] = self.fk_max_iterations
         model.setflags(write=False)
         object.__setattr__(self, "model", model)
         self._check_home()

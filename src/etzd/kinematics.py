@@ -28,7 +28,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import _kernels as K
+from ._core import kinematics as K
+from ._core import layout as L
 from .errors import EtzdError, ForwardKinematicsError, SingularityError, UnreachablePoseError
 
 if TYPE_CHECKING:
@@ -46,7 +47,7 @@ __all__ = [
     "check_pose",
 ]
 
-JACOBIAN_KINDS = {"paper": K.KIND_PAPER, "exact": K.KIND_EXACT}
+JACOBIAN_KINDS = {"paper": L.KIND_PAPER, "exact": L.KIND_EXACT}
 
 
 def as_batch(value, width: int, name: str) -> tuple[np.ndarray, tuple[int, ...]]:
@@ -233,7 +234,7 @@ def forward_kinematics(platform: StewartPlatform, lengths, guess=None) -> np.nda
     failed = np.flatnonzero(iterations < 0)
     if failed.size:
         m = int(failed[0])
-        reason = "singular Jacobian" if iterations[m] == K.FK_SINGULAR else "no convergence"
+        reason = "singular Jacobian" if iterations[m] == L.FK_SINGULAR else "no convergence"
         residual = _fk_residual(platform, poses[m], flat[m])
         raise ForwardKinematicsError(
             f"forward kinematics{_where(batch, m)}: {reason} within {platform.fk_max_iterations} "

@@ -1,7 +1,7 @@
 """Plants: how the platform's pose evolves under a held leg-velocity command.
 
 A plant is one compiled function with the signature
-:data:`etzd._jit.ADVANCE_SIG`, passed to the one simulation loop as a
+:data:`etzd._core.jit.ADVANCE_SIG`, passed to the one simulation loop as a
 first-class function:
 
 ``advance(model, pose, lengths, u, tau, twist, work) -> status``
@@ -26,8 +26,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from . import _kernels as K
-from ._jit import ADVANCE_SIG, njit
+from ._core import kinematics as K
+from ._core import layout as L
+from ._core.jit import ADVANCE_SIG, njit
 from .errors import EtzdError
 
 __all__ = ["Plant", "PLANTS", "get_plant", "STATUS_MESSAGES", "WORK_SHAPE"]
@@ -89,7 +90,7 @@ def _twist(model, pose, u, out, work, kind):
 @njit(inline=True)
 def _stroke_status(model, lengths):
     for i in range(6):
-        if not (model[K.OFF_LMIN + i] <= lengths[i] <= model[K.OFF_LMAX + i]):
+        if not (model[L.OFF_LMIN + i] <= lengths[i] <= model[L.OFF_LMAX + i]):
             return STATUS_STROKE
     return STATUS_OK
 
@@ -97,7 +98,7 @@ def _stroke_status(model, lengths):
 @njit(ADVANCE_SIG)
 def pose_plant_advance(model, pose, lengths, u, tau, twist, work):
     """Forward Euler of ``r_dot = A^-1(r) u`` with the run's Jacobian kind (the paper's model)."""
-    kind = int(model[K.OFF_KIND])
+    kind = int(model[L.OFF_KIND])
     rate = work[4, 3]
     status = _twist(model, pose, u, rate, work, kind)
     if status != STATUS_OK:
@@ -128,7 +129,7 @@ def legs_plant_advance(model, pose, lengths, u, tau, twist, work):
     it = K.fk_into(model, lengths, pose, work[0], work[1], v[0], work[2], work[3], v[4], v[1], v[2])
     if it < 0:
         return STATUS_FK
-    return _twist(model, pose, u, twist, work, K.KIND_EXACT)
+    return _twist(model, pose, u, twist, work, L.KIND_EXACT)
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,9 @@ import math
 
 import numpy as np
 
-from . import _kernels as K
-from ._jit import HAVE_NUMBA, LOOP_SIG, njit
+from ._core import kinematics as K
+from ._core import layout as L
+from ._core.jit import HAVE_NUMBA, LOOP_SIG, njit
 from ._validate import positive_number
 from .controllers import Controller
 from .errors import EtzdError, SimulationError, SingularityError, TaskError, UnreachablePoseError
@@ -81,7 +82,7 @@ def _loop(
     e = np.empty(6)
     e_dot = np.empty(6)
     v = np.empty(6)
-    kind = int(model[K.OFF_KIND])
+    kind = int(model[L.OFF_KIND])
     for k in range(n):
         for i in range(6):
             pose_actual[k, i] = pose[i]
@@ -292,7 +293,7 @@ def simulate(
     pose_d, twist_d = _task_arrays(platform, task, tau, n, check_task)
 
     model = platform.model.copy()
-    model[K.OFF_KIND] = JACOBIAN_KINDS[jacobian]
+    model[L.OFF_KIND] = JACOBIAN_KINDS[jacobian]
     noise = np.zeros((n, 6)) if sensor is None else sensor.noise(n, rng)
     fd_twist = sensor is not None and sensor.twist == "difference"
     controller.reset()

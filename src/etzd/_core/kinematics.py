@@ -5,18 +5,7 @@ vectorised functions in :mod:`etzd.kinematics` and the simulation loop both
 call them.  They trust their inputs and write into caller-provided arrays so
 that the simulation's inner loop allocates nothing.
 
-The platform is passed as a flat ``model`` vector (see :data:`MODEL_SIZE`):
-
-==========  ======================================================
-``0:18``    base joints ``a_i`` (row-major 6x3, base frame {O1}), m
-``18:36``   platform joints ``b'_i`` (row-major 6x3, frame {O2}), m
-``36:39``   home position of the platform centre ``c_home``, m
-``39:45``   minimum leg lengths, m
-``45:51``   maximum leg lengths, m
-``51``      Jacobian kind of the controller / "pose" plant (0 paper, 1 exact)
-``52``      forward-kinematics tolerance on the Newton step, m / rad
-``53``      forward-kinematics iteration limit
-==========  ======================================================
+The platform is passed as a flat ``model`` vector; its layout is in :mod:`etzd._core.layout`.
 """
 
 from __future__ import annotations
@@ -25,17 +14,17 @@ import math
 
 import numpy as np
 
-from ._jit import njit
-
-KIND_PAPER = 0
-KIND_EXACT = 1
-OFF_A, OFF_B, OFF_C, OFF_LMIN, OFF_LMAX = 0, 18, 36, 39, 45
-OFF_KIND, OFF_TOL, OFF_MAXIT = 51, 52, 53
-MODEL_SIZE = 54
-
-FK_OK = 0
-FK_NOT_CONVERGED = -1
-FK_SINGULAR = -2
+from .jit import njit
+from .layout import (
+    FK_NOT_CONVERGED,
+    FK_SINGULAR,
+    KIND_EXACT,
+    OFF_A,
+    OFF_B,
+    OFF_C,
+    OFF_MAXIT,
+    OFF_TOL,
+)
 
 
 @njit()
