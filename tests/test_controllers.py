@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from etzd import ETZD, ZD, AlwaysTrigger, LyapunovTrigger
+from etzd import ETZD, ZD, AlwaysTrigger, LyapunovTrigger, signals
 from etzd.errors import EtzdError
 
 
@@ -15,8 +15,9 @@ def test_lyapunov_trigger_is_eq4():
     gamma = 15.0
     expected = e @ e_dot + gamma * (e @ e) / 2
     trig = LyapunovTrigger(gamma)
-    assert trig.value(trig.new_state(), 5, e, e_dot) == pytest.approx(expected, rel=1e-14)
-    assert AlwaysTrigger().value(np.zeros(1), 5, e, e_dot) == 1.0
+    sig = signals(e=e, e_dot=e_dot)
+    assert trig.value(trig.new_state(), 5, sig) == pytest.approx(expected, rel=1e-14)
+    assert AlwaysTrigger().value(np.zeros(1), 5, sig) == 1.0
 
 
 def test_step_computes_eq2_at_k0_and_holds_when_J_not_positive():

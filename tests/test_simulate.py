@@ -8,12 +8,16 @@ import pytest
 import etzd
 from _reference import reference_simulate
 from etzd import ETZD, ZD, Sensor, simulate, tasks
+from etzd._core import layout as L
 from etzd._core.jit import TRIGGER_SIG, njit
 from etzd.controllers import Controller, Trigger
 from etzd.errors import EtzdError, SimulationError, SingularityError, UnreachablePoseError
 
 PLATFORM = etzd.StewartPlatform.default()
 OFFSET = np.array([0.01, -0.008, 0.006, 0.02, -0.015, 0.025])
+
+
+IDEAL = {"actuator": "ideal"}
 
 
 def ramp_task(velocity=(0.01, 0.005, -0.004, 0.003, -0.002, 0.004)):
@@ -33,7 +37,10 @@ def hold_task():
 @pytest.mark.parametrize("task", [hold_task(), ramp_task()], ids=["hold", "ramp"])
 def test_theorem1_pose_plant_geometric_decay(jacobian, task):
     lam, tau = 50.0, 5e-4
-    res = simulate(PLATFORM, task, ZD(lam), tau=tau, duration=0.3, plant="pose", jacobian=jacobian, initial_pose=OFFSET)
+    # Theorem 1 is about the unconstrained law: the ideal hold (the offset's first command exceeds 0.5 m/s)
+    res = simulate(
+        PLATFORM, task, ZD(lam), tau=tau, duration=0.3, plant="pose", jacobian=jacobian, initial_pose=OFFSET, **IDEAL
+    )
     k = np.arange(len(res))
     expected = res.error[0] * (1 - tau * lam) ** k[:, None]
     np.testing.assert_allclose(res.error, expected, rtol=1e-9, atol=1e-15 * np.abs(res.error[0]).max())
@@ -42,7 +49,7 @@ def test_theorem1_pose_plant_geometric_decay(jacobian, task):
 
 def test_theorem1_rate_is_lambda_within_one_percent():
     lam, tau = 20.0, 5e-4  # tau * lam = 0.01: the sampled rate -ln(1 - tau lam)/tau is lam (1 + 0.5%)
-    res = simulate(PLATFORM, hold_task(), ZD(lam), tau=tau, duration=0.5, plant="pose", initial_pose=OFFSET)
+    res = simulate(PLATFORM, hold_task(), ZD(lam), tau=tau, duration=0.5, plant="pose", initial_pose=OFFSET, **IDEAL)
     norm = np.linalg.norm(res.error, axis=1)
     rate = -np.polyfit(res.t, np.log(norm), 1)[0]
     assert rate == pytest.approx(lam, rel=0.01)
@@ -53,7 +60,7 @@ def test_theorem1_rate_is_lambda_within_one_percent():
 def test_theorem1_legs_plant_exact_jacobian():
     """On the physical plant the decay is (1 - tau lam)^k up to the curvature of one step: 1e-4 relative."""
     lam, tau = 50.0, 5e-4
-    res = simulate(PLATFORM, hold_task(), ZD(lam), tau=tau, duration=0.2, plant="legs", initial_pose=OFFSET)
+    res = simulate(PLATFORM, hold_task(), ZD(lam), tau=tau, duration=0.2, plant="legs", initial_pose=OFFSET, **IDEAL)
     norm = np.linalg.norm(res.error, axis=1)
     expected = norm[0] * (1 - tau * lam) ** np.arange(len(res))
     np.testing.assert_allclose(norm, expected, rtol=1e-4)
@@ -64,7 +71,15 @@ def test_paper_jacobian_on_the_real_plant_is_not_exponential():
     lam, tau = 50.0, 5e-4
     offset = np.array([0, 0, 0, 0.1, 0.1, 0.1])
     res = simulate(
-        PLATFORM, hold_task(), ZD(lam), tau=tau, duration=0.05, plant="legs", jacobian="paper", initial_pose=offset
+        PLATFORM,
+        hold_task(),
+        ZD(lam),
+        tau=tau,
+        duration=0.05,
+        plant="legs",
+        jacobian="paper",
+        initial_pose=offset,
+        **IDEAL,
     )
     expected = res.error[0] * (1 - tau * lam) ** np.arange(len(res))[:, None]
     assert np.abs(res.error - expected).max() > 1e-4
@@ -136,15 +151,15 @@ def test_compiled_and_python_loops_are_the_same_definition():
     np.testing.assert_allclose(fast.u, slow.u, rtol=0, atol=1e-14)
 
 
-def _threshold_py(params, state, k, e, e_dot):
-    return float(np.max(np.abs(e)) - params[0])
+def _threshold_py(params, state, k, sig):
+    return float(np.max(np.abs(sig[L.SIG_E : L.SIG_E + 6])) - params[0])
 
 
 @njit(TRIGGER_SIG)
-def threshold_kernel(params, state, k, e, e_dot):
+def threshold_kernel(params, state, k, sig):
     worst = 0.0
-    for i in range(e.shape[0]):
-        worst = max(worst, abs(e[i]))
+    for i in range(6):
+        worst = max(worst, abs(sig[L.SIG_E + i]))
     return worst - params[0]
 
 
@@ -264,7 +279,7 @@ def test_failure_mid_run_keeps_the_samples():
         lambda t: np.outer(t, [0, 0, 1.0, 0, 0, 0]), lambda t: np.tile([0, 0, 1.0, 0, 0, 0], (len(t), 1)), name="escape"
     )
     with pytest.raises(SimulationError, match=r"step \d+ \(t = .* s\): a leg left its stroke \(leg \d reaches") as info:
-        simulate(PLATFORM, escape, ZD(50), duration=0.5, check_task=False)
+        simulate(PLATFORM, escape, ZD(50), duration=0.5, check_task=False, actuator="ideal")
     partial = info.value.result
     assert 0 < len(partial) < 1000
     assert np.all(np.isfinite(partial.pose_actual))

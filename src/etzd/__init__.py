@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from . import tasks
-from .controllers import ETZD, ZD, AlwaysTrigger, Controller, LyapunovTrigger, Trigger
+from .actuators import ACTUATORS, Actuator, Hold
+from .controllers import CONTROLLERS, ETZD, TRIGGERS, ZD, AlwaysTrigger, Controller, LyapunovTrigger, Trigger, signals
 from .errors import (
     ConfigError,
     EtzdError,
@@ -35,6 +36,12 @@ __all__ = [
     "Trigger",
     "AlwaysTrigger",
     "LyapunovTrigger",
+    "signals",
+    "TRIGGERS",
+    "CONTROLLERS",
+    "Actuator",
+    "Hold",
+    "ACTUATORS",
     "Sensor",
     "Plant",
     "PLANTS",

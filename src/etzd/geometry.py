@@ -149,7 +149,6 @@ class StewartPlatform:
         model[L.OFF_C + 2] = self.home_height
         model[L.OFF_LMIN : L.OFF_LMIN + 6] = lo
         model[L.OFF_LMAX : L.OFF_LMAX + 6] = hi
-        model[L.OFF_KIND] = L.KIND_EXACT
         model[L.OFF_TOL] = self.fk_tolerance
         model[L.OFF_MAXIT] = self.fk_max_iterations
         model.setflags(write=False)

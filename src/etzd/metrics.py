@@ -4,12 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._core.layout import FLAG_SPEED, FLAG_STROKE
+
 __all__ = ["AXES", "compute_metrics"]
 
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 
-def compute_metrics(error: np.ndarray, updated: np.ndarray, u: np.ndarray, tau: float) -> dict:
+def compute_metrics(
+    error: np.ndarray,
+    updated: np.ndarray,
+    u: np.ndarray,
+    tau: float,
+    command: np.ndarray | None = None,
+    flags: np.ndarray | None = None,
+) -> dict:
     """Metrics of one run.
 
     Parameters
@@ -22,6 +31,10 @@ def compute_metrics(error: np.ndarray, updated: np.ndarray, u: np.ndarray, tau: 
         Leg velocities applied at each sample, m/s.
     tau : float
         Control period, s.
+    command : ndarray, shape (N, 6), optional
+        The transmitted command (``u`` when omitted).
+    flags : ndarray of int, shape (N,), optional
+        The loop's per-sample bits (``etzd._core.layout.FLAG_*``).
 
     Returns
     -------
@@ -32,7 +45,9 @@ def compute_metrics(error: np.ndarray, updated: np.ndarray, u: np.ndarray, tau: 
         ``max_abs_e_<axis>``; ``min_inter_event_time`` and
         ``mean_inter_event_time`` (s; ``None`` with fewer than two events);
         ``final_position_error`` / ``final_orientation_error`` (max ``|e|`` over
-        the axes at the last sample); ``max_leg_speed`` (max ``|u|``, m/s).
+        the axes at the last sample); ``max_leg_speed`` (max applied ``|u|``, m/s);
+        ``max_command_speed`` (max commanded ``|u|``); ``saturated_samples`` (samples at which
+        a leg speed was clipped) and ``stroke_limited_samples``.
     """
     abs_e = np.abs(error)
     events = np.flatnonzero(updated)
@@ -53,4 +68,8 @@ def compute_metrics(error: np.ndarray, updated: np.ndarray, u: np.ndarray, tau: 
     out["final_position_error"] = float(abs_e[-1, :3].max())
     out["final_orientation_error"] = float(abs_e[-1, 3:].max())
     out["max_leg_speed"] = float(np.abs(u).max())
+    out["max_command_speed"] = float(np.abs(u if command is None else command).max())
+    bits = np.zeros(error.shape[0], dtype=np.int64) if flags is None else flags
+    out["saturated_samples"] = int(np.count_nonzero(bits & FLAG_SPEED))
+    out["stroke_limited_samples"] = int(np.count_nonzero(bits & FLAG_STROKE))
     return out

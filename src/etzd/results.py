@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ._core import layout as L
 from ._io import atomic_write_text
 from .errors import EtzdError
 from .metrics import AXES, compute_metrics
@@ -39,7 +40,10 @@ class SimulationResult:
     error : ndarray (N, 6)
         True tracking error ``r_d - r_a``.
     u : ndarray (N, 6)
-        Leg velocities, m/s.
+        The transmitted leg-velocity command held over ``[t_k, t_k + tau)``, m/s.
+    u_applied : ndarray (N, 6)
+        What the actuator applied over that period (``u`` within the speed and stroke limits,
+        for the default hold), m/s.
     updated : ndarray of bool (N,)
     J : ndarray (N,)
         The trigger's event function (eq. 4 for ETZD; 1 for ZD, which always fires).
@@ -49,6 +53,8 @@ class SimulationResult:
         Control period, s.
     params : dict
         Everything that defines the run (task, controller, plant, ...).
+    flags : ndarray of int (N,)
+        Bits per sample (``etzd._core.layout.FLAG_*``): updated, speed saturated, stroke limited.
     """
 
     t: np.ndarray
@@ -62,6 +68,42 @@ class SimulationResult:
     leg_lengths: np.ndarray
     tau: float
     params: dict = field(default_factory=dict)
+    u_applied: np.ndarray | None = None
+    flags: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.u_applied is None:
+            self.u_applied = self.u
+        if self.flags is None:
+            self.flags = np.where(self.updated, L.FLAG_UPDATED, 0).astype(np.int64)
+
+    @classmethod
+    def from_record(cls, rec, flags, pose_desired, twist_desired, tau: float, params: dict) -> SimulationResult:
+        """A result from the loop's record (``rec`` (N, REC_SIZE), ``flags`` (N,); layout ``REC_*``)."""
+
+        def cols(offset: int) -> np.ndarray:
+            return np.ascontiguousarray(rec[:, offset : offset + 6])
+
+        return cls(
+            t=np.arange(rec.shape[0]) * tau,
+            pose_desired=pose_desired,
+            twist_desired=twist_desired,
+            pose_actual=cols(L.REC_POSE),
+            pose_measured=cols(L.REC_POSE_M),
+            u=cols(L.REC_U),
+            updated=(flags & L.FLAG_UPDATED) != 0,
+            J=np.ascontiguousarray(rec[:, L.REC_J]),
+            leg_lengths=cols(L.REC_LENGTHS),
+            tau=tau,
+            params=params,
+            u_applied=cols(L.REC_U_APPLIED),
+            flags=flags,
+        )
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """Samples at which the actuator clipped a leg speed or stopped a leg at its stroke, (N,) bool."""
+        return (self.flags & (L.FLAG_SPEED | L.FLAG_STROKE)) != 0
 
     @cached_property
     def error(self) -> np.ndarray:
@@ -72,7 +114,7 @@ class SimulationResult:
         """See :func:`etzd.metrics.compute_metrics`."""
         if self.t.size == 0:
             raise EtzdError("this result holds no samples")
-        return compute_metrics(self.error, self.updated, self.u, self.tau)
+        return compute_metrics(self.error, self.updated, self.u_applied, self.tau, self.u, self.flags)
 
     @property
     def update_count(self) -> int:
@@ -98,7 +140,9 @@ class SimulationResult:
         for prefix, arr in (("rd_", self.pose_desired), ("ra_", self.pose_actual), ("e_", self.error)):
             cols.update({prefix + axis: arr[:, i] for i, axis in enumerate(AXES)})
         cols.update({f"u{i + 1}": self.u[:, i] for i in range(6)})
+        cols.update({f"ua{i + 1}": self.u_applied[:, i] for i in range(6)})
         cols["updated"] = self.updated.astype(np.int64)
+        cols["saturated"] = self.saturated.astype(np.int64)
         cols["J"] = self.J
         cols.update({f"l{i + 1}": self.leg_lengths[:, i] for i in range(6)})
         return cols
@@ -111,6 +155,7 @@ class SimulationResult:
         table = np.column_stack([c.astype(float) for c in cols.values()])
         fmt = ["%.17g"] * table.shape[1]
         fmt[list(cols).index("updated")] = "%d"
+        fmt[list(cols).index("saturated")] = "%d"
         np.savetxt(buf, table, fmt=fmt, delimiter=",")
         return atomic_write_text(path, buf.getvalue())
 

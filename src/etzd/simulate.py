@@ -1,136 +1,34 @@
-"""The sampled-data simulation loop (DESIGN.md, "The sampled-data loop").
+"""Simulate the sampled-data control loop (DESIGN.md, "The sampled-data loop").
 
-There is one loop, :func:`_loop`.  Triggers and plants are first-class
-function arguments; when they are all numba functions the loop runs
-compiled (and cached on disk), otherwise its Python definition
-(``_loop.py_func``) runs the very same steps, slower.
+There is one loop, :func:`etzd._core.loop.run_loop`, in three stages: the trigger (a
+:class:`etzd.Trigger` of the controller), the actuator (:mod:`etzd.actuators`) and the plant
+(:mod:`etzd.plants`).  When all three are numba functions the loop runs compiled (and cached on
+disk); when the plant is plain Python (a physics engine stepped from Python) the loop's Python
+definition runs with the compiled control step; otherwise everything runs uncompiled -- the
+very same steps, slower.
 """
 
 from __future__ import annotations
 
-import math
+import hashlib
 
 import numpy as np
 
-from ._core import kinematics as K
+from . import defaults
 from ._core import layout as L
-from ._core.jit import HAVE_NUMBA, LOOP_SIG, njit
+from ._core.jit import HAVE_NUMBA
+from ._core.loop import run_loop
 from ._validate import positive_number
+from .actuators import Actuator, get_actuator
 from .controllers import Controller
 from .errors import EtzdError, SimulationError, SingularityError, TaskError, UnreachablePoseError
 from .geometry import StewartPlatform
 from .kinematics import JACOBIAN_KINDS, as_batch
-from .plants import (
-    STATUS_MESSAGES,
-    STATUS_NONFINITE,
-    STATUS_OK,
-    STATUS_STROKE,
-    STATUS_TRIGGER,
-    WORK_SHAPE,
-    Plant,
-    get_plant,
-)
+from .plants import Plant, get_plant
 from .results import SimulationResult
 from .sensors import Sensor
 
 __all__ = ["simulate"]
-
-
-@njit(LOOP_SIG)
-def _loop(
-    trigger,
-    advance,
-    model,
-    trigger_params,
-    trigger_state,
-    pose_d,
-    twist_d,
-    noise,
-    fd_twist,
-    lam,
-    tau,
-    pose0,
-    lengths0,
-    pose_actual,
-    pose_measured,
-    u_out,
-    updated,
-    J_out,
-    lengths_out,
-    status,
-):
-    """Run the loop; return the number of complete rows, with ``status = [code, step]``.
-
-    At sample ``k``: measure pose (+ noise) and twist (held input, or backward
-    difference), form ``e``, ``e_dot``, evaluate the trigger ``J``; recompute
-    ``u = A(r_m) (r_d_dot + lambda e)`` if ``k == 0`` or ``J > 0``, else hold;
-    then advance the plant over ``[t_k, t_k + tau)``.
-    """
-    n = pose_d.shape[0]
-    work = np.zeros(WORK_SHAPE)
-    R = np.empty((3, 3))
-    lv = np.empty((6, 3))
-    lens_m = np.empty(6)
-    A = np.empty((6, 6))
-    pose = pose0.copy()
-    lengths = lengths0.copy()
-    u = np.zeros(6)
-    meas = np.empty(6)
-    prev = np.empty(6)
-    twist = np.zeros(6)
-    plant_twist = np.zeros(6)  # the held input's twist at the current state: zero before the first update
-    e = np.empty(6)
-    e_dot = np.empty(6)
-    v = np.empty(6)
-    kind = int(model[L.OFF_KIND])
-    for k in range(n):
-        for i in range(6):
-            pose_actual[k, i] = pose[i]
-            lengths_out[k, i] = lengths[i]
-            meas[i] = pose[i] + noise[k, i]
-            pose_measured[k, i] = meas[i]
-        if fd_twist:
-            for i in range(6):
-                twist[i] = (meas[i] - prev[i]) / tau if k > 0 else 0.0
-        else:
-            for i in range(6):
-                twist[i] = plant_twist[i]
-        for i in range(6):
-            e[i] = pose_d[k, i] - meas[i]
-            e_dot[i] = twist_d[k, i] - twist[i]
-            prev[i] = meas[i]
-        J = trigger(trigger_params, trigger_state, k, e, e_dot)
-        J_out[k] = J
-        if not math.isfinite(J):
-            status[0] = STATUS_TRIGGER
-            status[1] = k
-            return k
-        if k == 0 or J > 0.0:
-            K.legs_into(model, meas, R, lv, lens_m, A, kind)
-            for i in range(6):
-                v[i] = twist_d[k, i] + lam * e[i]
-            for i in range(6):
-                s = 0.0
-                for j in range(6):
-                    s += A[i, j] * v[j]
-                u[i] = s
-            updated[k] = True
-        else:
-            updated[k] = False
-        for i in range(6):
-            u_out[k, i] = u[i]
-            if not math.isfinite(u[i]):
-                status[0] = STATUS_NONFINITE
-                status[1] = k
-                return k
-        code = advance(model, pose, lengths, u, tau, plant_twist, work)
-        if code != 0:
-            status[0] = code
-            status[1] = k
-            return k + 1
-    status[0] = 0
-    status[1] = n
-    return n
 
 
 def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -167,25 +65,27 @@ def _check_task_poses(platform: StewartPlatform, task, pose_d: np.ndarray, tau: 
         )
 
 
-# Sweeps simulate one task thousands of times: its samples and its workspace check are kept per task
-# *object* (identity, not equality: two user tasks may share a name), for the last few setups.
-_task_cache: dict = {}
+# The workspace check of a path is a pure function of its samples and the platform: it is kept for
+# the last few (samples, platform) contents, so a sweep (or a fresh task object of the same path)
+# checks once.  The samples are taken anew at every call: a task whose functions read changing
+# state is never run on a stale path.
+_checked: dict[bytes, None] = {}
 
 
 def _task_arrays(platform: StewartPlatform, task, tau: float, n: int, check: bool):
-    """Sample the task at ``t_k`` and check it against the platform, once per (task, tau, N, platform)."""
-    key = (id(task), tau, n)
-    entry = _task_cache.get(key)
-    if entry is None or entry["task"] is not task:
-        if len(_task_cache) >= 16:
-            _task_cache.clear()
-        entry = {"task": task, "arrays": _sample_task(task, tau, n), "checked": set()}
-        _task_cache[key] = entry
-    pose_d, twist_d = entry["arrays"]
-    platform_key = (platform.model.tobytes(), platform.max_condition)
-    if check and platform_key not in entry["checked"]:
-        _check_task_poses(platform, task, pose_d, tau)
-        entry["checked"].add(platform_key)
+    """Sample the task at ``t_k``; check it against the platform unless this content was checked."""
+    pose_d, twist_d = _sample_task(task, tau, n)
+    if check:
+        digest = hashlib.blake2b(pose_d.data, digest_size=16)
+        digest.update(twist_d.data)
+        digest.update(platform.model.data)
+        digest.update(np.float64(platform.max_condition).tobytes())
+        key = digest.digest() + np.float64(tau).tobytes()
+        if key not in _checked:
+            _check_task_poses(platform, task, pose_d, tau)
+            if len(_checked) >= 64:
+                _checked.clear()
+            _checked[key] = None
     return pose_d, twist_d
 
 
@@ -213,19 +113,26 @@ def _resolve_task(task):
     return task
 
 
+def _stage(compiled_ok: bool, compiled: bool | None) -> bool:
+    if compiled and not compiled_ok:
+        raise EtzdError("compiled=True needs numba and a trigger, actuator and plant compiled with the etzd signatures")
+    return compiled_ok if compiled is None else compiled
+
+
 def simulate(
     platform: StewartPlatform,
     task,
     controller: Controller,
-    tau: float = 5e-4,
+    tau: float = defaults.TAU,
     duration: float | None = None,
-    plant: str | Plant = "legs",
-    jacobian: str = "exact",
+    plant: str | Plant = defaults.PLANT,
+    jacobian: str = defaults.JACOBIAN,
     initial_pose=None,
     sensor: Sensor | None = None,
     rng: np.random.Generator | None = None,
     check_task: bool = True,
     compiled: bool | None = None,
+    actuator: str | Actuator | None = defaults.ACTUATOR,
 ) -> SimulationResult:
     """Simulate the sampled-data control loop of DESIGN.md.
 
@@ -251,10 +158,14 @@ def simulate(
     rng : numpy.random.Generator, optional
         Source of the sensor noise; ``default_rng(sensor.seed)`` when omitted.
     check_task : bool
-        Check every desired pose against the stroke and the singularity limit first.
+        Check every desired pose against the stroke, the singularity limit and the leg speed
+        limit first.
     compiled : bool, optional
-        Force (True) or refuse (False) the compiled loop; by default compiled
-        whenever the trigger and the plant are numba functions.
+        Force (True) or refuse (False) the compiled loop; by default compiled whenever the
+        trigger, the actuator and the plant are numba functions.
+    actuator : {"zoh", "ideal"} or Actuator
+        What the legs do with the transmitted command: ``"zoh"`` holds it within the
+        platform's speed and stroke limits (the default), ``"ideal"`` holds it unlimited.
 
     Returns
     -------
@@ -286,81 +197,77 @@ def simulate(
         raise EtzdError(f"duration {duration:g} s is shorter than one control period {tau:g} s")
     if jacobian not in JACOBIAN_KINDS:
         raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {jacobian!r}")
+    kind = JACOBIAN_KINDS[jacobian]
     plant = get_plant(plant)
+    actuator = get_actuator(actuator)
     if sensor is not None and not isinstance(sensor, Sensor):
         raise EtzdError(f"sensor: expected an etzd Sensor or None, got {sensor!r}")
     pose0 = _initial_pose(platform, initial_pose)
     pose_d, twist_d = _task_arrays(platform, task, tau, n, check_task)
 
-    model = platform.model.copy()
-    model[L.OFF_KIND] = JACOBIAN_KINDS[jacobian]
-    noise = np.zeros((n, 6)) if sensor is None else sensor.noise(n, rng)
-    fd_twist = sensor is not None and sensor.twist == "difference"
-    controller.reset()
-    out = dict(
-        pose_actual=np.zeros((n, 6)),
-        pose_measured=np.zeros((n, 6)),
-        u=np.zeros((n, 6)),
-        updated=np.zeros(n, dtype=np.bool_),
-        J=np.zeros(n),
-        leg_lengths=np.zeros((n, 6)),
-    )
-    status = np.zeros(2, dtype=np.int64)
     trigger = controller.trigger
-    can_compile = HAVE_NUMBA and trigger.compiled and hasattr(plant.advance, "signatures")
-    if compiled and not can_compile:
-        raise EtzdError("compiled=True needs numba and a trigger and plant compiled with the etzd signatures")
-    use_compiled = can_compile if compiled is None else compiled
-    loop = _loop if use_compiled else _loop.py_func
+    noise = np.zeros((n, 6)) if sensor is None else sensor.noise(n, rng)
+    noise.setflags(write=False)
+    options = np.zeros(L.OPT_SIZE, dtype=np.int64)
+    options[L.OPT_FD_TWIST] = sensor is not None and sensor.twist == "difference"
+    options[L.OPT_NEEDS_U_NEW] = bool(trigger.needs_command)
+    options[L.OPT_MIN_INTERVAL] = trigger.min_interval
+    options[L.OPT_MAX_INTERVAL] = trigger.max_interval
+    law = np.empty(L.LAW_SIZE)
+    law[L.LAW_LAMBDA], law[L.LAW_KIND], law[L.LAW_TAU] = controller.lam, kind, tau
+    plant_params, plant_state, out0 = plant.init(platform, pose0, kind)
+    controller.reset()
+    rec = np.zeros((n, L.REC_SIZE))
+    flags = np.zeros(n, dtype=np.int64)
+    status = np.zeros(2, dtype=np.int64)
+
+    can_compile = HAVE_NUMBA and trigger.compiled and actuator.compiled and plant.compiled
+    use_compiled = _stage(can_compile, compiled)
+    loop = run_loop if use_compiled else run_loop.py_func
     rows = loop(
         trigger.kernel_function,
+        actuator.kernel_function,
         plant.advance,
-        model,
         np.ascontiguousarray(trigger.params, float),
         controller.state,
+        np.ascontiguousarray(actuator.params(platform, tau), float),
+        actuator.new_state(),
+        np.ascontiguousarray(plant_params, float),
+        np.ascontiguousarray(plant_state, float),
+        platform.model.copy(),
+        law,
         pose_d,
         twist_d,
         noise,
-        fd_twist,
-        controller.lam,
-        tau,
-        pose0,
-        platform.leg_lengths(pose0),
-        out["pose_actual"],
-        out["pose_measured"],
-        out["u"],
-        out["updated"],
-        out["J"],
-        out["leg_lengths"],
+        options,
+        out0,
+        rec,
+        flags,
         status,
     )
-    params = _run_params(task, controller, plant, jacobian, tau, duration, n, pose0, sensor, platform)
-    result = SimulationResult(
-        t=np.arange(rows) * tau,
-        pose_desired=pose_d[:rows],
-        twist_desired=twist_d[:rows],
-        tau=tau,
-        params=params,
-        **{key: arr[:rows] for key, arr in out.items()},
-    )
-    if int(status[0]) != STATUS_OK:
-        step = int(status[1])
+    params = _run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
+    result = SimulationResult.from_record(rec[:rows], flags[:rows], pose_d[:rows], twist_d[:rows], tau, params)
+    if int(status[0]) != L.STATUS_OK:
+        step_k = int(status[1])
+        code = int(status[0])
         raise SimulationError(
-            f"simulation stopped at step {step} (t = {step * tau:.6g} s): {STATUS_MESSAGES[int(status[0])]}"
-            f"{_leg_detail(platform, result, int(status[0]))}; {rows} samples kept in exc.result",
+            f"simulation stopped at step {step_k} (t = {step_k * tau:.6g} s): {L.STATUS_MESSAGES[code]}"
+            f"{_leg_detail(platform, result, code)}; {rows} samples kept in exc.result",
             result=result,
-            step=step,
+            step=step_k,
         )
     return result
 
 
-def _run_params(task, controller, plant, jacobian, tau, duration, n, pose0, sensor, platform) -> dict:
+def _run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform) -> dict:
     """Everything that defines a run, JSON-able (``SimulationResult.params``)."""
     return {
         "task": task.name,
         "controller": controller.name,
         **{k: v for k, v in controller.as_dict().items() if k != "controller"},
         "label": controller.label,
+        "actuator": actuator.name,
+        **{k: v for k, v in actuator.as_dict().items() if k != "actuator"},
         "plant": plant.name,
         "jacobian": jacobian,
         "tau": tau,
@@ -374,9 +281,9 @@ def _run_params(task, controller, plant, jacobian, tau, duration, n, pose0, sens
 
 def _leg_detail(platform: StewartPlatform, result: SimulationResult, code: int) -> str:
     """For a stroke exit: which leg, from the last row's lengths and the input held over that period."""
-    if code != STATUS_STROKE or len(result) == 0:
+    if code != L.STATUS_STROKE or len(result) == 0:
         return ""
-    lengths = result.leg_lengths[-1] + result.tau * result.u[-1]
+    lengths = result.leg_lengths[-1] + result.tau * result.u_applied[-1]
     low, high = platform.min_leg_length, platform.max_leg_length
     out = np.flatnonzero((lengths < low) | (lengths > high))
     if out.size == 0:

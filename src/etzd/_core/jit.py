@@ -4,8 +4,8 @@ numba is a core dependency, but etzd stays importable (and correct, only
 slower) without it: ``njit`` then returns the plain Python function, which
 keeps a ``py_func`` attribute so that callers can treat both cases alike.
 
-Triggers and plants are passed to the one simulation loop as first-class
-functions.  Declaring their signatures explicitly (``FunctionType``) is what
+Triggers, actuators and plants are passed to the one simulation loop as
+first-class functions.  Declaring their signatures explicitly (``FunctionType``) is what
 lets numba cache the compiled loop on disk: a loop typed on the concrete
 dispatcher of its argument would be recompiled in every process.
 """
@@ -25,7 +25,7 @@ except ImportError:  # pragma: no cover
     types = None
     HAVE_NUMBA = False
 
-__all__ = ["HAVE_NUMBA", "njit", "TRIGGER_SIG", "ADVANCE_SIG", "LOOP_SIG"]
+__all__ = ["HAVE_NUMBA", "njit", "TRIGGER_SIG", "ACTUATOR_SIG", "PLANT_SIG", "LOOP_SIG"]
 
 
 def njit(signature: Any = None, inline: bool = False) -> Callable[[Callable], Callable]:
@@ -54,35 +54,35 @@ if HAVE_NUMBA:
     _vec = types.float64[::1]
     _mat = types.float64[:, ::1]
     _rmat = types.Array(types.float64, 2, "C", readonly=True)
-    _bvec = types.boolean[::1]
     _ivec = types.int64[::1]
-    #: event function ``J = trigger(params, state, k, e, e_dot)``; fires when ``J > 0``.
-    TRIGGER_SIG = _f8(_vec, _vec, _i8, _vec, _vec)
-    #: ``status = advance(model, pose, lengths, u, tau, twist, work)``: move the state over one period
-    #: and write the twist the held ``u`` produces at the new state; 0 on success; ``work`` (6, 6, 6).
     _work = types.float64[:, :, ::1]
-    ADVANCE_SIG = _i8(_vec, _vec, _vec, _vec, _f8, _vec, _work)
+    #: ``J = trigger(params, state, k, sig)``: an event when ``J > 0`` (``sig``: layout.SIG_*).
+    TRIGGER_SIG = _f8(_vec, _vec, _i8, _vec)
+    #: ``flags = actuator(params, state, k, sig, command, fresh, applied)``: write into ``applied`` (6)
+    #: what the legs do over ``[t_k, t_k + tau)``; ``flags >= 0`` (layout.FLAG_*), ``< 0`` a failure.
+    ACTUATOR_SIG = _i8(_vec, _vec, _i8, _vec, _vec, types.boolean, _vec)
+    #: ``status = plant(params, state, k, applied, tau, out)``: advance one period, write ``out`` (layout.OUT_*).
+    PLANT_SIG = _i8(_vec, _vec, _i8, _vec, _f8, _vec)
     LOOP_SIG = _i8(
         types.FunctionType(TRIGGER_SIG),
-        types.FunctionType(ADVANCE_SIG),
-        _vec,  # model
+        types.FunctionType(ACTUATOR_SIG),
+        types.FunctionType(PLANT_SIG),
         _vec,  # trigger params
         _vec,  # trigger state
-        _rmat,  # pose_desired (N, 6), read-only
-        _rmat,  # twist_desired (N, 6), read-only
-        _mat,  # measurement noise (N, 6)
-        types.boolean,  # twist by backward difference
-        _f8,  # lambda
-        _f8,  # tau
-        _vec,  # initial pose
-        _vec,  # initial leg lengths
-        _mat,  # out: pose_actual
-        _mat,  # out: pose_measured
-        _mat,  # out: u
-        _bvec,  # out: updated
-        _vec,  # out: J
-        _mat,  # out: leg lengths
+        _vec,  # actuator params
+        _vec,  # actuator state
+        _vec,  # plant params
+        _vec,  # plant state
+        _vec,  # model
+        _vec,  # law
+        _rmat,  # pose_desired
+        _rmat,  # twist_desired
+        _rmat,  # noise
+        _ivec,  # options
+        _vec,  # plant output at t_0
+        _mat,  # out: rec
+        _ivec,  # out: flags
         _ivec,  # out: status (code, step)
     )
 else:  # pragma: no cover
-    TRIGGER_SIG = ADVANCE_SIG = LOOP_SIG = None
+    TRIGGER_SIG = ACTUATOR_SIG = PLANT_SIG = LOOP_SIG = None

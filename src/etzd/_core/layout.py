@@ -1,6 +1,14 @@
 """Array layouts and status codes shared by the compiled kernels, named in one place.
 
-The platform ``model`` vector (built by :class:`etzd.StewartPlatform`, read by every kernel):
+Every flat array that one kernel writes and another reads has its offsets here:
+
+* ``model`` -- the platform (built by :class:`etzd.StewartPlatform`, read by every kernel);
+* ``sig`` -- the signals of one sample that the trigger and the actuator see;
+* ``out`` -- a plant's output (pose, twist, leg lengths);
+* ``rec`` -- the per-sample record the loop writes (one row per sample), and ``flags`` beside it;
+* the parameters of the built-in actuator and plants.
+
+The platform ``model`` vector:
 
 ==========  ======================================================
 ``0:18``    base joints ``a_i`` (row-major 6x3, base frame {O1}), m
@@ -8,9 +16,8 @@ The platform ``model`` vector (built by :class:`etzd.StewartPlatform`, read by e
 ``36:39``   home position of the platform centre ``c_home``, m
 ``39:45``   minimum leg lengths, m
 ``45:51``   maximum leg lengths, m
-``51``      Jacobian kind of the controller / "pose" plant (0 paper, 1 exact)
-``52``      forward-kinematics tolerance on the Newton step, m / rad
-``53``      forward-kinematics iteration limit
+``51``      forward-kinematics tolerance on the Newton step, m / rad
+``52``      forward-kinematics iteration limit
 ==========  ======================================================
 """
 
@@ -22,10 +29,92 @@ KIND_EXACT = 1
 
 # The platform model vector.
 OFF_A, OFF_B, OFF_C, OFF_LMIN, OFF_LMAX = 0, 18, 36, 39, 45
-OFF_KIND, OFF_TOL, OFF_MAXIT = 51, 52, 53
-MODEL_SIZE = 54
+OFF_TOL, OFF_MAXIT = 51, 52
+MODEL_SIZE = 53
 
 # Forward kinematics: the iteration count on success, or one of these.
-FK_OK = 0
 FK_NOT_CONVERGED = -1
 FK_SINGULAR = -2
+
+# ``sig``: what the trigger and the actuator see at sample k (all float64).
+SIG_E = 0  # e = r_d - r_m (6)
+SIG_E_DOT = 6  # e_dot = r_d_dot - measured twist (6)
+SIG_POSE = 12  # measured pose r_m (6)
+SIG_TWIST = 18  # measured twist (6)
+SIG_U_HELD = 24  # the last transmitted command, held since the last update (6; zero before the first)
+SIG_U_NEW = 30  # the command of the control law at this sample (6; see the trigger's ``needs_command``)
+SIG_LENGTHS = 36  # leg lengths reported by the plant (6)
+SIG_POSE_D = 42  # r_d (6)
+SIG_TWIST_D = 48  # r_d_dot (6)
+SIG_T = 54  # t_k, s
+SIG_TAU = 55  # control period, s
+SIG_SINCE = 56  # samples since the last update (k before the first)
+SIG_SIZE = 57
+
+# ``out``: a plant's output at the state it has just reached.
+OUT_POSE = 0  # true pose (6)
+OUT_TWIST = 6  # pose rate produced by the applied input at that state (6)
+OUT_LENGTHS = 12  # leg lengths (6)
+OUT_SIZE = 18
+
+# ``rec``: one row per sample, written by the loop.
+REC_POSE = 0  # true pose at t_k (6)
+REC_POSE_M = 6  # measured pose (6)
+REC_U = 12  # transmitted command held over [t_k, t_k + tau) (6)
+REC_U_APPLIED = 18  # what the actuator applied over that period (6)
+REC_LENGTHS = 24  # leg lengths at t_k (6)
+REC_J = 30  # the trigger's value
+REC_SIZE = 31
+
+# ``flags``: bits per sample.
+FLAG_UPDATED = 1  # the command was recomputed and transmitted at t_k
+FLAG_SPEED = 2  # the actuator saturated a leg speed
+FLAG_STROKE = 4  # the actuator stopped a leg at its stroke limit
+
+# ``options`` of the loop (int64).
+OPT_FD_TWIST = 0  # measured twist by backward difference of the measured poses
+OPT_NEEDS_U_NEW = 1  # compute the law's command at every sample, before the trigger
+OPT_MIN_INTERVAL = 2  # at least this many samples between updates (1: none)
+OPT_MAX_INTERVAL = 3  # an update at least every this many samples (0: none)
+OPT_SIZE = 4
+
+# ``law``: the control law's parameters.
+LAW_LAMBDA = 0
+LAW_KIND = 1
+LAW_TAU = 2
+LAW_SIZE = 3
+
+# Parameters of the built-in hold actuator: speed limit, stroke limits.
+ACT_MAX_SPEED = 0
+ACT_LMIN = 1
+ACT_LMAX = 7
+ACT_SIZE = 13
+
+# Parameters of the built-in plants: the model vector, then the Jacobian kind of the "pose" plant.
+PLANT_KIND = MODEL_SIZE
+PLANT_PARAMS_SIZE = MODEL_SIZE + 1
+# State of the built-in plants: pose, leg lengths, then scratch (6, 6, 6) holding cached LU factors.
+PST_POSE = 0
+PST_LENGTHS = 6
+PST_WORK = 12
+PST_SIZE = 12 + 216
+
+# Status codes: 0 is success; the loop stops at the first other code and reports it.
+STATUS_OK = 0
+STATUS_SINGULAR = 1
+STATUS_STROKE = 2
+STATUS_FK = 3
+STATUS_NONFINITE = 4
+STATUS_TRIGGER = 5
+STATUS_ACTUATOR = 6
+STATUS_PLANT = 7
+
+STATUS_MESSAGES = {
+    STATUS_SINGULAR: "the Jacobian became singular",
+    STATUS_STROKE: "a leg left its stroke",
+    STATUS_FK: "forward kinematics did not converge",
+    STATUS_NONFINITE: "the state or the command became non-finite",
+    STATUS_TRIGGER: "the trigger returned a non-finite value",
+    STATUS_ACTUATOR: "the actuator reported a failure",
+    STATUS_PLANT: "the plant reported a failure",
+}

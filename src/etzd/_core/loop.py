@@ -1,0 +1,147 @@
+"""The one sampled-data loop in three stages: trigger -> actuator -> plant (DESIGN.md).
+
+At sample ``k`` (:func:`run_loop`):
+
+1. measure: the pose the plant reports (plus noise) and the twist the applied input produces
+   there (or the backward difference of the measured poses);
+2. ``e = r_d - r_m``, ``e_dot = r_d_dot - twist_m``, into ``sig`` with the held command;
+3. the trigger's value ``J``; the command is recomputed and transmitted when ``k == 0``, or
+   ``J > 0`` and at least ``min_interval`` samples passed, or ``max_interval`` samples passed;
+4. the actuator turns the transmitted command into what the legs do over ``[t_k, t_k + tau)``.
+
+5. the plant advances one period with that input.  The control law
+``u = A(r_m) (r_d_dot + lambda e)`` (eq. 2) is :func:`law_into`, the only place it is written.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import kinematics as K
+from . import layout as L
+from .jit import LOOP_SIG, njit
+
+
+@njit(inline=True)
+def law_into(A, twist_d, e, lam, u):
+    """``u = A (r_d_dot + lambda e)`` (eq. 2): ``A`` (6, 6), ``twist_d``, ``e``, ``u`` (6,)."""
+    for i in range(6):
+        s = 0.0
+        for j in range(6):
+            s += A[i, j] * (twist_d[j] + lam * e[j])
+        u[i] = s
+
+
+@njit(inline=True)
+def _command_into(model, law, sig, work, u):
+    """The law's command at the measured pose in ``sig``, with the run's Jacobian kind."""
+    pose = sig[L.SIG_POSE : L.SIG_POSE + 6]
+    K.legs_into(model, pose, work[0], work[1], work[4, 0], work[2], int(law[L.LAW_KIND]))
+    law_into(work[2], sig[L.SIG_TWIST_D : L.SIG_TWIST_D + 6], sig[L.SIG_E : L.SIG_E + 6], law[L.LAW_LAMBDA], u)
+
+
+@njit(inline=True)
+def _measure_into(out, noise, pose_d, twist_d, fd_twist, k, tau, sig, rec):
+    """Steps 1-2: the measured pose and twist, ``e``, ``e_dot`` into ``sig``; row ``k`` of ``rec``."""
+    row = rec[k]
+    for i in range(6):
+        measured = out[L.OUT_POSE + i] + noise[k, i]
+        if fd_twist:
+            twist = (measured - sig[L.SIG_POSE + i]) / tau if k > 0 else 0.0
+        else:
+            twist = out[L.OUT_TWIST + i]
+        sig[L.SIG_POSE + i] = measured
+        sig[L.SIG_TWIST + i] = twist
+        sig[L.SIG_POSE_D + i] = pose_d[k, i]
+        sig[L.SIG_TWIST_D + i] = twist_d[k, i]
+        sig[L.SIG_E + i] = pose_d[k, i] - measured
+        sig[L.SIG_E_DOT + i] = twist_d[k, i] - twist
+        sig[L.SIG_LENGTHS + i] = out[L.OUT_LENGTHS + i]
+        row[L.REC_POSE + i] = out[L.OUT_POSE + i]
+        row[L.REC_POSE_M + i] = measured
+        row[L.REC_LENGTHS + i] = out[L.OUT_LENGTHS + i]
+    sig[L.SIG_T] = k * tau
+
+
+@njit(inline=True)
+def _transmit(sig, command, fire):
+    """Step 3's outcome: on an event the law's command becomes the transmitted one; count samples since."""
+    if fire:
+        for i in range(6):
+            command[i] = sig[L.SIG_U_NEW + i]
+        sig[L.SIG_SINCE] = 1.0
+    else:
+        sig[L.SIG_SINCE] += 1.0
+
+
+@njit(inline=True)
+def _record_input(command, applied, k, rec):
+    """The transmitted and the applied input of sample ``k``; False when either is not finite."""
+    row = rec[k]
+    finite = True
+    for i in range(6):
+        row[L.REC_U + i] = command[i]
+        row[L.REC_U_APPLIED + i] = applied[i]
+        if not (math.isfinite(command[i]) and math.isfinite(applied[i])):
+            finite = False
+    return finite
+
+
+@njit(LOOP_SIG)
+def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pose_d, twist_d, noise, options, out0,
+             rec, flags, status):  # fmt: skip
+    """Run every sample; return the number of complete rows, with ``status = [code, step]``.
+
+    Sample ``k``: measure (:func:`_measure_into`); the trigger's ``J``; on an event (``k == 0``,
+    ``J > 0`` with at least ``min_interval`` samples since the last update, or ``max_interval``
+    samples since it) the law's command (:func:`law_into`) is transmitted and held; the
+    actuator turns the held command into the applied input; the plant advances one period.
+    When a stage is plain Python this function's ``py_func`` runs the same steps, calling the
+    compiled helpers.
+    """
+    n = pose_d.shape[0]
+    tau = law[L.LAW_TAU]
+    fd_twist = options[L.OPT_FD_TWIST] != 0
+    needs_u_new = options[L.OPT_NEEDS_U_NEW] != 0
+    min_interval = options[L.OPT_MIN_INTERVAL]
+    max_interval = options[L.OPT_MAX_INTERVAL]
+    out = out0.copy()
+    sig = np.zeros(L.SIG_SIZE)
+    sig[L.SIG_TAU] = tau
+    work = np.zeros((6, 6, 6))
+    command = np.zeros(6)
+    applied = np.zeros(6)
+    u_new = sig[L.SIG_U_NEW : L.SIG_U_NEW + 6]
+    for k in range(n):
+        _measure_into(out, noise, pose_d, twist_d, fd_twist, k, tau, sig, rec)
+        if needs_u_new:
+            _command_into(model, law, sig, work, u_new)
+        J = trigger(tp, ts, k, sig)
+        rec[k, L.REC_J] = J
+        if not math.isfinite(J):
+            status[0] = L.STATUS_TRIGGER
+            status[1] = k
+            return k
+        since = sig[L.SIG_SINCE]
+        fire = k == 0 or (J > 0.0 and since >= min_interval) or (max_interval > 0 and since >= max_interval)
+        if fire and not needs_u_new:
+            _command_into(model, law, sig, work, u_new)
+        _transmit(sig, command, fire)
+        code = actuator(ap, ast, k, sig, command, fire, applied)
+        flags[k] = (L.FLAG_UPDATED if fire else 0) | max(code, 0)
+        if code < 0 or not _record_input(command, applied, k, rec):
+            status[0] = L.STATUS_ACTUATOR if code < 0 else L.STATUS_NONFINITE
+            status[1] = k
+            return k
+        for i in range(6):
+            sig[L.SIG_U_HELD + i] = command[i]
+        code = plant(pp, pst, k, applied, tau, out)
+        if code != L.STATUS_OK:
+            status[0] = code
+            status[1] = k
+            return k + 1
+    status[0] = L.STATUS_OK
+    status[1] = n
+    return n
