@@ -17,7 +17,7 @@ def hold(params, state, k, sig, command, fresh, applied):
     carry a leg past its stroke within the period is cut so that it stops at the limit (1e-12 m inside it)
     (``FLAG_STROKE``).  Infinite limits give the ideal hold of the paper.
     """
-    tau = sig[L.SIG_TAU]
+    inv_tau = 1.0 / sig[L.SIG_TAU]
     vmax = params[L.ACT_MAX_SPEED]
     flags = 0
     for i in range(6):
@@ -30,8 +30,8 @@ def hold(params, state, k, sig, command, fresh, applied):
             flags |= L.FLAG_SPEED
         length = sig[L.SIG_LENGTHS + i]
         # 1e-12 m inside the limit, so that rounding of l + tau v never lands past it
-        hi = (params[L.ACT_LMAX + i] - STROKE_MARGIN - length) / tau
-        lo = (params[L.ACT_LMIN + i] + STROKE_MARGIN - length) / tau
+        hi = (params[L.ACT_LMAX + i] - STROKE_MARGIN - length) * inv_tau
+        lo = (params[L.ACT_LMIN + i] + STROKE_MARGIN - length) * inv_tau
         if v > hi:
             v = hi
             flags |= L.FLAG_STROKE

@@ -17,7 +17,7 @@ def _factor(model, pose, work, kind):
 
     ``work``: slot 0 rotation, 1 leg vectors, 2 Jacobian, 3 its LU factors; slot 4 rows: 0 leg
     lengths, 1 residual, 2 Newton step, 3 twist, 4 pivots, 5 the pose the factors belong to;
-    ``work[5, 0] = [valid, kind]``.
+    ``work[5, 0] = [valid, kind]``; ``work[5, 1]`` holds the legs plant's pose at ``t_k``.
     """
     cached = work[4, 5]
     valid = work[5, 0]
@@ -72,31 +72,68 @@ def pose_plant(params, state, k, u, tau, out):
     kind = int(params[L.PLANT_KIND])
     pose = state[L.PST_POSE : L.PST_POSE + 6]
     lengths = state[L.PST_LENGTHS : L.PST_LENGTHS + 6]
-    work = state[L.PST_WORK :].reshape((6, 6, 6))
+    work = state[L.PST_WORK : L.PST_WORK + 216].reshape((6, 6, 6))
     rate = work[4, 3]
-    status = _twist(model, pose, u, rate, work, kind)
+    status = _twist(model, pose, u, rate, work, kind)  # the factors at r_k, kept from the last period
     if status != L.STATUS_OK:
         return status
     for i in range(6):
         pose[i] += tau * rate[i]
         if not abs(pose[i]) < 1e3:
             return L.STATUS_NONFINITE
-    K.legs_into(model, pose, work[0], work[1], lengths, work[2], -1)
+    status = _factor(model, pose, work, kind)  # legs, Jacobian and its factors at r_(k+1)
+    if status != L.STATUS_OK:
+        return status
+    for i in range(6):
+        lengths[i] = work[4, 0, i]
     status = _stroke_status(model, lengths)
     if status != L.STATUS_OK:
         return status
-    status = _twist(model, pose, u, rate, work, kind)  # factors kept for the next period
+    K.lu6_solve(work[3], work[4, 4], u, rate)
     _write_out(pose, lengths, rate, out)
-    return status
+    return L.STATUS_OK
+
+
+@njit(inline=True)
+def _chord_fk(model, target, pose, work):
+    """Forward kinematics by chord iterations with the LU factors in ``work`` (of a nearby pose).
+
+    Each iteration costs the leg lengths and one solve, not a Jacobian and its factorisation.
+    Stops when the largest step is at most the model's tolerance (as Newton does); returns the
+    number of iterations, or -1 when it does not contract fast (the caller then runs Newton).
+    """
+    tol = model[L.OFF_TOL]
+    v = work[4]
+    for it in range(8):
+        K.legs_into(model, pose, work[0], work[1], v[0], work[2], -1)
+        for i in range(6):
+            v[1, i] = v[0, i] - target[i]
+        K.lu6_solve(work[3], v[4], v[1], v[2])
+        step = 0.0
+        for i in range(6):
+            pose[i] -= v[2, i]
+            if not abs(v[2, i]) <= step:  # also catches NaN
+                step = abs(v[2, i])
+        if step <= tol:
+            return it + 1
+        if not step < 1e-3:
+            return -1
+    return -1
 
 
 @njit(PLANT_SIG)
 def legs_plant(params, state, k, u, tau, out):
-    """Integrate the legs exactly, pose by warm-started Newton FK; twist ``A_exact^-1(r) u``."""
+    """Integrate the legs exactly, pose by forward kinematics; twist ``A_exact^-1(r) u``.
+
+    The forward kinematics starts from the first-order prediction ``r_k + tau A^-1(r_k) u``
+    and iterates with the factors of ``A(r_k)`` (chord method), converging to the same
+    tolerance as Newton's method; Newton from ``r_k`` takes over if that does not contract.
+    """
     model = params[: L.MODEL_SIZE]
     pose = state[L.PST_POSE : L.PST_POSE + 6]
     lengths = state[L.PST_LENGTHS : L.PST_LENGTHS + 6]
-    work = state[L.PST_WORK :].reshape((6, 6, 6))
+    work = state[L.PST_WORK : L.PST_WORK + 216].reshape((6, 6, 6))
+    v = work[4]
     for i in range(6):
         lengths[i] += tau * u[i]
         if not abs(lengths[i]) < 1e3:
@@ -104,12 +141,20 @@ def legs_plant(params, state, k, u, tau, out):
     status = _stroke_status(model, lengths)
     if status != L.STATUS_OK:
         return status
-    v = work[4]
-    work[5, 0, 0] = 0.0  # FK overwrites the Jacobian slots
-    it = K.fk_into(model, lengths, pose, work[0], work[1], v[0], work[2], work[3], v[4], v[1], v[2])
-    if it < 0:
-        return L.STATUS_FK
     rate = v[3]
+    status = _twist(model, pose, u, rate, work, L.KIND_EXACT)  # factors at r_k, kept from the last period
+    if status != L.STATUS_OK:
+        return status
+    start = work[5, 1]
+    for i in range(6):
+        start[i] = pose[i]
+        pose[i] += tau * rate[i]
+    if _chord_fk(model, lengths, pose, work) < 0:
+        for i in range(6):
+            pose[i] = start[i]
+        work[5, 0, 0] = 0.0  # Newton overwrites the Jacobian slots
+        if K.fk_into(model, lengths, pose, work[0], work[1], v[0], work[2], work[3], v[4], v[1], v[2]) < 0:
+            return L.STATUS_FK
     status = _twist(model, pose, u, rate, work, L.KIND_EXACT)
     _write_out(pose, lengths, rate, out)
     return status
