@@ -88,7 +88,7 @@ def test_tasks_and_describe(capsys):
     code, out, _ = run_cli(capsys, "tasks")
     assert code == 0 and "rhomboid" in out and "ellipse" in out
     code, out, _ = run_cli(capsys, "describe")
-    assert code == 0 and "0.663324958" in out
+    assert code == 0 and "0.574623685" in out
 
 
 @pytest.mark.parametrize(

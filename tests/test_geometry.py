@@ -58,28 +58,29 @@ def test_default_joint_layout(default):
     np.testing.assert_array_equal(default.base_joints[:, 2], 0.0)
     np.testing.assert_array_equal(default.platform_joints[:, 2], 0.0)
     np.testing.assert_allclose(wrap_deg(base_deg - [-15, 15, 105, 135, 225, 255]), 0.0, atol=1e-12)
-    # Platform pairs at 120k + 60 +- 15; leg i goes from base angle 120k + 15s to platform angle 120k - 45s.
-    np.testing.assert_allclose(wrap_deg(plat_deg - [45, -45, 165, 75, 285, 195]), 0.0, atol=1e-12)
-    np.testing.assert_allclose(np.abs(wrap_deg(plat_deg - base_deg)), 60.0, atol=1e-12)
+    # Platform pairs at 120k + 60 +- 15; leg i goes from base angle 120k + 15s to platform angle 120k + 45s.
+    np.testing.assert_allclose(wrap_deg(plat_deg - [-45, 45, 75, 165, 195, 285]), 0.0, atol=1e-12)
+    np.testing.assert_allclose(wrap_deg(plat_deg - base_deg), [-30, 30] * 3, atol=1e-12)
     assert default.home_height == 0.5
     assert default.max_leg_speed == 0.5
     assert default.name == "default"
 
 
-def test_default_legs_cross_in_pairs(default):
-    """The two legs leaving a base pair cross in the top view (their projections intersect)."""
+def test_default_legs_do_not_cross_even_in_the_top_view(default):
+    """No two legs' top-view projections intersect (zig-zag: a base pair's legs diverge)."""
     a, b = default.base_joints[:, :2], default.platform_joints[:, :2]
-    for i in (0, 2, 4):
-        # Solve a_i + s (b_i - a_i) = a_j + t (b_j - a_j) for s, t.
-        j = i + 1
-        s, t = np.linalg.solve(np.column_stack([b[i] - a[i], a[j] - b[j]]), a[j] - a[i])
-        assert 0 < s < 1 and 0 < t < 1
+    for i in range(6):
+        for j in range(i + 1, 6):
+            # Solve a_i + s (b_i - a_i) = a_j + t (b_j - a_j) for s, t.
+            s, t = np.linalg.solve(np.column_stack([b[i] - a[i], a[j] - b[j]]), a[j] - a[i])
+            assert not (0 <= s <= 1 and 0 <= t <= 1), (i, j, s, t)
 
 
 def test_default_home_leg_lengths_and_stroke(default):
-    # 0.5^2 + 0.3^2 - 2 * 0.5 * 0.3 * cos(60 deg) = 0.19 horizontally, plus 0.5^2 vertically.
+    # 0.5^2 + 0.3^2 - 2 * 0.5 * 0.3 * cos(30 deg) horizontally, plus 0.5^2 vertically.
     home = default.home_leg_lengths
-    np.testing.assert_allclose(home, np.sqrt(0.44), rtol=1e-15)
+    np.testing.assert_allclose(home, np.sqrt(0.59 - 0.3 * np.cos(np.radians(30))), rtol=1e-15)
+    assert round(home[0], 6) == 0.574624
     stroke_up, stroke_down = default.max_leg_length - home, home - default.min_leg_length
     np.testing.assert_allclose(stroke_up, stroke_down, atol=1e-15)
     np.testing.assert_allclose(stroke_up, stroke_up[0], atol=1e-15)
@@ -93,14 +94,14 @@ def test_symmetric_defaults_follow_the_parameters():
     np.testing.assert_allclose(base_r, 0.6)
     np.testing.assert_allclose(plat_r, 0.25)
     np.testing.assert_allclose(p.max_leg_length - p.min_leg_length, 0.2, atol=1e-15)
-    expected = np.sqrt(0.6**2 + 0.25**2 - 2 * 0.6 * 0.25 * np.cos(np.radians(60)) + 0.55**2)
+    expected = np.sqrt(0.6**2 + 0.25**2 - 2 * 0.6 * 0.25 * np.cos(np.radians(30)) + 0.55**2)
     np.testing.assert_allclose(p.home_leg_lengths, expected, rtol=1e-15)
     assert p.name == "symmetric"
 
 
 def test_describe_summarises(default):
     text = default.describe()
-    assert "'default'" in text and "4.7" in text and "0.663325" in text
+    assert "'default'" in text and "6.66667" in text and "0.574624" in text
     assert len(text.splitlines()) == 5 + 6
 
 
@@ -228,7 +229,7 @@ def test_home_pose_outside_the_stroke():
     lo[3] = home[3] + 0.01
     msg = assert_raises(
         etzd.GeometryError,
-        r"^home pose outside the stroke: leg 4 length 0\.663325 m not in \[",
+        r"^home pose outside the stroke: leg 4 length 0\.574624 m not in \[",
         StewartPlatform,
         **_joints(min_leg_length=lo, max_leg_length=home + 0.1),
     )
@@ -245,20 +246,20 @@ def test_jacobian_singular_at_home():
         StewartPlatform,
         **_joints(platform_joints=ref.base_joints, min_leg_length=0.4, max_leg_length=0.6),
     )
-    # Each platform joint at the azimuth of its base joint: every leg lies in a vertical plane through the
-    # axis, so a rotation about z changes no leg length (zero torsional stiffness).
+    # Each platform joint at the azimuth of its base joint (120k + s (60 - 45) = 120k + 15s): every leg lies
+    # in a vertical plane through the axis, so a rotation about z changes no leg length (no torsional stiffness).
     msg = assert_raises(
         etzd.GeometryError,
         r"singular or near-singular \(condition number \S+ > max_condition 1000\)",
         StewartPlatform.symmetric,
-        platform_half_angle_deg=75.0,
+        platform_half_angle_deg=45.0,
     )
     assert float(re.search(r"condition number (\S+) >", msg).group(1)) > 1e12
 
 
 def test_max_condition_below_the_home_value():
     msg = assert_raises(
-        etzd.GeometryError, r"condition number 4\.75 > max_condition 4\)", StewartPlatform.symmetric, max_condition=4.0
+        etzd.GeometryError, r"condition number 6\.667 > max_condition 6\)", StewartPlatform.symmetric, max_condition=6.0
     )
     assert "near-singular" in msg
 
@@ -271,6 +272,10 @@ def test_max_condition_below_the_home_value():
         (dict(stroke=0.0), r"^stroke: expected a positive finite number, got 0\.0"),
         (dict(home_height=float("nan")), r"^home_height: expected a positive finite number, got nan"),
         (dict(stroke=0.8), r"^leg 1: stroke \[-.*\] m is not 0 < min < max"),
+        (dict(base_half_angle_deg=0.0), r"^base_half_angle_deg: expected a number in \(0, 60\) deg \(legs would cross"),
+        (dict(platform_half_angle_deg=75.0), r"^platform_half_angle_deg: expected a number in \(0, 60\) deg"),
+        (dict(platform_half_angle_deg=-15.0), r"^platform_half_angle_deg: expected a number in \(0, 60\) deg"),
+        (dict(base_half_angle_deg="15"), r"^base_half_angle_deg: expected a number in \(0, 60\) deg .*, got '15'"),
     ],
 )
 def test_bad_symmetric_parameters(kwargs, pattern):

@@ -144,13 +144,14 @@ def test_leg_vectors_and_lengths_match_the_formula(platform):
 
 
 def test_home_leg_lengths_by_hand(platform):
-    # Leg 1: base joint at radius 0.5, angle -15 deg; platform joint at radius 0.3, angle 45 deg: 60 deg apart.
-    # Horizontal distance^2 = 0.25 + 0.09 - 2 * 0.5 * 0.3 * cos 60 = 0.19; height^2 = 0.25.
+    # Leg 1: base joint at radius 0.5, angle -15 deg; platform joint at radius 0.3, angle -45 deg: 30 deg apart.
+    # Horizontal distance^2 = 0.25 + 0.09 - 2 * 0.5 * 0.3 * cos 30; height^2 = 0.25.
     a1 = 0.5 * np.array([np.cos(np.radians(-15)), np.sin(np.radians(-15)), 0.0])
-    b1 = 0.3 * np.array([np.cos(np.radians(45)), np.sin(np.radians(45)), 0.0])
+    b1 = 0.3 * np.array([np.cos(np.radians(-45)), np.sin(np.radians(-45)), 0.0])
     np.testing.assert_allclose(platform.leg_vectors(np.zeros(6))[0], b1 + [0, 0, 0.5] - a1, atol=1e-15)
-    np.testing.assert_allclose(platform.leg_lengths(np.zeros(6)), np.full(6, np.sqrt(0.44)), rtol=1e-15)
-    np.testing.assert_allclose(platform.home_leg_lengths, np.full(6, np.sqrt(0.19 + 0.25)), rtol=1e-15)
+    home = np.sqrt(0.25 + 0.09 - 0.3 * np.cos(np.radians(30)) + 0.25)
+    np.testing.assert_allclose(platform.leg_lengths(np.zeros(6)), np.full(6, home), rtol=1e-15)
+    np.testing.assert_allclose(platform.home_leg_lengths, np.full(6, 0.574624), atol=5e-7)
 
 
 def test_condition_number_at_home(platform):
@@ -158,7 +159,7 @@ def test_condition_number_at_home(platform):
     np.testing.assert_allclose(platform.jacobian(np.zeros(6), "exact"), A, atol=1e-15)
     np.testing.assert_allclose(platform.jacobian(np.zeros(6), "paper"), A, atol=1e-15)
     expected = np.linalg.cond(A)
-    assert round(expected, 4) == 4.7496
+    assert round(expected, 4) == 6.6667
     assert platform.condition_number(np.zeros(6)) == pytest.approx(expected, rel=1e-12)
     assert platform.condition_number(np.zeros(6), kind="paper") == pytest.approx(expected, rel=1e-12)
 
@@ -435,13 +436,13 @@ def test_check_pose_accepts_home_and_batches(platform):
 
 def test_check_pose_names_the_leg_and_its_length(narrow_platform):
     platform = narrow_platform
-    pose = np.array([0.0, 0.22, 0.0, 0.0, 0.0, 0.0])  # only leg 6 leaves its stroke (too long)
+    pose = np.array([0.0, 0.25, 0.0, 0.0, 0.0, 0.0])  # only leg 5 leaves its stroke (too long)
     lengths = platform.leg_lengths(pose)
     outside = (lengths < platform.min_leg_length) | (lengths > platform.max_leg_length)
-    assert np.flatnonzero(outside).tolist() == [5]
-    msg = assert_raises(etzd.UnreachablePoseError, r"leg 6 length", platform.check_pose, pose)
-    assert f"leg 6 length {lengths[5]:.6f} m is outside its stroke" in msg
-    assert f"[{platform.min_leg_length[5]:.6f}, {platform.max_leg_length[5]:.6f}] m" in msg
+    assert np.flatnonzero(outside).tolist() == [4]
+    msg = assert_raises(etzd.UnreachablePoseError, r"leg 5 length", platform.check_pose, pose)
+    assert f"leg 5 length {lengths[4]:.6f} m is outside its stroke" in msg
+    assert f"[{platform.min_leg_length[4]:.6f}, {platform.max_leg_length[4]:.6f}] m" in msg
     short = np.array([0.0, 0.0, -0.25, 0.0, 0.0, 0.0])  # every leg too short; the first is named
     msg = assert_raises(etzd.UnreachablePoseError, r"^pose: leg 1 length", platform.check_pose, short)
     assert f"{platform.leg_lengths(short)[0]:.6f} m" in msg

@@ -51,12 +51,15 @@ def test_theorem1_rate_is_lambda_within_one_percent():
 
 
 def test_theorem1_legs_plant_exact_jacobian():
-    """On the physical plant the decay is (1 - tau lam)^k up to the curvature of one step: 1e-4 relative."""
+    """On the physical plant the decay is (1 - tau lam)^k up to the curvature of one step: 2e-4 relative.
+
+    (The default zig-zag layout plateaus at 1.395e-4; the earlier crossed layout at below 1e-4.)
+    """
     lam, tau = 50.0, 5e-4
     res = simulate(PLATFORM, hold_task(), ZD(lam), tau=tau, duration=0.2, plant="legs", initial_pose=OFFSET)
     norm = np.linalg.norm(res.error, axis=1)
     expected = norm[0] * (1 - tau * lam) ** np.arange(len(res))
-    np.testing.assert_allclose(norm, expected, rtol=1e-4)
+    np.testing.assert_allclose(norm, expected, rtol=2e-4)
 
 
 def test_paper_jacobian_on_the_real_plant_is_not_exponential():
@@ -254,7 +257,7 @@ def test_task_outside_workspace_reported_with_time_before_running():
     narrow = etzd.StewartPlatform.symmetric(stroke=0.05)
     with pytest.raises(UnreachablePoseError, match=r"task 'ellipse' at t = [0-9.]+ s \(sample \d+\): leg \d"):
         simulate(narrow, "ellipse", ZD(50))
-    touchy = etzd.StewartPlatform.symmetric(max_condition=5.0)
+    touchy = etzd.StewartPlatform.symmetric(max_condition=7.0)  # home 6.667, the rhomboid reaches 7.501
     with pytest.raises(SingularityError, match=r"task 'rhomboid' at t = .* condition number"):
         simulate(touchy, "rhomboid", ZD(50))
 

@@ -185,23 +185,31 @@ class StewartPlatform:
         max_leg_speed: float = 0.5,
         **options,
     ) -> StewartPlatform:
-        """A symmetric 6-6 platform with crossed legs.
+        """A symmetric 6-6 platform in the usual zig-zag layout; its legs never intersect.
 
         Base joint ``i`` (``k = i // 2``, ``s = -1, +1`` for even, odd ``i``) is at
         angle ``120 k + s * base_half_angle_deg`` on ``base_radius``; its leg
-        goes to the platform joint at ``120 k - s * (60 - platform_half_angle_deg)``
-        on ``platform_radius``, so that the two legs leaving a base pair cross.
-        The platform joints thus form pairs ``120 k + 60 +- platform_half_angle_deg``.
+        goes to the platform joint at ``120 k + s * (60 - platform_half_angle_deg)``
+        on ``platform_radius``, the nearest one, so that the two legs leaving a base
+        pair diverge to two different platform pairs, ``120 k + 60 +- platform_half_angle_deg``.
+        Both half angles must lie in (0, 60) deg: each leg then stays inside its own
+        60-degree sector about the vertical axis, so no two legs can meet.
         ``stroke`` is the half-range of every leg about its home length, m.
         Other keyword arguments are passed to the constructor.
         """
         for name, value in (("base_radius", base_radius), ("platform_radius", platform_radius), ("stroke", stroke)):
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise GeometryError(f"{name}: expected a positive finite number, got {value!r}")
+        for name, value in (
+            ("base_half_angle_deg", base_half_angle_deg),
+            ("platform_half_angle_deg", platform_half_angle_deg),
+        ):
+            if not isinstance(value, (int, float)) or not 0.0 < value < 60.0:
+                raise GeometryError(f"{name}: expected a number in (0, 60) deg (legs would cross), got {value!r}")
         k = np.repeat(np.arange(3), 2)
         s = np.tile([-1.0, 1.0], 3)
         base_deg = 120.0 * k + s * base_half_angle_deg
-        plat_deg = 120.0 * k - s * (60.0 - platform_half_angle_deg)
+        plat_deg = 120.0 * k + s * (60.0 - platform_half_angle_deg)
 
         def ring(radius: float, deg: np.ndarray) -> np.ndarray:
             rad = np.radians(deg)
@@ -216,9 +224,13 @@ class StewartPlatform:
 
     @classmethod
     def default(cls) -> StewartPlatform:
-        """The DESIGN.md default: radii 0.5 / 0.3 m, half angles 15 deg, home height 0.5 m,
-        stroke +-0.16 m (DESIGN.md says 0.15; the ellipse task needs 0.150008 m on leg 1),
-        leg speed limit 0.5 m/s."""
+        """The DESIGN.md default: radii 0.5 / 0.3 m, half angles 15 deg, home height 0.5 m.
+
+        Zig-zag legs (see :meth:`symmetric`), every home leg 0.574624 m, exact-Jacobian
+        condition number 6.6667 at home.  Stroke +-0.16 m about the home length: the
+        ellipse task needs 0.149391 m (leg 2), the rhomboid 0.091264 m (leg 6).  Leg speed
+        limit 0.5 m/s.
+        """
         return cls.symmetric(**_DEFAULTS, name="default")
 
     @classmethod
