@@ -13,6 +13,7 @@ __all__ = [
     "ConfigError",
     "UnreachablePoseError",
     "SingularityError",
+    "LegSpeedError",
     "ForwardKinematicsError",
     "TaskError",
     "SimulationError",
@@ -37,6 +38,10 @@ class UnreachablePoseError(EtzdError):
 
 class SingularityError(EtzdError):
     """A pose is singular or too close to a singularity (condition number too large)."""
+
+
+class LegSpeedError(EtzdError):
+    """A path needs a leg to move faster than the platform's leg speed limit."""
 
 
 class ForwardKinematicsError(EtzdError):

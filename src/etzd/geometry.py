@@ -42,6 +42,7 @@ _TOML_FIELDS = {
     "max_leg_length",
     "max_leg_speed",
     "max_condition",
+    "min_leg_clearance",
     "fk_tolerance",
     "fk_max_iterations",
     "base_radius",
@@ -108,6 +109,10 @@ class StewartPlatform:
         Iteration limit of the forward kinematics.
     name : str
         A label used in reports.
+    min_leg_clearance : float
+        Geometries whose leg segments come closer than this at the home pose
+        (see :func:`etzd.kinematics.leg_clearance`) are rejected, m.  The default
+        1e-6 m refuses legs that meet; 0 turns the check off.
     """
 
     base_joints: np.ndarray
@@ -120,6 +125,7 @@ class StewartPlatform:
     fk_tolerance: float = 1e-12
     fk_max_iterations: int = 50
     name: str = "custom"
+    min_leg_clearance: float = 1e-6
     model: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -131,6 +137,10 @@ class StewartPlatform:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise GeometryError(f"{name}: expected a positive finite number, got {value!r}")
+        clearance = self.min_leg_clearance
+        if isinstance(clearance, bool) or not isinstance(clearance, (int, float)) or not 0 <= clearance < math.inf:
+            raise GeometryError(f"min_leg_clearance: expected a finite number >= 0 (m), got {clearance!r}")
+        object.__setattr__(self, "min_leg_clearance", float(clearance))
         if not isinstance(self.fk_max_iterations, int) or self.fk_max_iterations < 1:
             raise GeometryError(f"fk_max_iterations: expected a positive integer, got {self.fk_max_iterations!r}")
         for attr, value in (("base_joints", a), ("platform_joints", b), ("min_leg_length", lo), ("max_leg_length", hi)):
@@ -169,6 +179,12 @@ class StewartPlatform:
             raise GeometryError(
                 f"the Jacobian at the home pose is singular or near-singular "
                 f"(condition number {cond:.4g} > max_condition {self.max_condition:.4g})"
+            )
+        distance, (i, j) = kinematics.closest_legs(self, np.zeros(6))
+        if distance < self.min_leg_clearance:
+            raise GeometryError(
+                f"legs {i + 1} and {j + 1} meet at the home pose: their segments are {float(distance):.3g} m apart "
+                f"(min_leg_clearance {self.min_leg_clearance:.3g} m)"
             )
 
     # ------------------------------------------------------------------ constructors
@@ -315,6 +331,7 @@ class StewartPlatform:
             f"home_height = {self.home_height!r}",
             f"max_leg_speed = {self.max_leg_speed!r}",
             f"max_condition = {self.max_condition!r}",
+            f"min_leg_clearance = {self.min_leg_clearance!r}",
             f"fk_tolerance = {self.fk_tolerance!r}",
             f"fk_max_iterations = {self.fk_max_iterations}",
             "base_joints = [" + ", ".join(vec(r) for r in self.base_joints) + "]",
@@ -359,13 +376,31 @@ class StewartPlatform:
         """See :func:`etzd.kinematics.check_pose`."""
         kinematics.check_pose(self, pose, max_condition)
 
+    def check_path(
+        self, poses, twists=None, times=None, *, max_condition: float | None = None, what: str = "pose"
+    ) -> None:
+        """See :func:`etzd.kinematics.check_path`."""
+        kinematics.check_path(self, poses, twists, times, max_condition=max_condition, what=what)
+
+    def leg_clearance(self, pose):
+        """See :func:`etzd.kinematics.leg_clearance`."""
+        return kinematics.leg_clearance(self, pose)
+
     # ------------------------------------------------------------------ comparison, text
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, StewartPlatform):
             return NotImplemented
         arrays = ("base_joints", "platform_joints", "min_leg_length", "max_leg_length")
-        scalars = ("home_height", "max_leg_speed", "max_condition", "fk_tolerance", "fk_max_iterations", "name")
+        scalars = (
+            "home_height",
+            "max_leg_speed",
+            "max_condition",
+            "min_leg_clearance",
+            "fk_tolerance",
+            "fk_max_iterations",
+            "name",
+        )
         return all(np.array_equal(getattr(self, k), getattr(other, k)) for k in arrays) and all(
             getattr(self, k) == getattr(other, k) for k in scalars
         )

@@ -30,7 +30,8 @@ import numpy as np
 
 from ._core import kinematics as K
 from ._core import layout as L
-from .errors import EtzdError, ForwardKinematicsError, SingularityError, UnreachablePoseError
+from ._core import workspace as W
+from .errors import EtzdError, ForwardKinematicsError, LegSpeedError, SingularityError, UnreachablePoseError
 
 if TYPE_CHECKING:
     from .geometry import StewartPlatform
@@ -44,6 +45,9 @@ __all__ = [
     "jacobian",
     "forward_kinematics",
     "condition_number",
+    "leg_clearance",
+    "closest_legs",
+    "check_path",
     "check_pose",
 ]
 
@@ -249,37 +253,143 @@ def _fk_residual(platform: StewartPlatform, pose: np.ndarray, target: np.ndarray
     return float(np.max(np.abs(leg_lengths(platform, pose) - target)))
 
 
-def check_pose(platform: StewartPlatform, pose, max_condition: float | None = None) -> None:
-    """Raise if a pose (or any pose of a batch) is outside the workspace.
+def closest_legs(platform: StewartPlatform, pose) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`leg_clearance` and the two legs (0-based, shape (..., 2)) that realise it."""
+    flat, batch = as_batch(pose, 6, "pose")
+    distance = np.empty(flat.shape[0])
+    pairs = np.empty((flat.shape[0], 2), dtype=np.int64)
+    W.batch_leg_clearance(platform.model, flat, distance, pairs)
+    return distance.reshape(batch), pairs.reshape(batch + (2,))
 
-    Checks every leg length against its stroke ``[min_leg_length, max_leg_length]``
-    and the exact Jacobian's condition number against ``max_condition``
-    (default ``platform.max_condition``).
+
+def leg_clearance(platform: StewartPlatform, pose) -> np.ndarray | float:
+    """Minimum distance between any two of the six leg segments, m.
+
+    Leg ``i`` is the segment from the base joint ``a_i`` to the platform joint
+    ``c + T b'_i``, both in {O1}; the distance is between closest points of the
+    segments (not of their lines), so it is 0 exactly when two legs meet.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    pose : array_like, shape (..., 6)
+
+    Returns
+    -------
+    float for one pose, ndarray of shape ``(...)`` for a batch, m.
+    """
+    distance, _ = closest_legs(platform, pose)
+    return float(distance) if distance.ndim == 0 else distance
+
+
+def check_path(
+    platform: StewartPlatform,
+    poses,
+    twists=None,
+    times=None,
+    *,
+    max_condition: float | None = None,
+    what: str = "pose",
+) -> None:
+    """Raise at the first pose of a path (or batch) that the platform cannot follow.
+
+    In order, for each sample: every leg length against its stroke
+    ``[min_leg_length, max_leg_length]``; gimbal lock (``|cos theta| < 1e-6``);
+    the exact Jacobian's 2-norm condition number against ``max_condition``; and,
+    when ``twists`` are given, every feed-forward leg speed ``|A_exact(r) r_dot|_i``
+    against ``platform.max_leg_speed``.  Compiled: a cheap sufficient test clears
+    the conditioning of almost every sample (``||A||_F ||A^-1||_F``, or a Weyl bound
+    from a nearby sample's LU); only samples it cannot clear get the exact SVD.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    poses : array_like, shape (..., 6)
+        Poses ``r``, m and rad.
+    twists : array_like, shape (..., 6), optional
+        Pose rates ``r_dot`` (m/s, rad/s), the same shape as ``poses``.
+    times : array_like, shape (...), optional
+        Sample times, s: errors then name ``t = ... s (sample k)`` instead of the batch index.
+    max_condition : float, optional
+        Default ``platform.max_condition``.
+    what : str
+        What the poses are, to start the error message (``"pose"``, ``"task 'ellipse'"``).
 
     Raises
     ------
     UnreachablePoseError
-        Naming the first pose index, the leg and its length.
+        A leg length outside its stroke: names the sample, the leg and the length.
     SingularityError
-        Naming the first pose index and its condition number.
+        Gimbal lock or a condition number above the limit: names the sample and the number.
+    LegSpeedError
+        A leg speed above ``platform.max_leg_speed``: names the sample, the leg and the speed.
     """
+    flat, batch = as_batch(poses, 6, what)
+    rates = np.empty((0, 6))
+    if twists is not None:
+        rates, twist_batch = as_batch(twists, 6, "twists")
+        if twist_batch != batch:
+            raise EtzdError(f"twists: shape {twist_batch + (6,)} does not match {what} {batch + (6,)}")
+    stamps = None
+    if times is not None:
+        try:
+            times = np.asarray(times, dtype=float)[..., None]
+        except (TypeError, ValueError):
+            raise EtzdError(f"times: expected numbers of shape {batch}, got {times!r}") from None
+        stamps, time_batch = as_batch(times, 1, "times")
+        if time_batch != batch:
+            raise EtzdError(f"times: shape {time_batch} does not match {what} {batch + (6,)}")
     limit = platform.max_condition if max_condition is None else float(max_condition)
-    flat, batch = as_batch(pose, 6, "pose")
-    lens = leg_lengths(platform, flat)
-    lo, hi = platform.min_leg_length, platform.max_leg_length
-    bad = (lens < lo) | (lens > hi)
-    if np.any(bad):
-        m, i = (int(v) for v in np.argwhere(bad)[0])
+    if not limit > 0:
+        raise EtzdError(f"max_condition: expected a positive number, got {max_condition!r}")
+    uncertain = np.empty(flat.shape[0], dtype=np.int64)
+    index = np.empty(3, dtype=np.int64)
+    value = np.empty(1)
+    count = W.check_path(platform.model, flat, rates, limit, platform.max_leg_speed, uncertain, index, value)
+    m, code, leg = (int(v) for v in index)
+    if count:  # the sufficient test could not clear these: the exact condition number decides
+        candidates = uncertain[:count]
+        cond = np.atleast_1d(condition_number(platform, flat[candidates]))
+        over = np.flatnonzero(~(cond <= limit))
+        if over.size:
+            m, code, value[0] = int(candidates[over[0]]), W.CHECK_SINGULAR, cond[over[0]]
+    if code == W.CHECK_OK:
+        return
+    where = _where(batch, m) if stamps is None else f" at t = {stamps[m, 0]:.6g} s (sample {_sample(batch, m)})"
+    _raise_check(platform, f"{what}{where}", code, leg, float(value[0]), limit)
+
+
+def _sample(batch: tuple[int, ...], flat_index: int) -> str:
+    if len(batch) <= 1:
+        return str(flat_index)
+    return str(tuple(int(i) for i in np.unravel_index(flat_index, batch)))
+
+
+def _raise_check(platform: StewartPlatform, where: str, code: int, leg: int, value: float, limit: float) -> None:
+    if code == W.CHECK_STROKE:
+        lo, hi = platform.min_leg_length[leg], platform.max_leg_length[leg]
         raise UnreachablePoseError(
-            f"pose{_where(batch, m)}: leg {i + 1} length {lens[m, i]:.6f} m is outside its stroke "
-            f"[{lo[i]:.6f}, {hi[i]:.6f}] m"
+            f"{where}: leg {leg + 1} length {value:.6f} m is outside its stroke [{lo:.6f}, {hi:.6f}] m"
         )
-    near_gimbal = np.abs(np.cos(flat[:, 4])) < 1e-6
-    cond = np.where(near_gimbal, np.inf, condition_number(platform, flat))
-    cond = np.atleast_1d(cond)
-    over = np.flatnonzero(~(cond <= limit))
-    if over.size:
-        m = int(over[0])
-        raise SingularityError(
-            f"pose{_where(batch, m)}: Jacobian condition number {cond[m]:.4g} exceeds the limit {limit:.4g}"
-        )
+    if code == W.CHECK_SINGULAR:
+        raise SingularityError(f"{where}: Jacobian condition number {value:.4g} exceeds the limit {limit:.4g}")
+    raise LegSpeedError(
+        f"{where}: leg {leg + 1} speed {value:+.6f} m/s exceeds the limit {platform.max_leg_speed:.6g} m/s"
+    )
+
+
+def check_pose(platform: StewartPlatform, pose, max_condition: float | None = None) -> None:
+    """Raise if a pose (or any pose of a batch) is outside the workspace: :func:`check_path` without twists.
+
+    Checks every leg length against its stroke ``[min_leg_length, max_leg_length]``
+    and the exact Jacobian's condition number against ``max_condition``
+    (default ``platform.max_condition``), pose by pose.
+
+    Raises
+    ------
+    UnreachablePoseError
+        Naming the first bad pose's index, the leg and its length.
+    SingularityError
+        Naming the first bad pose's index and its condition number.
+    """
+    check_path(platform, pose, max_condition=max_condition)
