@@ -60,6 +60,34 @@ def bench_fk_tracking(platform: etzd.StewartPlatform, steps: int, repeats: int) 
     return float(np.median(times)), float(np.percentile(times, 90))
 
 
+def bench_task_check(platform: etzd.StewartPlatform, task, repeats: int) -> list[tuple[str, str, str, bool | None]]:
+    """``check_path`` (poses and twists), ``check_pose`` and the old eigvalsh check over one 8 s task."""
+    from etzd.simulate import _check_task_poses  # the check check_path replaces, timed for comparison
+
+    t = np.arange(16_000) * TAU
+    pose, twist = task.sample(t)
+    platform.check_path(pose, twist, t)  # compile / load
+    full = median_per_call(lambda: platform.check_path(pose, twist, t), number=5, repeats=repeats)
+    bare = median_per_call(lambda: platform.check_pose(pose), number=5, repeats=repeats)
+    old = median_per_call(lambda: _check_task_poses(platform, task, pose, TAU), number=1, repeats=max(3, repeats // 4))
+    return [
+        (f"check_path {task.name}, 16 000", f"{full * 1e3:8.3f} ms (poses and twists)", "<= 3 ms", full <= 3e-3),
+        (f"check_pose {task.name}, 16 000", f"{bare * 1e3:8.3f} ms", "(no target)", None),
+        (f"  old eigvalsh check, {task.name}", f"{old * 1e3:8.3f} ms", "(for comparison)", None),
+    ]
+
+
+def bench_workspace(platform: etzd.StewartPlatform, repeats: int) -> list[tuple[str, str, str, bool | None]]:
+    """The workspace check on both tasks and the leg clearance, 16 000 samples each."""
+    rows = bench_task_check(platform, etzd.tasks.rhomboid(), repeats)
+    rows += bench_task_check(platform, etzd.tasks.ellipse(), repeats)
+    pose, _ = etzd.tasks.rhomboid().sample(np.arange(16_000) * TAU)
+    platform.leg_clearance(pose)
+    clear = median_per_call(lambda: platform.leg_clearance(pose), number=3, repeats=repeats)
+    rows.append(("leg_clearance, 16 000 poses", f"{clear * 1e3:8.3f} ms", "(no target)", None))
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=31, help="timed blocks per measurement")
@@ -94,6 +122,8 @@ def main(argv: list[str] | None = None) -> None:
     rows.append(
         ("forward_kinematics, warm start", f"{fk * 1e6:8.2f} us (p90 {fk90 * 1e6:.2f} us)", "<= 50 us", fk <= 50e-6)
     )
+
+    rows.extend(bench_workspace(platform, args.repeats))
 
     print(f"etzd {etzd.__version__}, numpy {np.__version__}, medians of {args.repeats} blocks")
     for name, measured, target, ok in rows:
