@@ -42,6 +42,7 @@ _TOML_FIELDS = {
     "max_leg_length",
     "max_leg_speed",
     "max_condition",
+    "min_leg_clearance",
     "fk_tolerance",
     "fk_max_iterations",
     "base_radius",
@@ -108,6 +109,10 @@ class StewartPlatform:
         Iteration limit of the forward kinematics.
     name : str
         A label used in reports.
+    min_leg_clearance : float
+        Geometries whose leg segments come closer than this at the home pose
+        (see :func:`etzd.kinematics.leg_clearance`) are rejected, m.  The default
+        1e-6 m refuses legs that meet; 0 turns the check off.
     """
 
     base_joints: np.ndarray
@@ -120,6 +125,7 @@ class StewartPlatform:
     fk_tolerance: float = 1e-12
     fk_max_iterations: int = 50
     name: str = "custom"
+    min_leg_clearance: float = 1e-6
     model: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -131,6 +137,10 @@ class StewartPlatform:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise GeometryError(f"{name}: expected a positive finite number, got {value!r}")
+        clearance = self.min_leg_clearance
+        if isinstance(clearance, bool) or not isinstance(clearance, (int, float)) or not 0 <= clearance < math.inf:
+            raise GeometryError(f"min_leg_clearance: expected a finite number >= 0 (m), got {clearance!r}")
+        object.__setattr__(self, "min_leg_clearance", float(clearance))
         if not isinstance(self.fk_max_iterations, int) or self.fk_max_iterations < 1:
             raise GeometryError(f"fk_max_iterations: expected a positive integer, got {self.fk_max_iterations!r}")
         for attr, value in (("base_joints", a), ("platform_joints", b), ("min_leg_length", lo), ("max_leg_length", hi)):
@@ -169,6 +179,12 @@ class StewartPlatform:
                 f"the Jacobian at the home pose is singular or near-singular "
                 f"(condition number {cond:.4g} > max_condition {self.max_condition:.4g})"
             )
+        distance, (i, j) = kinematics.closest_legs(self, np.zeros(6))
+        if distance < self.min_leg_clearance:
+            raise GeometryError(
+                f"legs {i + 1} and {j + 1} meet at the home pose: their segments are {float(distance):.3g} m apart "
+                f"(min_leg_clearance {self.min_leg_clearance:.3g} m)"
+            )
 
     # ------------------------------------------------------------------ constructors
 
@@ -184,23 +200,31 @@ class StewartPlatform:
         max_leg_speed: float = 0.5,
         **options,
     ) -> StewartPlatform:
-        """A symmetric 6-6 platform with crossed legs.
+        """A symmetric 6-6 platform in the usual zig-zag layout; its legs never intersect.
 
         Base joint ``i`` (``k = i // 2``, ``s = -1, +1`` for even, odd ``i``) is at
         angle ``120 k + s * base_half_angle_deg`` on ``base_radius``; its leg
-        goes to the platform joint at ``120 k - s * (60 - platform_half_angle_deg)``
-        on ``platform_radius``, so that the two legs leaving a base pair cross.
-        The platform joints thus form pairs ``120 k + 60 +- platform_half_angle_deg``.
+        goes to the platform joint at ``120 k + s * (60 - platform_half_angle_deg)``
+        on ``platform_radius``, the nearest one, so that the two legs leaving a base
+        pair diverge to two different platform pairs, ``120 k + 60 +- platform_half_angle_deg``.
+        Both half angles must lie in (0, 60) deg: each leg then stays inside its own
+        60-degree sector about the vertical axis, so no two legs can meet.
         ``stroke`` is the half-range of every leg about its home length, m.
         Other keyword arguments are passed to the constructor.
         """
         for name, value in (("base_radius", base_radius), ("platform_radius", platform_radius), ("stroke", stroke)):
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise GeometryError(f"{name}: expected a positive finite number, got {value!r}")
+        for name, value in (
+            ("base_half_angle_deg", base_half_angle_deg),
+            ("platform_half_angle_deg", platform_half_angle_deg),
+        ):
+            if not isinstance(value, (int, float)) or not 0.0 < value < 60.0:
+                raise GeometryError(f"{name}: expected a number in (0, 60) deg (legs would cross), got {value!r}")
         k = np.repeat(np.arange(3), 2)
         s = np.tile([-1.0, 1.0], 3)
         base_deg = 120.0 * k + s * base_half_angle_deg
-        plat_deg = 120.0 * k - s * (60.0 - platform_half_angle_deg)
+        plat_deg = 120.0 * k + s * (60.0 - platform_half_angle_deg)
 
         def ring(radius: float, deg: np.ndarray) -> np.ndarray:
             rad = np.radians(deg)
@@ -215,9 +239,13 @@ class StewartPlatform:
 
     @classmethod
     def default(cls) -> StewartPlatform:
-        """The DESIGN.md default: radii 0.5 / 0.3 m, half angles 15 deg, home height 0.5 m,
-        stroke +-0.16 m (DESIGN.md says 0.15; the ellipse task needs 0.150008 m on leg 1),
-        leg speed limit 0.5 m/s."""
+        """The DESIGN.md default: radii 0.5 / 0.3 m, half angles 15 deg, home height 0.5 m.
+
+        Zig-zag legs (see :meth:`symmetric`), every home leg 0.574624 m, exact-Jacobian
+        condition number 6.6667 at home.  Stroke +-0.16 m about the home length: the
+        ellipse task needs 0.149391 m (leg 2), the rhomboid 0.091264 m (leg 6).  Leg speed
+        limit 0.5 m/s.
+        """
         return cls.symmetric(**_DEFAULTS, name="default")
 
     @classmethod
@@ -302,6 +330,7 @@ class StewartPlatform:
             f"home_height = {self.home_height!r}",
             f"max_leg_speed = {self.max_leg_speed!r}",
             f"max_condition = {self.max_condition!r}",
+            f"min_leg_clearance = {self.min_leg_clearance!r}",
             f"fk_tolerance = {self.fk_tolerance!r}",
             f"fk_max_iterations = {self.fk_max_iterations}",
             "base_joints = [" + ", ".join(vec(r) for r in self.base_joints) + "]",
@@ -346,13 +375,31 @@ class StewartPlatform:
         """See :func:`etzd.kinematics.check_pose`."""
         kinematics.check_pose(self, pose, max_condition)
 
+    def check_path(
+        self, poses, twists=None, times=None, *, max_condition: float | None = None, what: str = "pose"
+    ) -> None:
+        """See :func:`etzd.kinematics.check_path`."""
+        kinematics.check_path(self, poses, twists, times, max_condition=max_condition, what=what)
+
+    def leg_clearance(self, pose):
+        """See :func:`etzd.kinematics.leg_clearance`."""
+        return kinematics.leg_clearance(self, pose)
+
     # ------------------------------------------------------------------ comparison, text
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, StewartPlatform):
             return NotImplemented
         arrays = ("base_joints", "platform_joints", "min_leg_length", "max_leg_length")
-        scalars = ("home_height", "max_leg_speed", "max_condition", "fk_tolerance", "fk_max_iterations", "name")
+        scalars = (
+            "home_height",
+            "max_leg_speed",
+            "max_condition",
+            "min_leg_clearance",
+            "fk_tolerance",
+            "fk_max_iterations",
+            "name",
+        )
         return all(np.array_equal(getattr(self, k), getattr(other, k)) for k in arrays) and all(
             getattr(self, k) == getattr(other, k) for k in scalars
         )
