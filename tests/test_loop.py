@@ -260,3 +260,39 @@ def test_controller_step_uses_the_same_law_as_the_loop():
     u, fired = ctrl.step(0, e, np.zeros(6), res.twist_desired[k], A)
     assert fired
     np.testing.assert_array_equal(u, res.u[k])
+
+
+# ----------------------------------------------------------------------------- refused before the run
+
+
+def test_path_through_a_singular_pose_is_refused_naming_its_time():
+    # pitch sweeps through 90 degrees at t = 0.25 s: gimbal lock of the Euler angles, Jacobian singular
+    rate = (np.pi / 2) / 0.25
+    bad = tasks.from_function(
+        lambda t: np.outer(t, [0, 0, 0, 0, rate, 0]), lambda t: np.tile([0, 0, 0, 0, rate, 0], (len(t), 1))
+    )
+    big = etzd.StewartPlatform.symmetric(stroke=0.5, max_leg_speed=100.0)
+    with pytest.raises(etzd.SingularityError, match=r"at t = 0\.[0-9]+ s \(sample \d+\)") as info:
+        simulate(big, bad, etzd.ZD(50), duration=0.5)
+    t = float(str(info.value).split("t = ")[1].split(" s")[0])
+    assert 0 < t <= 0.25
+
+
+def test_path_too_fast_for_the_legs_is_refused_naming_time_and_leg():
+    fast = tasks.from_function(
+        lambda t: np.outer(t, [0, 0, 0.8, 0, 0, 0]), lambda t: np.tile([0, 0, 0.8, 0, 0, 0], (len(t), 1))
+    )
+    with pytest.raises(etzd.LegSpeedError, match=r"at t = 0 s \(sample 0\): leg \d speed .* exceeds the limit 0\.5"):
+        simulate(PLATFORM, fast, etzd.ZD(50), duration=0.1)
+
+
+def test_check_of_a_changed_path_is_not_skipped():
+    """The check is cached by the samples' content, so a task whose functions changed is checked again."""
+    speed = {"v": 0.01}
+    task = tasks.from_function(
+        lambda t: np.outer(t, [0, 0, speed["v"], 0, 0, 0]), lambda t: np.tile([0, 0, speed["v"], 0, 0, 0], (len(t), 1))
+    )
+    simulate(PLATFORM, task, etzd.ZD(50), duration=0.1)
+    speed["v"] = 0.8
+    with pytest.raises(etzd.LegSpeedError):
+        simulate(PLATFORM, task, etzd.ZD(50), duration=0.1)

@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 import etzd
 from etzd import StewartPlatform, kinematics
+from etzd._core import layout as L
 from etzd._core import workspace as W
 
 TAU = 5e-4
@@ -233,7 +234,7 @@ def test_both_tasks_pass_and_clear_without_an_svd(default, name):
     default.check_path(pose, twist, T, what=f"task {name!r}")
     uncertain, index, value = np.empty(len(T), dtype=np.int64), np.empty(3, dtype=np.int64), np.empty(1)
     count = W.check_path(default.model, pose, twist, default.max_condition, 0.5, uncertain, index, value)
-    assert count == 0 and index[0] == -1 and index[1] == W.CHECK_OK
+    assert count == 0 and index[0] == -1 and index[1] == L.CHECK_OK
 
 
 def test_exact_fallback_decides_near_the_limit(default):

@@ -24,7 +24,7 @@ term bilinear (second order) in angle and angular rate.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
@@ -33,8 +33,9 @@ from ._core import layout as L
 from ._core import workspace as W
 from .errors import EtzdError, ForwardKinematicsError, LegSpeedError, SingularityError, UnreachablePoseError
 
-if TYPE_CHECKING:
-    from .geometry import StewartPlatform
+#: An :class:`etzd.StewartPlatform` (geometry imports this module, so the type is not imported here):
+#: the functions read its ``model`` vector, limits and tolerances.
+StewartPlatform = Any
 
 __all__ = [
     "JACOBIAN_KINDS",
@@ -352,8 +353,8 @@ def check_path(
         cond = np.atleast_1d(condition_number(platform, flat[candidates]))
         over = np.flatnonzero(~(cond <= limit))
         if over.size:
-            m, code, value[0] = int(candidates[over[0]]), W.CHECK_SINGULAR, cond[over[0]]
-    if code == W.CHECK_OK:
+            m, code, value[0] = int(candidates[over[0]]), L.CHECK_SINGULAR, cond[over[0]]
+    if code == L.CHECK_OK:
         return
     where = _where(batch, m) if stamps is None else f" at t = {stamps[m, 0]:.6g} s (sample {_sample(batch, m)})"
     _raise_check(platform, f"{what}{where}", code, leg, float(value[0]), limit)
@@ -366,12 +367,12 @@ def _sample(batch: tuple[int, ...], flat_index: int) -> str:
 
 
 def _raise_check(platform: StewartPlatform, where: str, code: int, leg: int, value: float, limit: float) -> None:
-    if code == W.CHECK_STROKE:
+    if code == L.CHECK_STROKE:
         lo, hi = platform.min_leg_length[leg], platform.max_leg_length[leg]
         raise UnreachablePoseError(
             f"{where}: leg {leg + 1} length {value:.6f} m is outside its stroke [{lo:.6f}, {hi:.6f}] m"
         )
-    if code == W.CHECK_SINGULAR:
+    if code == L.CHECK_SINGULAR:
         raise SingularityError(f"{where}: Jacobian condition number {value:.4g} exceeds the limit {limit:.4g}")
     raise LegSpeedError(
         f"{where}: leg {leg + 1} speed {value:+.6f} m/s exceeds the limit {platform.max_leg_speed:.6g} m/s"

@@ -24,10 +24,13 @@ class Registry(Generic[T]):
     ----------
     kind : str
         What the entries are ("task", "plant", ...), for error messages.
+    error : type of EtzdError
+        Raised (one line, listing the known names) for an unknown name.
     """
 
-    def __init__(self, kind: str) -> None:
+    def __init__(self, kind: str, error: type[EtzdError] = EtzdError) -> None:
         self.kind = kind
+        self.error = error
         self._entries: dict[str, T] = {}
         self._descriptions: dict[str, str] = {}
 
@@ -53,13 +56,23 @@ class Registry(Generic[T]):
         try:
             return self._entries[name]
         except (KeyError, TypeError):
-            raise EtzdError(f"unknown {self.kind} {name!r} (known: {', '.join(self._entries)})") from None
+            raise self.error(f"unknown {self.kind} {name!r} (known: {', '.join(self._entries)})") from None
 
     __getitem__ = get
 
     def description(self, name: str) -> str:
         self.get(name)
         return self._descriptions[name]
+
+    def canonical(self, name: str) -> str:
+        """The registered spelling of ``name``, matched case-insensitively when not exact."""
+        if name in self._entries:
+            return name
+        folded = [n for n in self._entries if isinstance(name, str) and n.lower() == name.lower()]
+        if len(folded) == 1:
+            return folded[0]
+        self.get(name)  # raises
+        return name
 
     def names(self) -> list[str]:
         """The registered names, in registration order."""

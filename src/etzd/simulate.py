@@ -23,7 +23,7 @@ from .actuators import Actuator, get_actuator
 from .controllers import Controller
 from .errors import EtzdError, SimulationError, SingularityError, TaskError, UnreachablePoseError
 from .geometry import StewartPlatform
-from .kinematics import JACOBIAN_KINDS, as_batch
+from .kinematics import JACOBIAN_KINDS, as_batch, check_path
 from .plants import Plant, get_plant
 from .results import SimulationResult
 from .sensors import Sensor
@@ -39,30 +39,6 @@ def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     pose_d.setflags(write=False)
     twist_d.setflags(write=False)
     return pose_d, twist_d
-
-
-def _check_task_poses(platform: StewartPlatform, task, pose_d: np.ndarray, tau: float) -> None:
-    """Check every desired pose against the stroke and the singularity limit, naming the first bad time."""
-    lengths = platform.leg_lengths(pose_d)
-    bad = (lengths < platform.min_leg_length) | (lengths > platform.max_leg_length)
-    if np.any(bad):
-        k, i = (int(v) for v in np.argwhere(bad)[0])
-        raise UnreachablePoseError(
-            f"task {task.name!r} at t = {k * tau:.6g} s (sample {k}): leg {i + 1} needs length "
-            f"{lengths[k, i]:.6f} m, outside its stroke [{platform.min_leg_length[i]:.6f}, "
-            f"{platform.max_leg_length[i]:.6f}] m"
-        )
-    A = platform.jacobian(pose_d, "exact")
-    eig = np.linalg.eigvalsh(np.swapaxes(A, -1, -2) @ A)  # cond = sqrt of A^T A's, faster than an SVD each
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cond = np.where(eig[:, 0] > 0, np.sqrt(eig[:, -1] / eig[:, 0]), np.inf)
-    over = np.flatnonzero(~(cond <= platform.max_condition) | (np.abs(np.cos(pose_d[:, 4])) < 1e-6))
-    if over.size:
-        k = int(over[0])
-        raise SingularityError(
-            f"task {task.name!r} at t = {k * tau:.6g} s (sample {k}): Jacobian condition number "
-            f"{cond[k]:.4g} exceeds the limit {platform.max_condition:.4g}"
-        )
 
 
 # The workspace check of a path is a pure function of its samples and the platform: it is kept for
@@ -82,7 +58,7 @@ def _task_arrays(platform: StewartPlatform, task, tau: float, n: int, check: boo
         digest.update(np.float64(platform.max_condition).tobytes())
         key = digest.digest() + np.float64(tau).tobytes()
         if key not in _checked:
-            _check_task_poses(platform, task, pose_d, tau)
+            check_path(platform, pose_d, twist_d, np.arange(n) * tau, what=f"task {task.name!r}")
             if len(_checked) >= 64:
                 _checked.clear()
             _checked[key] = None
@@ -175,8 +151,9 @@ def simulate(
     ------
     EtzdError
         On bad arguments (one line, naming the argument).
-    TaskError, UnreachablePoseError, SingularityError
-        When the task leaves the workspace (naming the time) -- before simulating.
+    TaskError, UnreachablePoseError, SingularityError, LegSpeedError
+        When the task leaves the workspace or needs more than the legs' speed limit (naming the
+        time and the leg) -- before simulating.
     SimulationError
         When the run fails part-way (naming the step); ``exc.result`` holds the rows before it.
     """

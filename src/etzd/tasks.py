@@ -28,6 +28,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .errors import TaskError
+from .registry import Registry
 
 __all__ = [
     "POSE_COLUMNS",
@@ -625,11 +626,11 @@ def _csv_number(text: str, label: str, line: int, column: str) -> float:
 
 # --- registry -------------------------------------------------------------------------------------------------------
 
-#: The paper's tasks (§3), by name: each value builds the task with its default parameters.
-TASKS: dict[str, Callable[[], Task]] = {
-    "ellipse": ellipse,
-    "rhomboid": rhomboid,
-}
+#: The paper's tasks (§3), by name: each entry builds the task with its default parameters.  A task
+#: registered here (``TASKS.add("mine", factory)``) is run, swept and reproduced by name like these.
+TASKS: Registry[Callable[[], Task]] = Registry("task", TaskError)
+TASKS.add("ellipse", ellipse, "two circulations of an ellipse with a rolling, pitching, yawing platform")
+TASKS.add("rhomboid", rhomboid, "two circulations of a rhomboid, quintic rest-to-rest edges")
 
 
 def names() -> list[str]:
@@ -645,8 +646,4 @@ def get(name: str) -> Task:
     TaskError
         ``name`` is not registered (the message lists the known names).
     """
-    try:
-        factory = TASKS[name]
-    except (KeyError, TypeError):
-        raise TaskError(f"unknown task {name!r} (known: {', '.join(names())})") from None
-    return factory()
+    return TASKS.get(name)()

@@ -32,6 +32,14 @@ OFF_A, OFF_B, OFF_C, OFF_LMIN, OFF_LMAX = 0, 18, 36, 39, 45
 OFF_TOL, OFF_MAXIT = 51, 52
 MODEL_SIZE = 53
 
+# Outcome of the workspace check of a path (``workspace.check_path``), in the order the checks run.
+CHECK_OK = 0
+CHECK_STROKE = 1  # a leg length outside [min_leg_length, max_leg_length]; value = the length
+CHECK_SINGULAR = 2  # gimbal lock (|cos theta| < GIMBAL_COS); value = inf
+CHECK_SPEED = 3  # a feed-forward leg speed above the limit; value = the signed speed
+# ``|cos theta|`` below this is treated as Euler-angle gimbal lock, whatever the Jacobian says.
+GIMBAL_COS = 1e-6
+
 # Forward kinematics: the iteration count on success, or one of these.
 FK_NOT_CONVERGED = -1
 FK_SINGULAR = -2

@@ -13,16 +13,17 @@ import numpy as np
 
 from .jit import njit
 from .kinematics import legs_into, lu6_into, lu6_solve
-from .layout import KIND_EXACT, OFF_A, OFF_LMAX, OFF_LMIN
-
-# Outcome of :func:`check_path`, in the order the checks run on each sample.
-CHECK_OK = 0
-CHECK_STROKE = 1  #: a leg length outside [min_leg_length, max_leg_length]; value = the length
-CHECK_SINGULAR = 2  #: gimbal lock (|cos theta| < GIMBAL_COS); value = inf
-CHECK_SPEED = 3  #: a feed-forward leg speed above the limit; value = the signed speed
-
-#: ``|cos theta|`` below this is treated as Euler-angle gimbal lock, whatever the Jacobian says.
-GIMBAL_COS = 1e-6
+from .layout import (
+    CHECK_OK,
+    CHECK_SINGULAR,
+    CHECK_SPEED,
+    CHECK_STROKE,
+    GIMBAL_COS,
+    KIND_EXACT,
+    OFF_A,
+    OFF_LMAX,
+    OFF_LMIN,
+)
 
 
 @njit()

@@ -1,0 +1,267 @@
+"""One description of a run: a frozen, JSON-able :class:`RunConfig` (DESIGN.md, "Shape of the code").
+
+``etzd.simulate`` takes objects (a platform, a task, a controller); a :class:`RunConfig` names them
+(registered names or files) with every other choice of the run, so that the API, ``etzd run``,
+``etzd sweep`` and ``etzd reproduce`` describe a run the same way.  Its :meth:`RunConfig.to_dict`
+is the run's identity in stores and reports; :meth:`RunConfig.run` builds the objects and simulates.
+A CSV task and a registered custom task, controller, actuator or plant are named like the built-ins.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import json
+from dataclasses import asdict, dataclass, field, fields, replace
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from . import defaults, tasks
+from ._validate import positive_number, real_number
+from .actuators import ACTUATORS
+from .controllers import CONTROLLERS
+from .errors import ConfigError, EtzdError
+from .geometry import StewartPlatform
+from .kinematics import JACOBIAN_KINDS
+from .plants import PLANTS
+from .results import SimulationResult
+from .sensors import Sensor
+from .simulate import simulate
+
+__all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task"]
+
+
+def _is_file_task(name: str) -> bool:
+    return name.endswith(".csv") or Path(name).is_file()
+
+
+@lru_cache(maxsize=32)
+def _file_digest(path: str) -> str:
+    try:
+        return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:16]
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+@lru_cache(maxsize=16)
+def _platform_cached(path: str | None, digest: str | None) -> StewartPlatform:
+    return StewartPlatform.default() if path is None else StewartPlatform.from_toml(path)
+
+
+def load_platform(path: str | None) -> StewartPlatform:
+    """The platform of a TOML file (None: the default), built once per file content and process."""
+    return _platform_cached(path, None if path is None else _file_digest(path))
+
+
+def load_task(name: str):
+    """A registered task by name, or a task CSV file (columns ``t, x, y, z, phi, theta, psi``)."""
+    return tasks.from_csv(name) if _is_file_task(name) else tasks.get(name)
+
+
+def _accepts(factory, parameter: str) -> bool:
+    try:
+        return parameter in inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        return True
+
+
+def _sensor(value: Any) -> Sensor | None:
+    if value is None or isinstance(value, Sensor):
+        return value
+    if isinstance(value, dict):
+        return Sensor(**value)
+    if isinstance(value, (tuple, list)) and len(value) == 4:
+        return Sensor(*value)
+    raise EtzdError(f"sensor: expected a Sensor, a dict of its fields or None, got {value!r}")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that defines one run, by name.
+
+    Parameters
+    ----------
+    task : str
+        A registered task (``etzd tasks``) or the path of a task CSV file.
+    controller : str
+        A registered controller (``etzd.CONTROLLERS``: ``"zd"``, ``"etzd"``), matched case-insensitively.
+    lam : float
+        ``lambda``, 1/s.
+    gamma : float or None
+        ETZD's trigger parameter, 1/s; None (and ignored) for a controller that takes none.
+    options : tuple of (name, value)
+        Further keyword arguments of the controller's factory (a registered custom one).
+    actuator, plant, jacobian : str
+        Registered actuator (``"zoh"``, ``"ideal"``) and plant (``"legs"``, ``"pose"``), Jacobian kind.
+    sensor : Sensor or None
+        Measurement model (a dict of its fields is accepted); None: ideal.
+    tau : float
+        Control period, s.
+    duration : float or None
+        Simulated time, s; None: the task's.
+    initial_pose : tuple of 6 floats or None
+        True pose at ``t = 0``; None: home.
+    platform : str or None
+        Path of a platform TOML file; None: :meth:`StewartPlatform.default`.
+    """
+
+    task: str
+    controller: str = "etzd"
+    lam: float = 50.0
+    gamma: float | None = None
+    options: tuple = ()
+    actuator: str = defaults.ACTUATOR
+    plant: str = defaults.PLANT
+    jacobian: str = defaults.JACOBIAN
+    sensor: Sensor | None = None
+    tau: float = defaults.TAU
+    duration: float | None = None
+    initial_pose: tuple | None = None
+    platform: str | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if not isinstance(self.task, str) or not self.task:
+            raise EtzdError(f"task: expected a task name or a CSV path, got {self.task!r}")
+        if not _is_file_task(self.task):
+            tasks.TASKS.get(self.task)
+        set_(self, "controller", CONTROLLERS.canonical(str(self.controller)))
+        factory = CONTROLLERS.get(self.controller)
+        set_(self, "lam", positive_number("lambda", self.lam))
+        if not _accepts(factory, "gamma"):
+            set_(self, "gamma", None)
+        elif self.gamma is None:
+            raise EtzdError(f"gamma is required for the {self.controller} controller")
+        else:
+            set_(self, "gamma", positive_number("gamma", self.gamma))
+        options = dict(self.options)
+        set_(self, "options", tuple(sorted((str(k), real_number(str(k), v)) for k, v in options.items())))
+        set_(self, "actuator", ACTUATORS.canonical(str(self.actuator)))
+        set_(self, "plant", PLANTS.canonical(str(self.plant)))
+        if self.jacobian not in JACOBIAN_KINDS:
+            raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {self.jacobian!r}")
+        set_(self, "sensor", _sensor(self.sensor))
+        set_(self, "tau", positive_number("tau", self.tau))
+        if self.duration is not None:
+            set_(self, "duration", positive_number("duration", self.duration))
+        if self.initial_pose is not None:
+            pose = tuple(real_number("initial_pose", v) for v in self.initial_pose)
+            if len(pose) != 6:
+                raise EtzdError(f"initial_pose: expected 6 numbers, got {len(pose)}")
+            set_(self, "initial_pose", pose)
+        if self.platform is not None:
+            set_(self, "platform", str(self.platform))
+        if self.tau * self.lam >= 2.0:
+            raise EtzdError(
+                f"lambda {self.lam:g} with tau {self.tau:g}: tau * lambda >= 2 makes the sampled ZD loop "
+                f"unstable; keep lambda below {2.0 / self.tau:g}"
+            )
+
+    # -------------------------------------------------------------------- identity
+
+    def to_dict(self) -> dict:
+        """The JSON-able fields (``from_dict`` reads them back)."""
+        data = asdict(self)
+        data["sensor"] = None if self.sensor is None else self.sensor.as_dict()
+        data["options"] = dict(self.options)
+        data["initial_pose"] = None if self.initial_pose is None else list(self.initial_pose)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "<dict>") -> RunConfig:
+        """A configuration from :meth:`to_dict`'s fields; errors name ``source`` and the field."""
+        if not isinstance(data, dict):
+            raise ConfigError(f"{source}: expected a table of run fields")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"{source}: unknown field {unknown[0]!r} (known: {', '.join(sorted(known))})")
+        values = dict(data)
+        if isinstance(values.get("options"), dict):
+            values["options"] = tuple(values["options"].items())
+        try:
+            return cls(**values)
+        except (EtzdError, TypeError) as exc:
+            raise ConfigError(f"{source}: {exc}") from None
+
+    def resolved(self) -> RunConfig:
+        """This configuration with the task's duration filled in and file paths made absolute."""
+        duration = load_task(self.task).duration if self.duration is None else self.duration
+        task = str(Path(self.task).resolve()) if _is_file_task(self.task) else self.task
+        platform = None if self.platform is None else str(Path(self.platform).resolve())
+        return replace(self, task=task, duration=float(duration), platform=platform)
+
+    def identity(self) -> dict:
+        """:meth:`to_dict` with files named by their content (a moved file names the same run)."""
+        data = self.to_dict()
+        if _is_file_task(self.task):
+            data["task"] = "csv:" + _file_digest(self.task)
+        data["platform"] = None if self.platform is None else _file_digest(self.platform)
+        return data
+
+    def key(self) -> str:
+        """A short hash of :meth:`identity`: the run's name in a store."""
+        text = json.dumps(self.identity(), sort_keys=True, allow_nan=False)
+        return hashlib.sha1(text.encode()).hexdigest()[:20]
+
+    # -------------------------------------------------------------------- running
+
+    def build_controller(self):
+        factory = CONTROLLERS.get(self.controller)
+        kwargs = dict(self.options)
+        if self.gamma is not None:
+            kwargs["gamma"] = self.gamma
+        return factory(self.lam, **kwargs)
+
+    def run(self, rng=None, check_task: bool = True) -> SimulationResult:
+        """Build the platform, task, controller and actuator, and simulate; ``result.config`` is this."""
+        result = simulate(
+            load_platform(self.platform),
+            load_task(self.task),
+            self.build_controller(),
+            tau=self.tau,
+            duration=self.duration,
+            plant=self.plant,
+            jacobian=self.jacobian,
+            initial_pose=self.initial_pose,
+            sensor=self.sensor,
+            rng=rng,
+            check_task=check_task,
+            actuator=self.actuator,
+        )
+        result.config = self
+        return result
+
+    @property
+    def controller_label(self) -> str:
+        """The controller's display name (``ZD``, ``ETZD``, ...)."""
+        return str(getattr(CONTROLLERS.get(self.controller), "name", self.controller))
+
+    @property
+    def label(self) -> str:
+        gamma = "" if self.gamma is None else f", γ={self.gamma:g}"
+        return f"{self.controller_label} (λ={self.lam:g}{gamma})"
+
+    def columns(self) -> dict:
+        """The configuration as the leading columns of a sweep's CSV."""
+        sensor = self.sensor or Sensor()
+        return {
+            "task": self.task,
+            "controller": self.controller_label,
+            "actuator": self.actuator,
+            "plant": self.plant,
+            "jacobian": self.jacobian,
+            "tau": self.tau,
+            "duration": self.duration,
+            "lambda": self.lam,
+            "gamma": self.gamma,
+            "noise_position": sensor.position_std,
+            "noise_orientation": sensor.orientation_std,
+            "twist": sensor.twist,
+            "seed": None if self.sensor is None else sensor.seed,
+        }
+
+
+#: The leading columns of a sweep's CSV (:meth:`RunConfig.columns`).
+CONFIG_COLUMNS = tuple(RunConfig("rhomboid", "zd").columns())
