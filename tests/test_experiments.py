@@ -12,7 +12,9 @@ import etzd.sweep as sweep_mod
 from _interrupt import Interrupt
 from etzd import experiments
 from etzd.cli import main
+from etzd.config import RunConfig
 from etzd.report import build_report
+from etzd.sweep import Runner
 
 OPTIONS = {"duration": 0.2, "points": 3, "formats": ("png",)}
 PAPER_NUMBERS = ("13080", "2.785563e-06", "2.827976e-06", "12440", "77.75%", "λ = 1000", "λ = 2000")
@@ -78,7 +80,7 @@ def test_report(reproduction):
     ours = reproduction.summaries["table2"]["ours"]["ETZD"]
     assert f"{ours['MAPE']:.4e}" in text
     assert (reproduction.out / "timings.log").is_file()
-    assert build_report(reproduction.out).read_text() == text
+    assert build_report(reproduction.out, experiments.names()).read_text() == text
 
 
 def test_reproduction_is_byte_identical(reproduction, tmp_path):
@@ -109,10 +111,8 @@ def test_resume_reproduction(reproduction, tmp_path, monkeypatch):
 
 
 def test_lag_analysis_on_a_zd_run():
-    from etzd.sweep import Runner, RunSpec
-
     runner = Runner(None, workers=1, progress=False)
-    zd = runner.trace(RunSpec("rhomboid", "ZD", 50.0, duration=1.0))
+    zd = runner.trace(RunConfig("rhomboid", "ZD", 50.0, duration=1.0))
     lag = experiments.lag_analysis(zd, 15.0)
     assert 0.5 < lag["lag_ratio_median"] < 1.5
     assert lag["J_positive_fraction"] > 0.9

@@ -9,8 +9,9 @@ import pytest
 import etzd.sweep as sweep_mod
 from _interrupt import Interrupt
 from etzd.cli import main
+from etzd.config import RunConfig
 from etzd.errors import EtzdError
-from etzd.sweep import CSV_COLUMNS, Progress, Runner, RunSpec, parse_values, run_sweep, sweep_specs
+from etzd.sweep import CSV_COLUMNS, Progress, Runner, parse_values, run_sweep, sweep_configs
 
 DURATION = 0.05  # 100 samples: fast, yet ETZD holds the input at some of them
 
@@ -58,21 +59,32 @@ def test_parse_values_errors(text, message):
         parse_values(text)
 
 
-def test_spec_key_names_the_run():
-    a = RunSpec("rhomboid", "etzd", 50, 15).resolved()
-    assert a.controller == "ETZD" and a.duration == 8.0
-    assert a.key() == RunSpec("rhomboid", "ETZD", 50.0, 15.0, duration=8.0).resolved().key()
-    assert a.key() != RunSpec("rhomboid", "ETZD", 50, 16).resolved().key()
+def test_config_key_names_the_run():
+    a = RunConfig("rhomboid", "ETZD", 50, 15).resolved()
+    assert a.controller == "etzd" and a.controller_label == "ETZD" and a.duration == 8.0
+    assert a.key() == RunConfig("rhomboid", "etzd", 50.0, 15.0, duration=8.0).resolved().key()
+    assert a.key() != RunConfig("rhomboid", "ETZD", 50, 16).resolved().key()
+    assert a.key() != RunConfig("rhomboid", "ETZD", 50, 15, actuator="ideal").resolved().key()
     # ZD has no gamma: the same run whatever gamma is passed.
-    assert RunSpec("rhomboid", "ZD", 50, 15).key() == RunSpec("rhomboid", "ZD", 50).key()
+    assert RunConfig("rhomboid", "ZD", 50, 15).key() == RunConfig("rhomboid", "ZD", 50).key()
     with pytest.raises(EtzdError, match="gamma is required"):
-        RunSpec("rhomboid", "ETZD", 50)
+        RunConfig("rhomboid", "ETZD", 50)
     with pytest.raises(EtzdError, match="unknown controller"):
-        RunSpec("rhomboid", "PID", 50)
+        RunConfig("rhomboid", "PID", 50)
 
 
 def _specs(values=(10.0, 40.0, 70.0, 100.0, 130.0, 160.0)):
-    return sweep_specs("rhomboid", ["zd", "etzd"], "lambda", list(values), None, 15.0, duration=DURATION)
+    return sweep_configs(
+        "rhomboid",
+        ["zd", "etzd"],
+        "lambda",
+        list(values),
+        None,
+        15.0,
+        duration=DURATION,
+        plant="pose",
+        jacobian="paper",
+    )
 
 
 def test_sweep_csv_is_tidy_and_deterministic(tmp_path):
@@ -178,7 +190,7 @@ def test_cli_sweep(tmp_path, capsys):
     assert code == 0
     assert capsys.readouterr().out == ""
     lines = (tmp_path / "sweep_ellipse_gamma.csv").read_text().splitlines()
-    assert len(lines) == 3 and lines[1].startswith("ellipse,ETZD,pose,paper,0.0005,0.05,50.0,10.0,")
+    assert len(lines) == 3 and lines[1].startswith("ellipse,ETZD,zoh,pose,paper,0.0005,0.05,50.0,10.0,")
     assert (tmp_path / "sweep_ellipse_gamma.png").is_file()
 
 

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from . import tasks
+from . import defaults, tasks
 from .actuators import ACTUATORS, Actuator, Hold
+from .config import RunConfig
 from .controllers import CONTROLLERS, ETZD, TRIGGERS, ZD, AlwaysTrigger, Controller, LyapunovTrigger, Trigger, signals
 from .errors import (
     ConfigError,
@@ -29,6 +30,8 @@ __all__ = [
     "__version__",
     "StewartPlatform",
     "simulate",
+    "RunConfig",
+    "defaults",
     "SimulationResult",
     "tasks",
     "ZD",

@@ -9,8 +9,15 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import __version__
+from . import __version__, defaults, experiments, tasks
+from .actuators import ACTUATORS
+from .config import RunConfig, load_platform, load_task
+from .controllers import CONTROLLERS
 from .errors import EtzdError
+from .kinematics import JACOBIAN_KINDS
+from .plants import PLANTS
+from .sensors import TWIST_MODES, Sensor
+from .sweep import parse_values, run_sweep, sweep_configs
 
 __all__ = ["main", "build_parser"]
 
@@ -20,20 +27,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _load_platform(path: str | None):
-    from .geometry import StewartPlatform
-
-    return StewartPlatform.default() if path is None else StewartPlatform.from_toml(path)
-
-
-def _load_task(spec: str):
-    from . import tasks
-
-    if spec.endswith(".csv") or Path(spec).is_file():
-        return tasks.from_csv(spec)
-    return tasks.get(spec)
 
 
 def _floats(text: str, count: int, name: str) -> list[float]:
@@ -46,51 +39,66 @@ def _floats(text: str, count: int, name: str) -> list[float]:
     return values
 
 
-def make_controller(name: str, lam: float, gamma: float | None):
-    """``ZD(lam)`` or ``ETZD(lam, gamma)`` from a CLI name (``zd`` / ``etzd``)."""
-    from .controllers import ETZD, ZD
-
-    key = name.lower()
-    if key == "zd":
-        return ZD(lam)
-    if key == "etzd":
-        if gamma is None:
-            raise EtzdError("--gamma is required for the etzd controller")
-        return ETZD(lam, gamma)
-    raise EtzdError(f"unknown controller {name!r} (known: etzd, zd)")
-
-
-def make_sensor(args: argparse.Namespace):
-    from .sensors import Sensor
-
+def make_sensor(args: argparse.Namespace) -> Sensor | None:
     if not (args.noise_position or args.noise_orientation or args.twist != "ideal"):
         return None
     return Sensor(args.noise_position, args.noise_orientation, args.twist, args.seed)
 
 
-def add_run_options(parser: argparse.ArgumentParser) -> None:
-    """The options shared by ``run`` and ``sweep``: platform, plant, Jacobian, timing, sensor."""
-    parser.add_argument("--platform", metavar="TOML", help="platform file (default: the built-in default)")
-    parser.add_argument("--plant", default="legs", choices=["legs", "pose"], help="plant model (default: legs)")
-    parser.add_argument("--jacobian", default="exact", choices=["exact", "paper"], help="Jacobian (default: exact)")
-    parser.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: 5e-4)")
-    parser.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the task's, 8)")
+def _model_options(parser: argparse.ArgumentParser, model: dict) -> None:
+    """--plant, --jacobian, --actuator with their choices from the registries."""
+    parser.add_argument("--plant", default=model["plant"], choices=PLANTS.names(), help="plant (default: %(default)s)")
+    parser.add_argument(
+        "--jacobian", default=model["jacobian"], choices=sorted(JACOBIAN_KINDS), help="Jacobian (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--actuator",
+        default=model["actuator"],
+        choices=ACTUATORS.names(),
+        help="what the legs do with the command: zoh (speed and stroke limits) or ideal (default: %(default)s)",
+    )
+
+
+def _sensor_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--noise-position", type=float, default=0.0, metavar="STD", help="pose noise std, m")
     parser.add_argument("--noise-orientation", type=float, default=0.0, metavar="STD", help="angle noise std, rad")
-    parser.add_argument("--twist", default="ideal", choices=["ideal", "difference"], help="measured twist")
+    parser.add_argument("--twist", default="ideal", choices=list(TWIST_MODES), help="measured twist")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
 
 
+def add_run_options(parser: argparse.ArgumentParser) -> None:
+    """The options shared by ``run`` and ``sweep``: platform, model, timing, sensor."""
+    parser.add_argument("--platform", metavar="TOML", help="platform file (default: the built-in default)")
+    _model_options(parser, {"plant": defaults.PLANT, "jacobian": defaults.JACOBIAN, "actuator": defaults.ACTUATOR})
+    parser.add_argument("--tau", type=float, default=defaults.TAU, help="control period, s (default: %(default)s)")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the task's, 8)")
+    _sensor_options(parser)
+
+
+def _config(args: argparse.Namespace, **fields) -> RunConfig:
+    """The run configuration of ``etzd run`` / ``etzd sweep`` from the shared options."""
+    return RunConfig(
+        args.task,
+        controller=args.controller,
+        plant=args.plant,
+        jacobian=args.jacobian,
+        actuator=args.actuator,
+        tau=args.tau,
+        duration=args.duration,
+        sensor=make_sensor(args),
+        platform=args.platform,
+        **fields,
+    )
+
+
 def _cmd_describe(args: argparse.Namespace) -> int:
-    platform = _load_platform(args.platform)
+    platform = load_platform(args.platform)
     print(platform.describe())
     print("home leg lengths (m): " + ", ".join(f"{x:.9f}" for x in platform.home_leg_lengths))
     return 0
 
 
 def _cmd_tasks(args: argparse.Namespace) -> int:
-    from . import tasks
-
     for name in tasks.names():
         print(f"{name:<10} {tasks.get(name).description}")
     return 0
@@ -105,35 +113,26 @@ def _metrics_table(metrics: dict) -> str:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .simulate import simulate
-
-    platform = _load_platform(args.platform)
-    task = _load_task(args.task)
-    controller = make_controller(args.controller, args.lam, args.gamma)
     initial = None if args.initial_pose is None else _floats(args.initial_pose, 6, "--initial-pose")
-    result = simulate(
-        platform,
-        task,
-        controller,
-        tau=args.tau,
-        duration=args.duration,
-        plant=args.plant,
-        jacobian=args.jacobian,
-        initial_pose=initial,
-        sensor=make_sensor(args),
-    )
+    try:
+        config = _config(args, lam=args.lam, gamma=args.gamma, initial_pose=initial)
+    except EtzdError as exc:
+        if args.gamma is None and "gamma is required" in str(exc):
+            raise EtzdError(f"--{exc}") from None
+        raise
+    result = config.run()
     if args.out is not None:
         out = Path(args.out)
-        stem = out / f"{task.name}_{controller.name.lower()}"
+        stem = out / f"{load_task(config.task).name}_{config.controller}"
         result.to_csv(f"{stem}.csv")
         result.to_json(f"{stem}.json")
         result.plot(str(stem), formats=("png", "svg") if args.svg else ("png",))
     if args.json:
-        print(json.dumps({**result.metrics, "params": result.params}, allow_nan=False))
+        print(json.dumps({**result.metrics, "params": result.params, "config": config.to_dict()}, allow_nan=False))
     else:
         print(
-            f"{result.label} on {task.name!r}, plant {args.plant!r}, Jacobian {args.jacobian!r}, "
-            f"{len(result)} samples of {args.tau:g} s"
+            f"{result.label} on {result.task_name!r}, actuator {config.actuator!r}, plant {config.plant!r}, "
+            f"Jacobian {config.jacobian!r}, {len(result)} samples of {config.tau:g} s"
         )
         print(_metrics_table(result.metrics))
         if args.out is not None:
@@ -165,32 +164,13 @@ def _formats(text: str) -> tuple[str, ...]:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from . import tasks
-    from .sweep import parse_values, run_sweep, sweep_specs
-
     values = parse_values(args.values)
-    platform = None
-    if args.platform is not None:
-        _load_platform(args.platform)  # validate once, here
-        platform = args.platform
-    tasks.get(args.task)  # registered tasks only: the runs name their task
-    specs = sweep_specs(
-        args.task,
-        args.controller.split(","),
-        args.param,
-        values,
-        args.lam,
-        args.gamma,
-        plant=args.plant,
-        jacobian=args.jacobian,
-        tau=args.tau,
-        duration=args.duration,
-        sensor=_sensor_tuple(args),
-        platform=platform,
-    )
+    base = _config(args, lam=1.0 if args.lam is None else args.lam, gamma=1.0 if args.gamma is None else args.gamma)
+    common = {k: v for k, v in base.to_dict().items() if k not in ("task", "controller", "lam", "gamma", "options")}
+    configs = sweep_configs(base.task, args.controller.split(","), args.param, values, args.lam, args.gamma, **common)
     start = time.perf_counter()
     out = run_sweep(
-        specs,
+        configs,
         args.param,
         args.out,
         name=args.name,
@@ -208,8 +188,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from . import experiments
-
     if args.list:
         for name in experiments.names():
             exp = experiments.get(name)
@@ -231,6 +209,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         points=args.points,
         plant=args.plant,
         jacobian=args.jacobian,
+        actuator=args.actuator,
         sensor=_sensor_tuple(args),
         tau=args.tau,
         formats=args.formats,
@@ -251,8 +230,10 @@ def _add_batch_options(parser: argparse.ArgumentParser) -> None:
 
 def _add_sweep_parser(sub) -> None:
     sweep = sub.add_parser("sweep", help="simulate a parameter sweep; write one tidy CSV and a plot per metric")
-    sweep.add_argument("--task", required=True, help="task name (see 'etzd tasks')")
-    sweep.add_argument("--controller", default="etzd", help="etzd, zd or zd,etzd (default: etzd)")
+    sweep.add_argument("--task", required=True, help="task name (see 'etzd tasks') or a CSV file t,x,y,z,phi,theta,psi")
+    sweep.add_argument(
+        "--controller", default="etzd", help=f"one or a comma list of {', '.join(CONTROLLERS.names())} (default: etzd)"
+    )
     sweep.add_argument("--param", required=True, choices=["gamma", "lambda"], help="the swept parameter")
     sweep.add_argument(
         "--values",
@@ -279,15 +260,9 @@ def _add_reproduce_parser(sub) -> None:
     rep.add_argument(
         "--points", type=_positive_int, default=None, help="points of every sweep grid (default: full resolution)"
     )
-    rep.add_argument("--plant", default="pose", choices=["legs", "pose"], help="plant of the figures (default: pose)")
-    rep.add_argument(
-        "--jacobian", default="paper", choices=["exact", "paper"], help="Jacobian of the figures (default: paper)"
-    )
-    rep.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: 5e-4)")
-    rep.add_argument("--noise-position", type=float, default=0.0, metavar="STD", help="pose noise std, m")
-    rep.add_argument("--noise-orientation", type=float, default=0.0, metavar="STD", help="angle noise std, rad")
-    rep.add_argument("--twist", default="ideal", choices=["ideal", "difference"], help="measured twist")
-    rep.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
+    _model_options(rep, defaults.PAPER_MODEL)
+    rep.add_argument("--tau", type=float, default=defaults.TAU, help="control period, s (default: %(default)s)")
+    _sensor_options(rep)
     rep.add_argument("--formats", type=_formats, default=("png", "svg"), help="figure formats (default: png,svg)")
     _add_batch_options(rep)
     rep.set_defaults(func=_cmd_reproduce)
@@ -309,7 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="simulate one run and print its metrics")
     run.add_argument("--task", required=True, help="task name (see 'etzd tasks') or a CSV file t,x,y,z,phi,theta,psi")
-    run.add_argument("--controller", default="etzd", help="etzd or zd (default: etzd)")
+    run.add_argument("--controller", default="etzd", help=f"{', '.join(CONTROLLERS.names())} (default: etzd)")
     run.add_argument("--lambda", dest="lam", type=float, default=50.0, help="ZD rate lambda, 1/s (default: 50)")
     run.add_argument("--gamma", type=float, default=None, help="ETZD trigger gamma, 1/s (required for etzd)")
     run.add_argument("--initial-pose", metavar="X,Y,Z,PHI,THETA,PSI", help="start away from the path")

@@ -27,9 +27,16 @@ from typing import Any
 
 import numpy as np
 
-from ._io import atomic_path, atomic_write_text
+from . import defaults
+from ._io import atomic_write_text, write_csv
+from .config import RunConfig
 from .errors import EtzdError
-from .sweep import CSV_COLUMNS, Runner, RunSpec, Trace, check_specs, record_row, rows_to_csv
+from .geometry import StewartPlatform
+from .plotting import plot_run, plot_sweep, save_figure
+from .report import build_report
+from .results import SimulationResult
+from .sensors import Sensor
+from .sweep import CSV_COLUMNS, Runner, record_row, rows_to_csv
 
 __all__ = [
     "Experiment",
@@ -105,14 +112,14 @@ class Experiment:
     section: str
     description: str
     func: Callable[[Context], dict]
-    traces: Callable[[Context], list[RunSpec]] | None = None
+    traces: Callable[[Context], list[RunConfig]] | None = None
 
 
 EXPERIMENTS: dict[str, Experiment] = {}
 
 
 def experiment(
-    name: str, section: str, description: str, traces: Callable[[Context], list[RunSpec]] | None = None
+    name: str, section: str, description: str, traces: Callable[[Context], list[RunConfig]] | None = None
 ) -> Callable:
     """Register ``func`` as the experiment ``name`` reproducing paper ``section``; ``traces(ctx)`` names
     the runs whose per-sample arrays it plots (computed first, so that no sweep simulates them twice)."""
@@ -150,8 +157,8 @@ class Context:
         Simulated time, s (None: the task's 8 s).
     points : int or None
         Points of every sweep grid (None: full resolution, see :data:`GRIDS`).
-    plant, jacobian : str
-        Model of the figures (default the paper's: ``"pose"``, ``"paper"``).
+    plant, jacobian, actuator : str
+        Model of the figures (default the paper's: ``"pose"``, ``"paper"``, the ideal hold ``"ideal"``).
     sensor : tuple or None
         ``(position_std, orientation_std, twist, seed)`` or None (ideal).
     tau : float
@@ -164,17 +171,18 @@ class Context:
     runner: Runner
     duration: float | None = None
     points: int | None = None
-    plant: str = "pose"
-    jacobian: str = "paper"
+    plant: str = defaults.PAPER_MODEL["plant"]
+    jacobian: str = defaults.PAPER_MODEL["jacobian"]
+    actuator: str = defaults.PAPER_MODEL["actuator"]
     sensor: tuple | None = None
-    tau: float = 5e-4
+    tau: float = defaults.TAU
     formats: Sequence[str] = FORMATS
     files: list[str] = field(default_factory=list)
 
-    def spec(self, task: str, controller: str, lam: float, gamma: float | None = None, **model) -> RunSpec:
+    def spec(self, task: str, controller: str, lam: float, gamma: float | None = None, **model) -> RunConfig:
         """A run at this context's model and horizon (``model`` overrides plant / jacobian / sensor)."""
-        base = {"plant": self.plant, "jacobian": self.jacobian, "sensor": self.sensor}
-        return RunSpec(task, controller, lam, gamma, tau=self.tau, duration=self.duration, **{**base, **model})
+        base = {"plant": self.plant, "jacobian": self.jacobian, "actuator": self.actuator, "sensor": self.sensor}
+        return RunConfig(task, controller, lam, gamma, tau=self.tau, duration=self.duration, **{**base, **model})
 
     def grid(self, name: str) -> list[float]:
         """The sweep values of grid ``name``: ``points`` evenly spaced values in (0, end]."""
@@ -186,6 +194,7 @@ class Context:
         return {
             "plant": self.plant,
             "jacobian": self.jacobian,
+            "actuator": self.actuator,
             "sensor": _sensor_dict(self.sensor),
             "tau": self.tau,
             "duration": self.duration,
@@ -196,12 +205,10 @@ class Context:
         return self.out / name
 
     def figure(self, fig, stem: str) -> None:
-        from .plotting import save_figure
-
         for path in save_figure(fig, self.out / stem, self.formats):
             self.files.append(path.name)
 
-    def sweep_rows(self, specs: Sequence[RunSpec], label: str) -> list[dict]:
+    def sweep_rows(self, specs: Sequence[RunConfig], label: str) -> list[dict]:
         rows = [record_row(r) for r in self.runner.metrics(specs, label=label)]
         failed = [r for r in rows if r["error"] is not None]
         if failed:
@@ -220,39 +227,26 @@ def _sensor_dict(sensor: tuple | None) -> dict | None:
 # --------------------------------------------------------------------------------------------
 
 
-def _write_columns(path: Path, columns: dict[str, np.ndarray], int_columns: Sequence[str] = ()) -> None:
-    """Per-sample columns as CSV, ``%.17g`` (integers ``%d``), atomically."""
-    table = np.column_stack([np.asarray(c, dtype=float) for c in columns.values()])
-    fmt = ["%d" if name in int_columns else "%.17g" for name in columns]
-    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as handle:
-        handle.write(",".join(columns) + "\n")
-        np.savetxt(handle, table, fmt=fmt, delimiter=",")
-
-
 _AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 
-def _run_metrics(trace: Trace) -> dict:
+def _run_metrics(trace: SimulationResult) -> dict:
     keys = ("update_count", "samples", "update_ratio", "MAPE", "AAPE", "MAOE", "AAOE")
     return {k: trace.metrics[k] for k in keys}
 
 
 def _pose_experiment(ctx: Context, task: str, params: dict, number: int) -> dict:
-    from .plotting import plot_run
-
     trace = ctx.runner.trace(ctx.spec(task, "ETZD", params["lam"], params["gamma"]))
     title = f"Figure {number}: {task}, {trace.label}, plant {ctx.plant!r}, Jacobian {ctx.jacobian!r}"
     ctx.figure(plot_run(trace, None, title=title)["pose"], f"fig{number}")
     columns = {"t": trace.t}
     columns.update({f"rd_{a}": trace.pose_desired[:, i] for i, a in enumerate(_AXES)})
     columns.update({f"ra_{a}": trace.pose_actual[:, i] for i, a in enumerate(_AXES[:3])})
-    _write_columns(ctx.path(f"fig{number}.csv"), columns)
+    write_csv(ctx.path(f"fig{number}.csv"), columns)
     return {"params": params, "metrics": _run_metrics(trace)}
 
 
 def _error_experiment(ctx: Context, task: str, params: dict, number: int) -> dict:
-    from .plotting import plot_run
-
     trace = ctx.runner.trace(ctx.spec(task, "ETZD", params["lam"], params["gamma"]))
     title = f"Figure {number}: {task}, {trace.label}, plant {ctx.plant!r}, Jacobian {ctx.jacobian!r}"
     ctx.figure(plot_run(trace, None, title=title)["errors"], f"fig{number}")
@@ -261,7 +255,7 @@ def _error_experiment(ctx: Context, task: str, params: dict, number: int) -> dic
     columns["updated"] = trace.updated.astype(np.int64)
     columns["update_count_etzd"] = np.cumsum(trace.updated)
     columns["update_count_zd"] = np.arange(1, trace.t.size + 1)
-    _write_columns(ctx.path(f"fig{number}.csv"), columns, ("updated", "update_count_etzd", "update_count_zd"))
+    write_csv(ctx.path(f"fig{number}.csv"), columns, ("updated", "update_count_etzd", "update_count_zd"))
     return {
         "params": params,
         "metrics": _run_metrics(trace),
@@ -292,10 +286,8 @@ def _series_summary(rows: Sequence[dict], param: str) -> dict:
 
 
 def _sweep_experiment(
-    ctx: Context, number: int, specs: Sequence[RunSpec], param: str, panels, title: str, fixed: dict
+    ctx: Context, number: int, specs: Sequence[RunConfig], param: str, panels, title: str, fixed: dict
 ) -> dict:
-    from .plotting import plot_sweep
-
     rows = ctx.sweep_rows(specs, f"fig{number}")
     rows_to_csv(rows, ctx.path(f"fig{number}.csv"), CSV_COLUMNS)
     ctx.figure(plot_sweep(rows, param, None, metrics=panels, title=title), f"fig{number}")
@@ -308,7 +300,7 @@ def _sweep_experiment(
     }
 
 
-def _lambda_specs(ctx: Context, task: str, gamma: float, grid: str, **model) -> list[RunSpec]:
+def _lambda_specs(ctx: Context, task: str, gamma: float, grid: str, **model) -> list[RunConfig]:
     return [ctx.spec(task, c, lam, gamma, **model) for c in ("ZD", "ETZD") for lam in ctx.grid(grid)]
 
 
@@ -322,15 +314,15 @@ def _model_title(ctx: Context) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def _rhomboid_etzd(ctx: Context) -> list[RunSpec]:
+def _rhomboid_etzd(ctx: Context) -> list[RunConfig]:
     return [ctx.spec("rhomboid", "ETZD", RHOMBOID["lam"], RHOMBOID["gamma"])]
 
 
-def _ellipse_etzd(ctx: Context) -> list[RunSpec]:
+def _ellipse_etzd(ctx: Context) -> list[RunConfig]:
     return [ctx.spec("ellipse", "ETZD", ELLIPSE["lam"], ELLIPSE["gamma"])]
 
 
-def _rhomboid_both(ctx: Context) -> list[RunSpec]:
+def _rhomboid_both(ctx: Context) -> list[RunConfig]:
     return [ctx.spec("rhomboid", "ZD", RHOMBOID["lam"]), *_rhomboid_etzd(ctx)]
 
 
@@ -398,7 +390,7 @@ def _table_rows(paper: dict, ours: dict) -> list[dict]:
     return rows
 
 
-def lag_analysis(zd: Trace, gamma: float, platform=None) -> dict:
+def lag_analysis(zd: SimulationResult, gamma: float, platform=None) -> dict:
     """Why a noise-free sampled ETZD fires at nearly every sample, measured on a ZD run.
 
     In steady state the sampled ZD loop lags by ``e ≈ tau r_d_ddot / (2 lambda)``; then
@@ -412,10 +404,8 @@ def lag_analysis(zd: Trace, gamma: float, platform=None) -> dict:
         ``J_positive_fraction``: share of samples ``k >= 1`` at which eq. (4) evaluated along the ZD
         run is positive (the ideal twist ``A^-1(r_k) u_(k-1)``).
     """
-    from .geometry import StewartPlatform
-
     platform = StewartPlatform.default() if platform is None else platform
-    spec = zd.spec
+    spec = zd.config
     tau, lam = spec.tau, spec.lam
     accel = np.gradient(zd.twist_desired, tau, axis=0)
     predicted = tau * np.linalg.norm(accel, axis=1) / (2.0 * lam)
@@ -615,8 +605,6 @@ def models(ctx: Context) -> dict:
 
 def _models_figures(ctx: Context, variants: Sequence[dict]) -> None:
     """ETZD update count and MAPE over lambda under each model (runs already computed)."""
-    from .plotting import plot_sweep
-
     for task, gamma, fine_grid, coarse_grid in (
         ("rhomboid", 15.0, "fig6", "models-rhomboid"),
         ("ellipse", 25.0, "fig11", "models-ellipse"),
@@ -658,7 +646,7 @@ class Reproduction:
 
 
 def _context(out: str | os.PathLike, runner: Runner, options: dict) -> Context:
-    known = {"duration", "points", "plant", "jacobian", "sensor", "tau", "formats"}
+    known = {"duration", "points", "plant", "jacobian", "actuator", "sensor", "tau", "formats"}
     unknown = sorted(set(options) - known)
     if unknown:
         raise EtzdError(f"unknown experiment option {unknown[0]!r} (known: {', '.join(sorted(known))})")
@@ -670,10 +658,8 @@ def _context(out: str | os.PathLike, runner: Runner, options: dict) -> Context:
         sensor = (sensor.position_std, sensor.orientation_std, sensor.twist, sensor.seed)
     ctx = Context(Path(out), runner, **{**options, "sensor": sensor})
     if sensor is not None:
-        from .sensors import Sensor
-
         Sensor(*sensor)  # validates
-    check_specs([ctx.spec("rhomboid", "ZD", 1.0)])  # plant, Jacobian, tau, duration: once, up front
+    ctx.spec("rhomboid", "ZD", 1.0)  # plant, Jacobian, actuator, tau, duration: validated once, up front
     return ctx
 
 
@@ -740,10 +726,8 @@ def reproduce(
         seconds[name] = time.perf_counter() - start
     report_path = None
     if report:
-        from .report import build_report
-
         start = time.perf_counter()
-        report_path = build_report(out)
+        report_path = build_report(out, names())
         seconds["report"] = time.perf_counter() - start
     result = Reproduction(out, summaries, runner.simulated, runner.recalled, runner.distinct, seconds, report_path)
     _write_timings(result, runner)

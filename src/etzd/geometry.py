@@ -19,6 +19,7 @@ import numpy as np
 
 from . import kinematics
 from ._core import layout as L
+from ._io import atomic_write_text
 from .errors import ConfigError, EtzdError, GeometryError
 
 __all__ = ["StewartPlatform"]
@@ -338,11 +339,7 @@ class StewartPlatform:
             f"min_leg_length = {vec(self.min_leg_length)}",
             f"max_leg_length = {vec(self.max_leg_length)}",
         ]
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-        os.replace(tmp, path)
-        return path
+        return atomic_write_text(path, "\n".join(lines) + "\n")
 
     # ------------------------------------------------------------------ kinematics
 

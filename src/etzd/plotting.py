@@ -10,16 +10,15 @@ Colours are the Okabe-Ito colour-blind-safe palette; ZD is always blue and ETZD 
 
 from __future__ import annotations
 
-import contextlib
 import os
 import re
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._io import atomic_path
 from .errors import EtzdError
 
 if TYPE_CHECKING:
@@ -115,20 +114,9 @@ def _check_formats(formats: Sequence[str]) -> tuple[str, ...]:
 
 
 def _save_atomic(fig: Figure, path: Path, fmt: str) -> Path:
-    """Write ``fig`` to ``path``: a temporary sibling first, then :func:`os.replace`."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            fig.savefig(handle, format=fmt, dpi=DPI)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(tmp_name, 0o644)  # mkstemp makes it 0600
-        os.replace(tmp_name, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp_name)
-        raise
+    """Write ``fig`` to ``path`` atomically (:func:`etzd._io.atomic_path`)."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as handle:
+        fig.savefig(handle, format=fmt, dpi=DPI)
     return path
 
 

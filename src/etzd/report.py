@@ -40,13 +40,11 @@ PAPER_CLAIMS = {
 }
 
 
-def load_summaries(folder: str | os.PathLike) -> dict[str, dict]:
-    """The summaries ``<name>.json`` of the registered experiments present in ``folder``, in registry order."""
-    from .experiments import names
-
+def load_summaries(folder: str | os.PathLike, order: Sequence[str]) -> dict[str, dict]:
+    """The summaries ``<name>.json`` of the experiments ``order`` present in ``folder``, in that order."""
     folder = Path(folder)
     out = {}
-    for name in names():
+    for name in order:
         path = folder / f"{name}.json"
         if path.is_file():
             try:
@@ -470,10 +468,11 @@ def _header(summaries: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
-def build_report(folder: str | os.PathLike) -> Path:
-    """Write ``<folder>/report.md`` from the experiment summaries in ``folder``; return its path."""
+def build_report(folder: str | os.PathLike, order: Sequence[str]) -> Path:
+    """Write ``<folder>/report.md`` from the summaries of the experiments ``order`` (the registry's
+    names, in its order) found in ``folder``; return its path."""
     folder = Path(folder)
-    summaries = load_summaries(folder)
+    summaries = load_summaries(folder, order)
     if not summaries:
         raise EtzdError(f"{folder}: no experiment summaries (<name>.json) to report on; run 'etzd reproduce' first")
     parts = [_header(summaries)]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import json
 import os
 from dataclasses import dataclass, field
@@ -13,11 +12,25 @@ from typing import Any
 import numpy as np
 
 from ._core import layout as L
-from ._io import atomic_write_text
+from ._io import atomic_write_text, write_csv
 from .errors import EtzdError
 from .metrics import AXES, compute_metrics
 
-__all__ = ["SimulationResult"]
+__all__ = ["SimulationResult", "ARRAY_FIELDS"]
+
+#: The per-sample arrays of a result: what a store keeps to rebuild it (:meth:`SimulationResult.from_arrays`).
+ARRAY_FIELDS = (
+    "pose_desired",
+    "twist_desired",
+    "pose_actual",
+    "pose_measured",
+    "u",
+    "u_applied",
+    "updated",
+    "J",
+    "leg_lengths",
+    "flags",
+)
 
 
 @dataclass(eq=False)
@@ -70,6 +83,7 @@ class SimulationResult:
     params: dict = field(default_factory=dict)
     u_applied: np.ndarray | None = None
     flags: np.ndarray | None = None
+    config: Any = None  # the RunConfig that produced this result, when it was run from one
 
     def __post_init__(self) -> None:
         if self.u_applied is None:
@@ -82,7 +96,7 @@ class SimulationResult:
         """A result from the loop's record (``rec`` (N, REC_SIZE), ``flags`` (N,); layout ``REC_*``)."""
 
         def cols(offset: int) -> np.ndarray:
-            return np.ascontiguousarray(rec[:, offset : offset + 6])
+            return rec[:, offset : offset + 6]
 
         return cls(
             t=np.arange(rec.shape[0]) * tau,
@@ -92,13 +106,29 @@ class SimulationResult:
             pose_measured=cols(L.REC_POSE_M),
             u=cols(L.REC_U),
             updated=(flags & L.FLAG_UPDATED) != 0,
-            J=np.ascontiguousarray(rec[:, L.REC_J]),
+            J=rec[:, L.REC_J],
             leg_lengths=cols(L.REC_LENGTHS),
             tau=tau,
             params=params,
             u_applied=cols(L.REC_U_APPLIED),
             flags=flags,
         )
+
+    @classmethod
+    def from_arrays(cls, arrays: dict, tau: float, params: dict | None = None) -> SimulationResult:
+        """A result from its :data:`ARRAY_FIELDS` (as a store keeps them)."""
+        n = len(arrays["updated"])
+        return cls(
+            t=np.arange(n) * tau,
+            tau=tau,
+            params=dict(params or {}),
+            **{name: np.asarray(arrays[name]) for name in ARRAY_FIELDS},
+        )
+
+    @property
+    def controller(self) -> str:
+        """The controller's display name (``ZD``, ``ETZD``, ...)."""
+        return str(self.params.get("controller", "controller"))
 
     @property
     def saturated(self) -> np.ndarray:
@@ -149,15 +179,7 @@ class SimulationResult:
 
     def to_csv(self, path: str | os.PathLike) -> Path:
         """Write one row per sample (deterministic ``%.17g`` text), atomically."""
-        cols = self.columns()
-        buf = io.StringIO()
-        buf.write(",".join(cols) + "\n")
-        table = np.column_stack([c.astype(float) for c in cols.values()])
-        fmt = ["%.17g"] * table.shape[1]
-        fmt[list(cols).index("updated")] = "%d"
-        fmt[list(cols).index("saturated")] = "%d"
-        np.savetxt(buf, table, fmt=fmt, delimiter=",")
-        return atomic_write_text(path, buf.getvalue())
+        return write_csv(path, self.columns(), int_columns=("updated", "saturated"))
 
     def summary(self) -> dict[str, Any]:
         """``{"params": ..., "metrics": ...}``: what :meth:`to_json` writes."""

@@ -1,14 +1,16 @@
 """Parameter sweeps: many runs, in parallel, resumable, one tidy CSV (paper Figures 5-7, 10-12).
 
-A run is named by a :class:`RunSpec` (task, controller, lambda, gamma, plant, Jacobian, tau,
-duration, sensor, platform).  A :class:`Runner` computes the metrics of a list of specs:
+A run is named by a :class:`etzd.RunConfig` (the one description of a run: task, controller,
+lambda, gamma, actuator, plant, Jacobian, tau, duration, sensor, platform).  A :class:`Runner`
+computes the metrics of a list of configurations:
 
-* each distinct spec is simulated once per runner (figures that share runs share them);
+* each distinct configuration is simulated once per runner (figures that share runs share them);
 * every finished run is saved at once as ``runs/<key>.json`` (and, for the runs whose
-  per-sample arrays are plotted, ``runs/<key>.npz``), written atomically, so an interrupted
+  per-sample arrays are plotted, ``runs/<key>.npz``, from which the run's
+  :class:`etzd.SimulationResult` is rebuilt), written atomically, so an interrupted
   sweep keeps what it finished and ``resume=True`` recomputes nothing already on disk;
-* runs are spread over worker processes in chunks; a worker builds each platform and task
-  once.  The results do not depend on the number of workers or the order runs finish in.
+* runs are spread over worker processes in chunks; a worker reads each platform file once.
+  The results do not depend on the number of workers or the order runs finish in.
 
 CSV files hold text that depends only on the runs' parameters (floats as ``repr``, which
 round-trips exactly): the same sweep gives byte-identical files.
@@ -17,9 +19,6 @@ round-trips exactly): the same sweep gives byte-identical files.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import csv
-import hashlib
-import io
 import json
 import math
 import multiprocessing
@@ -28,27 +27,26 @@ import signal
 import sys
 import time
 from collections import Counter
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
-from functools import lru_cache
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ._io import atomic_path, atomic_write_text
-from ._validate import real_number
+from ._io import atomic_path, atomic_write_text, write_rows
+from .config import CONFIG_COLUMNS, RunConfig, load_platform, load_task
 from .errors import EtzdError
+from .plotting import plot_sweep
+from .results import ARRAY_FIELDS, SimulationResult
 
 __all__ = [
-    "RunSpec",
     "Runner",
-    "Trace",
     "Progress",
     "parse_values",
     "record_row",
-    "sweep_specs",
-    "check_specs",
+    "sweep_configs",
+    "check_configs",
     "METRIC_COLUMNS",
     "CSV_COLUMNS",
     "rows_to_csv",
@@ -57,20 +55,6 @@ __all__ = [
 ]
 
 SWEEP_PARAMS = ("gamma", "lambda")
-SPEC_COLUMNS = (
-    "task",
-    "controller",
-    "plant",
-    "jacobian",
-    "tau",
-    "duration",
-    "lambda",
-    "gamma",
-    "noise_position",
-    "noise_orientation",
-    "twist",
-    "seed",
-)
 METRIC_COLUMNS = (
     "update_count",
     "samples",
@@ -90,8 +74,11 @@ METRIC_COLUMNS = (
     "final_position_error",
     "final_orientation_error",
     "max_leg_speed",
+    "max_command_speed",
+    "saturated_samples",
+    "stroke_limited_samples",
 )
-CSV_COLUMNS = SPEC_COLUMNS + METRIC_COLUMNS + ("error",)
+CSV_COLUMNS = CONFIG_COLUMNS + METRIC_COLUMNS + ("error",)
 MAX_VALUES = 100_000
 
 
@@ -156,229 +143,29 @@ def parse_values(text: str, name: str = "--values") -> list[float]:
 # --------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class RunSpec:
-    """Everything that defines one simulation; its :meth:`key` names it on disk.
-
-    ``gamma`` is None for ZD (which has no trigger), so ZD runs at different gammas are one run.
-    ``sensor`` is None (ideal) or ``(position_std, orientation_std, twist, seed)``.
-    ``platform`` is None (the built-in default) or the path of a platform TOML file.
-    ``duration`` is in s (resolve the task's default with :meth:`resolved`).
-    """
-
-    task: str
-    controller: str
-    lam: float
-    gamma: float | None = None
-    plant: str = "pose"
-    jacobian: str = "paper"
-    tau: float = 5e-4
-    duration: float | None = None
-    sensor: tuple | None = None
-    platform: str | None = None
-
-    def __post_init__(self) -> None:
-        name = str(self.controller).upper()
-        if name not in ("ZD", "ETZD"):
-            raise EtzdError(f"unknown controller {self.controller!r} (known: etzd, zd)")
-        object.__setattr__(self, "controller", name)
-        if name == "ZD":
-            object.__setattr__(self, "gamma", None)
-        elif self.gamma is None:
-            raise EtzdError("gamma is required for the ETZD controller")
-        # Numbers as floats, so that 50 and 50.0 name the same run and print the same.
-        for attr in ("lam", "gamma", "tau", "duration"):
-            value = getattr(self, attr)
-            if value is not None:
-                object.__setattr__(self, attr, _as_float(value, attr))
-        if self.sensor is not None:
-            pos, ori, twist, seed = self.sensor
-            object.__setattr__(
-                self,
-                "sensor",
-                (_as_float(pos, "noise"), _as_float(ori, "noise"), str(twist), None if seed is None else int(seed)),
-            )
-
-    def resolved(self) -> RunSpec:
-        """This spec with ``duration`` set (the task's own when None) and the platform path absolute."""
-        from . import tasks
-
-        duration = tasks.get(self.task).duration if self.duration is None else float(self.duration)
-        platform = None if self.platform is None else str(Path(self.platform).resolve())
-        return replace(self, duration=float(duration), platform=platform)
-
-    def identity(self) -> dict:
-        """The JSON-able fields that name the run (platform by content, not by path)."""
-        data = asdict(self)
-        data["sensor"] = None if self.sensor is None else list(self.sensor)
-        data["platform"] = None if self.platform is None else _file_digest(self.platform)
-        return data
-
-    def key(self) -> str:
-        text = json.dumps(self.identity(), sort_keys=True, allow_nan=False)
-        return hashlib.sha1(text.encode()).hexdigest()[:20]
-
-    def to_dict(self) -> dict:
-        data = asdict(self)
-        data["sensor"] = None if self.sensor is None else list(self.sensor)
-        return data
-
-    def columns(self) -> dict:
-        """The spec as the CSV's leading columns (:data:`SPEC_COLUMNS`)."""
-        pos, ori, twist, seed = self.sensor if self.sensor is not None else (0.0, 0.0, "ideal", None)
-        return {
-            "task": self.task,
-            "controller": self.controller,
-            "plant": self.plant,
-            "jacobian": self.jacobian,
-            "tau": self.tau,
-            "duration": self.duration,
-            "lambda": self.lam,
-            "gamma": self.gamma,
-            "noise_position": pos,
-            "noise_orientation": ori,
-            "twist": twist,
-            "seed": seed,
-        }
+def _simulate_one(config: RunConfig) -> SimulationResult:
+    """Simulate one run; the only place a sweep simulates."""
+    return config.run()
 
 
-def _as_float(value: Any, name: str) -> float:
-    return real_number(name, value)
-
-
-@lru_cache(maxsize=32)
-def _file_digest(path: str) -> str:
+def _run_record(config: RunConfig, keep_trace: bool) -> tuple[dict, dict | None]:
+    """``({"metrics", "error", "params"}, arrays or None)`` of one run; failures are recorded, not raised."""
     try:
-        return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:16]
-    except OSError as exc:
-        raise EtzdError(f"platform file {path}: cannot read: {exc.strerror or exc}") from None
-
-
-_WORKER_CACHE: dict[tuple, Any] = {}
-
-
-def _cached(kind: str, name: str | None, build: Callable[[], Any]) -> Any:
-    """A platform or task built once per process."""
-    key = (kind, name)
-    if key not in _WORKER_CACHE:
-        _WORKER_CACHE[key] = build()
-    return _WORKER_CACHE[key]
-
-
-def _platform(path: str | None):
-    from .geometry import StewartPlatform
-
-    build = StewartPlatform.default if path is None else lambda: StewartPlatform.from_toml(path)
-    return _cached("platform", path, build)
-
-
-def _task(name: str):
-    from . import tasks
-
-    return _cached("task", name, lambda: tasks.get(name))
-
-
-def _simulate_one(spec: RunSpec):
-    """Simulate one run; the only place a sweep calls :func:`etzd.simulate`."""
-    from .controllers import ETZD, ZD
-    from .sensors import Sensor
-    from .simulate import simulate
-
-    controller = ZD(spec.lam) if spec.controller == "ZD" else ETZD(spec.lam, spec.gamma)
-    sensor = None if spec.sensor is None else Sensor(*spec.sensor)
-    return simulate(
-        _platform(spec.platform),
-        _task(spec.task),
-        controller,
-        tau=spec.tau,
-        duration=spec.duration,
-        plant=spec.plant,
-        jacobian=spec.jacobian,
-        sensor=sensor,
-    )
-
-
-def _run_record(spec: RunSpec, keep_trace: bool) -> tuple[dict, dict | None]:
-    """``({"metrics": ..., "error": ...}, arrays or None)`` of one run; failures are recorded, not raised."""
-    try:
-        result = _simulate_one(spec)
+        result = _simulate_one(config)
     except EtzdError as exc:
-        return {"metrics": None, "error": str(exc).splitlines()[0]}, None
-    arrays = None
-    if keep_trace:
-        arrays = {"pose_actual": result.pose_actual, "u": result.u, "updated": result.updated, "J": result.J}
-    return {"metrics": result.metrics, "error": None}, arrays
+        return {"metrics": None, "error": str(exc).splitlines()[0], "params": None}, None
+    arrays = {name: getattr(result, name) for name in ARRAY_FIELDS} if keep_trace else None
+    return {"metrics": result.metrics, "error": None, "params": result.params}, arrays
 
 
 def _run_chunk(items: list[tuple[dict, bool]]) -> list[tuple[dict, dict | None]]:
-    """Worker entry point: small parameter dicts in, metric dicts (and traces if asked) out."""
-    return [_run_record(RunSpec(**spec), keep) for spec, keep in items]
+    """Worker entry point: configuration dicts in, metric dicts (and arrays if asked) out."""
+    return [_run_record(RunConfig.from_dict(config), keep) for config, keep in items]
 
 
 def _ignore_sigint() -> None:
     # Ctrl-C reaches the whole process group; the parent decides what to keep and stops the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-# --------------------------------------------------------------------------------------------
-# Per-sample arrays of a run (Figures 3-4, 8-9)
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(eq=False)
-class Trace:
-    """The per-sample arrays of one run that figures plot (duck-types :class:`SimulationResult`
-    for :func:`etzd.plotting.plot_run`).  ``t`` (N,) s; ``pose_desired``, ``twist_desired``,
-    ``pose_actual`` (N, 6); ``u`` (N, 6) m/s; ``updated`` (N,) bool; ``J`` (N,)."""
-
-    spec: RunSpec
-    t: np.ndarray
-    pose_desired: np.ndarray
-    twist_desired: np.ndarray
-    pose_actual: np.ndarray
-    u: np.ndarray
-    updated: np.ndarray
-    J: np.ndarray
-    metrics: dict = field(default_factory=dict)
-
-    @classmethod
-    def from_arrays(cls, spec: RunSpec, arrays: Mapping[str, np.ndarray], metrics: dict) -> Trace:
-        n = len(arrays["updated"])
-        t = np.arange(n) * spec.tau
-        pose_d, twist_d = _task(spec.task).sample(t)
-        return cls(
-            spec,
-            t,
-            np.asarray(pose_d),
-            np.asarray(twist_d),
-            np.asarray(arrays["pose_actual"]),
-            np.asarray(arrays["u"]),
-            np.asarray(arrays["updated"], dtype=bool),
-            np.asarray(arrays["J"]),
-            dict(metrics),
-        )
-
-    @property
-    def error(self) -> np.ndarray:
-        return self.pose_desired - self.pose_actual
-
-    @property
-    def controller(self) -> str:
-        return self.spec.controller
-
-    @property
-    def label(self) -> str:
-        if self.spec.controller == "ZD":
-            return f"ZD (λ={self.spec.lam:g})"
-        return f"ETZD (λ={self.spec.lam:g}, γ={self.spec.gamma:g})"
-
-    @property
-    def task_name(self) -> str:
-        return self.spec.task
-
-    @property
-    def update_count(self) -> int:
-        return int(np.count_nonzero(self.updated))
 
 
 # --------------------------------------------------------------------------------------------
@@ -464,7 +251,7 @@ class Runner:
         self.recalled = 0  # runs read back from the store
         self.seconds = 0.0  # wall time spent simulating
         self._records: dict[str, dict] = {}
-        self._traces: dict[str, Trace] = {}
+        self._traces: dict[str, SimulationResult] = {}
 
     # -------------------------------------------------------------- public
 
@@ -473,26 +260,26 @@ class Runner:
         """Number of distinct runs this runner holds (simulated or recalled)."""
         return len(self._records)
 
-    def metrics(self, specs: Sequence[RunSpec], label: str = "runs") -> list[dict]:
+    def metrics(self, specs: Sequence[RunConfig], label: str = "runs") -> list[dict]:
         """The records ``{"spec": columns, "metrics": dict | None, "error": str | None}``, in order."""
         specs = [s.resolved() for s in specs]
         keys = [s.key() for s in specs]
-        todo: dict[str, RunSpec] = {}
+        todo: dict[str, RunConfig] = {}
         for key, spec in zip(keys, specs, strict=True):
             if key not in self._records and key not in todo and not self._recall(key, spec, trace=False):
                 todo[key] = spec
         self._compute(list(todo.values()), keep_trace=False, label=label)
         return [self._records[k] for k in keys]
 
-    def trace(self, spec: RunSpec) -> Trace:
-        """The per-sample arrays of one run (simulated once, then recalled)."""
+    def trace(self, spec: RunConfig) -> SimulationResult:
+        """The whole result of one run, arrays included (simulated once, then recalled)."""
         spec = spec.resolved()
         key = spec.key()
         if key not in self._traces and not self._recall(key, spec, trace=True):
             self._compute([spec], keep_trace=True, label=spec.task)
         record = self._records[key]
         if record["error"] is not None:
-            raise EtzdError(f"{spec.task} {spec.controller} λ={spec.lam:g}: {record['error']}")
+            raise EtzdError(f"{spec.task} {spec.label}: {record['error']}")
         return self._traces[key]
 
     # -------------------------------------------------------------- storage
@@ -501,7 +288,7 @@ class Runner:
         assert self.store is not None
         return self.store / f"{key}.json", self.store / f"{key}.npz"
 
-    def _recall(self, key: str, spec: RunSpec, trace: bool) -> bool:
+    def _recall(self, key: str, spec: RunConfig, trace: bool) -> bool:
         if key in self._records and not trace:
             return True
         if not (self.resume and self.store is not None):
@@ -518,13 +305,20 @@ class Runner:
             return False
         self._records[key] = record
         if trace:
-            self._traces[key] = Trace.from_arrays(spec, arrays, record["metrics"])
+            self._traces[key] = _result(spec, arrays, record)
         self.recalled += 1
         return True
 
-    def _save(self, spec: RunSpec, result: dict, arrays: dict | None) -> None:
+    def _save(self, spec: RunConfig, result: dict, arrays: dict | None) -> None:
         key = spec.key()
-        record = {"key": key, "spec": spec.columns(), "metrics": result["metrics"], "error": result["error"]}
+        record = {
+            "key": key,
+            "config": spec.to_dict(),
+            "spec": spec.columns(),
+            "params": result["params"],
+            "metrics": result["metrics"],
+            "error": result["error"],
+        }
         # Round-trip through JSON so that a recalled run and a fresh one are the same floats.
         record = json.loads(_to_json(record))
         if self.store is not None:
@@ -535,12 +329,12 @@ class Runner:
             atomic_write_text(json_path, _to_json(record))
         self._records[key] = record
         if arrays is not None:
-            self._traces[key] = Trace.from_arrays(spec, arrays, record["metrics"] or {})
+            self._traces[key] = _result(spec, arrays, record)
         self.simulated += 1
 
     # -------------------------------------------------------------- execution
 
-    def _compute(self, specs: list[RunSpec], keep_trace: bool, label: str) -> None:
+    def _compute(self, specs: list[RunConfig], keep_trace: bool, label: str) -> None:
         if not specs:
             return
         start = time.perf_counter()
@@ -556,7 +350,7 @@ class Runner:
             bar.close()
             self.seconds += time.perf_counter() - start
 
-    def _compute_parallel(self, specs: list[RunSpec], keep_trace: bool, bar: Progress) -> None:
+    def _compute_parallel(self, specs: list[RunConfig], keep_trace: bool, bar: Progress) -> None:
         workers = min(self.workers, len(specs))
         size = max(1, min(32, math.ceil(len(specs) / (workers * 6))))
         chunks = [specs[i : i + size] for i in range(0, len(specs), size)]
@@ -577,24 +371,22 @@ class Runner:
                         self._save_chunk(chunk, future.result())
                 raise
 
-    def _save_chunk(self, chunk: Sequence[RunSpec], results) -> None:
+    def _save_chunk(self, chunk: Sequence[RunConfig], results) -> None:
         for spec, (result, arrays) in zip(chunk, results, strict=True):
             self._save(spec, result, arrays)
+
+
+def _result(config: RunConfig, arrays, record: dict) -> SimulationResult:
+    """The :class:`SimulationResult` of a stored run, its arrays and parameters as saved."""
+    result = SimulationResult.from_arrays({name: np.asarray(arrays[name]) for name in ARRAY_FIELDS}, config.tau)
+    result.params = dict(record.get("params") or {})
+    result.config = config
+    return result
 
 
 # --------------------------------------------------------------------------------------------
 # CSV
 # --------------------------------------------------------------------------------------------
-
-
-def _cell(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, bool):
-        return str(int(value))
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
 
 
 def record_row(record: Mapping[str, Any]) -> dict:
@@ -606,15 +398,9 @@ def record_row(record: Mapping[str, Any]) -> dict:
 def rows_to_csv(
     rows: Iterable[Mapping[str, Any]], path: str | os.PathLike, columns: Sequence[str] | None = None
 ) -> Path:
-    """Write rows as CSV (``\\n`` line ends, floats as ``repr``), atomically; columns default to the first row's."""
+    """Write rows as CSV (see :func:`etzd._io.write_rows`); columns default to the first row's."""
     rows = list(rows)
-    columns = list(columns if columns is not None else (rows[0] if rows else []))
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(columns)
-    for row in rows:
-        writer.writerow([_cell(row.get(c)) for c in columns])
-    return atomic_write_text(path, buf.getvalue())
+    return write_rows(path, rows, list(columns if columns is not None else (rows[0] if rows else [])))
 
 
 # --------------------------------------------------------------------------------------------
@@ -633,7 +419,7 @@ class SweepOutput:
     recalled: int
 
 
-def sweep_specs(
+def sweep_configs(
     task: str,
     controllers: Sequence[str],
     param: str,
@@ -641,54 +427,42 @@ def sweep_specs(
     lam: float | None,
     gamma: float | None,
     **common,
-) -> list[RunSpec]:
-    """The runs of a sweep of ``param`` ("gamma" or "lambda") over ``values``, for each controller."""
+) -> list[RunConfig]:
+    """The runs of a sweep of ``param`` ("gamma" or "lambda") over ``values``, for each controller.
+
+    ``common`` holds the other :class:`etzd.RunConfig` fields (plant, jacobian, actuator, tau, ...).
+    """
     if param not in SWEEP_PARAMS:
         raise EtzdError(f"--param: expected one of {', '.join(SWEEP_PARAMS)}, got {param!r}")
-    names = [c.strip().upper() for c in controllers]
-    if param == "gamma" and "ZD" in names:
-        raise EtzdError("--param gamma: ZD has no gamma; sweep gamma with --controller etzd")
-    if param == "lambda" and "ETZD" in names and gamma is None:
-        raise EtzdError("--gamma is required for the etzd controller")
-    if param == "gamma" and lam is None:
-        raise EtzdError("--lambda is required when sweeping gamma")
     for value in values:
         if value <= 0:
             raise EtzdError(f"--values: {param} must be positive, got {value:g}")
-    specs = []
-    for name in names:
+    if param == "gamma" and lam is None:
+        raise EtzdError("--lambda is required when sweeping gamma")
+    configs = []
+    for name in (c.strip() for c in controllers):
+        probe = RunConfig(task, name, 1.0 if lam is None else lam, 1.0 if gamma is None else gamma, **common)
+        takes_gamma = probe.gamma is not None
+        if param == "gamma" and not takes_gamma:
+            raise EtzdError(f"--param gamma: {probe.controller_label} has no gamma; sweep gamma with --controller etzd")
+        if param == "lambda" and takes_gamma and gamma is None:
+            raise EtzdError(f"--gamma is required for the {probe.controller} controller")
         for value in values:
             lam_v, gamma_v = (value, gamma) if param == "lambda" else (lam, value)
-            specs.append(RunSpec(task, name, lam_v, gamma_v if name == "ETZD" else None, **common))
-    return specs
+            configs.append(RunConfig(task, name, lam_v, gamma_v if takes_gamma else None, **common))
+    return configs
 
 
-def check_specs(specs: Sequence[RunSpec]) -> None:
-    """Reject what would fail every run (unknown task / plant / Jacobian, unstable tau * lambda) up front."""
-    from . import tasks
-    from .kinematics import JACOBIAN_KINDS
-    from .plants import get_plant
-
-    for spec in {(s.task, s.plant, s.jacobian, s.tau): s for s in specs}.values():
-        tasks.get(spec.task)
-        get_plant(spec.plant)
-        if spec.jacobian not in JACOBIAN_KINDS:
-            raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {spec.jacobian!r}")
-        if not (math.isfinite(spec.tau) and spec.tau > 0):
-            raise EtzdError(f"--tau: expected a positive number, got {spec.tau!r}")
-        if spec.duration is not None and not (math.isfinite(spec.duration) and spec.duration > 0):
-            raise EtzdError(f"--duration: expected a positive number, got {spec.duration!r}")
-    worst = max(specs, key=lambda s: s.lam * s.tau)
-    if worst.lam * worst.tau >= 2.0:
-        raise EtzdError(
-            f"lambda {worst.lam:g} with tau {worst.tau:g}: tau * lambda >= 2 makes the sampled ZD loop "
-            f"unstable; keep lambda below {2.0 / worst.tau:g}"
-        )
+def check_configs(configs: Sequence[RunConfig]) -> None:
+    """Read each distinct task and platform file once, up front (a bad file fails before any run)."""
+    for config in {(c.task, c.platform): c for c in configs}.values():
+        load_task(config.task)
+        load_platform(config.platform)
 
 
-def _sweep_title(specs: Sequence[RunSpec], param: str) -> str:
+def _sweep_title(specs: Sequence[RunConfig], param: str) -> str:
     first = specs[0]
-    controllers = " vs ".join(dict.fromkeys(s.controller for s in specs))
+    controllers = " vs ".join(dict.fromkeys(s.controller_label for s in specs))
     symbol = {"gamma": "γ", "lambda": "λ"}[param]
     fixed = f"λ = {first.lam:g}" if param == "gamma" else ("" if first.gamma is None else f"γ = {first.gamma:g}")
     noise = "" if first.sensor is None else ", noisy sensor"
@@ -697,7 +471,7 @@ def _sweep_title(specs: Sequence[RunSpec], param: str) -> str:
 
 
 def run_sweep(
-    specs: Sequence[RunSpec],
+    specs: Sequence[RunConfig],
     param: str,
     out: str | os.PathLike,
     name: str | None = None,
@@ -709,9 +483,7 @@ def run_sweep(
 ) -> SweepOutput:
     """Run ``specs``, write ``<out>/<name>.csv`` (one row per run) and a figure of every metric
     against ``param``; per-run files go to ``<out>/runs/``."""
-    from .plotting import plot_sweep
-
-    check_specs(specs)
+    check_configs(specs)
     out = Path(out)
     name = name or f"sweep_{specs[0].task}_{param}"
     runner = Runner(out / "runs", workers=workers, resume=resume, progress=progress)

@@ -1,0 +1,153 @@
+"""One description of a run (RunConfig), the registries, and file modes."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+
+import numpy as np
+import pytest
+
+import etzd
+from etzd import CONTROLLERS, Controller, RunConfig, Trigger, simulate
+from etzd._core import layout as L
+from etzd._core.jit import TRIGGER_SIG, njit
+from etzd.cli import main
+from etzd.errors import ConfigError, EtzdError
+from etzd.sweep import run_sweep, sweep_configs
+
+
+def test_config_round_trips_and_runs_like_simulate():
+    config = RunConfig(
+        "ellipse", "etzd", 100, 25, duration=0.2, sensor={"position_std": 1e-6, "seed": 4}, initial_pose=[0.001] * 6
+    )
+    assert RunConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+    result = config.run()
+    assert result.config is config
+    direct = simulate(
+        etzd.StewartPlatform.default(),
+        "ellipse",
+        etzd.ETZD(100, 25),
+        duration=0.2,
+        sensor=etzd.Sensor(1e-6, seed=4),
+        initial_pose=[0.001] * 6,
+    )
+    np.testing.assert_array_equal(result.pose_actual, direct.pose_actual)
+    np.testing.assert_array_equal(result.updated, direct.updated)
+
+
+def test_defaults_are_defined_once():
+    config = RunConfig("rhomboid", "zd")
+    assert (config.tau, config.plant, config.jacobian, config.actuator) == (
+        etzd.defaults.TAU,
+        etzd.defaults.PLANT,
+        etzd.defaults.JACOBIAN,
+        etzd.defaults.ACTUATOR,
+    )
+    import inspect
+
+    params = inspect.signature(simulate).parameters
+    assert params["tau"].default == config.tau and params["plant"].default == config.plant
+    assert params["jacobian"].default == config.jacobian and params["actuator"].default == config.actuator
+
+
+@pytest.mark.parametrize(
+    "data, match",
+    [
+        ({"task": "rhomboid", "colour": 1}, "unknown field 'colour'"),
+        ({"task": "nowhere"}, "unknown task 'nowhere'"),
+        ({"task": "rhomboid", "controller": "zd", "plant": "rubber"}, "unknown plant 'rubber'"),
+        ({"task": "rhomboid", "controller": "zd", "actuator": "magic"}, "unknown actuator 'magic'"),
+        ({"task": "rhomboid", "lam": -1}, "lambda"),
+        ({"task": "rhomboid", "lam": 5000, "controller": "zd"}, "tau \\* lambda >= 2"),
+        ({"task": "rhomboid", "controller": "etzd"}, "gamma is required"),
+        ({"task": "rhomboid", "controller": "zd", "initial_pose": [0, 0]}, "initial_pose: expected 6"),
+    ],
+)
+def test_bad_config_names_the_field(data, match):
+    with pytest.raises(ConfigError, match=match) as info:
+        RunConfig.from_dict(data, source="run.json")
+    assert str(info.value).startswith("run.json: ") and "\n" not in str(info.value)
+
+
+def test_cli_choices_come_from_the_registries(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--task", "rhomboid", "--plant", "nope"])
+    err = capsys.readouterr().err
+    for name in etzd.PLANTS.names():
+        assert repr(name) in err
+    assert main(["tasks"]) == 0
+    assert capsys.readouterr().out.split()[::1][0] in etzd.tasks.TASKS.names()
+
+
+# ----------------------------------------------------------------------------- custom entries swept like the built-ins
+
+
+@njit(TRIGGER_SIG)
+def _threshold(params, state, k, sig):
+    worst = 0.0
+    for i in range(6):
+        worst = max(worst, abs(sig[L.SIG_E + i]))
+    return worst - params[0]
+
+
+class Threshold(Trigger):
+    name = "threshold"
+    kernel = _threshold
+
+    def __init__(self, eps):
+        self.params = np.array([eps])
+
+
+class ThresholdZD(Controller):
+    name = "threshold-ZD"
+
+    def __init__(self, lam, eps=1e-6):
+        super().__init__(lam, Threshold(eps))
+
+
+@pytest.fixture
+def registered():
+    CONTROLLERS.add("threshold", ThresholdZD, "ZD law, send-on-delta trigger", replace=True)
+    yield
+    CONTROLLERS._entries.pop("threshold", None)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_registered_controller_and_csv_task_are_swept(registered, tmp_path, workers):
+    path = tmp_path / "path.csv"
+    t = np.linspace(0, 1, 41)
+    rows = np.column_stack([t, 0.01 * np.sin(t), 0.005 * t, 0 * t, 0 * t, 0 * t, 0.01 * t])
+    path.write_text("t,x,y,z,phi,theta,psi\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in rows) + "\n")
+    configs = sweep_configs(
+        str(path), ["threshold"], "lambda", [20.0, 40.0], None, None, duration=0.5, options=(("eps", 2e-6),)
+    )
+    out = run_sweep(configs, "lambda", tmp_path / f"out{workers}", workers=workers, progress=False)
+    assert [r["controller"] for r in out.rows] == ["threshold-ZD"] * 2
+    assert all(0 < r["update_count"] < r["samples"] for r in out.rows)
+    # a stored run names its configuration; re-running it gives the same numbers
+    record = json.loads(next((tmp_path / f"out{workers}" / "runs").glob("*.json")).read_text())
+    again = RunConfig.from_dict(record["config"]).run()
+    assert again.metrics["update_count"] == record["metrics"]["update_count"]
+
+
+def test_output_files_follow_the_umask(tmp_path):
+    old = os.umask(0o022)
+    try:
+        res = simulate(etzd.StewartPlatform.default(), "rhomboid", etzd.ZD(50), duration=0.01)
+        csv = res.to_csv(tmp_path / "a.csv")
+        js = tmp_path / "a.json"
+        res.to_json(js)
+        toml = etzd.StewartPlatform.default().to_toml(tmp_path / "p.toml")
+        for path in (csv, js, toml):
+            assert stat.S_IMODE(path.stat().st_mode) == 0o644, path
+    finally:
+        os.umask(old)
+
+
+def test_unknown_registry_name_is_one_line():
+    with pytest.raises(EtzdError, match=r"unknown controller 'pid' \(known: zd, etzd"):
+        CONTROLLERS.get("pid")
+    with pytest.raises(EtzdError, match="already registered"):
+        CONTROLLERS.add("zd", etzd.ZD)
