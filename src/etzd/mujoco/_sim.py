@@ -1,0 +1,244 @@
+"""A MuJoCo hexapod driven one control period at a time: the ``"mujoco"`` plant's state.
+
+Measurements are read from the state *after* the last ``mj_step`` (``qpos``, ``qvel``),
+which are the values at ``t_(k+1)``; no derived quantity (``xpos``, ...) is used for
+them, so nothing is one step stale and no extra ``mj_forward`` is needed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from ..errors import EtzdError, SimulationError
+from ..kinematics import rotation_matrix
+from ._model import DEFAULTS, leg_frames, model_xml
+
+if TYPE_CHECKING:
+    from ..geometry import StewartPlatform
+
+__all__ = [
+    "HexapodSim",
+    "STATUS_OK",
+    "STATUS_BAD_ACCELERATION",
+    "STATUS_BAD_STATE",
+    "STATUS_NONFINITE",
+    "STATUS_CONSTRAINT",
+    "STATUS_MESSAGES",
+    "OUTPUT_SIZE",
+    "pose_from_free_joint",
+]
+
+STATUS_OK = 0
+STATUS_NONFINITE = 4  # same meaning as etzd.plants.STATUS_NONFINITE
+STATUS_BAD_ACCELERATION = 10
+STATUS_BAD_STATE = 11
+STATUS_CONSTRAINT = 12
+STATUS_MESSAGES = {
+    STATUS_NONFINITE: "the state or the command became non-finite",
+    STATUS_BAD_ACCELERATION: "MuJoCo found a bad acceleration (mjWARN_BADQACC) and reset the state: unstable",
+    STATUS_BAD_STATE: "MuJoCo found a bad position or velocity (mjWARN_BADQPOS / mjWARN_BADQVEL): unstable",
+    STATUS_CONSTRAINT: "a leg tip separated from its platform anchor: the constraints failed",
+}
+OUTPUT_SIZE = 18  # pose (6), twist (6), leg lengths (6)
+RESET_TOLERANCE = 1e-6  # m, tip-anchor distance accepted after reset
+SEPARATION_LIMIT = 1e-3  # m, tip-anchor distance that means the mechanism came apart
+
+_W = mujoco.mjtWarning
+_WARN_QACC = int(_W.mjWARN_BADQACC)
+_WARN_STATE = (int(_W.mjWARN_BADQPOS), int(_W.mjWARN_BADQVEL))
+_WARN_CTRL = int(_W.mjWARN_BADCTRL)
+
+
+def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q / math.sqrt(q @ q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _matrix_to_quat(T: np.ndarray) -> np.ndarray:
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(T).ravel())
+    return quat
+
+
+def pose_from_free_joint(qpos: np.ndarray, qvel: np.ndarray, home_height: float, out: np.ndarray) -> None:
+    """Pose and pose rate from a free joint's ``qpos`` (7,) and ``qvel`` (6,).
+
+    Writes ``out[:6]`` the pose ``[x, y, z, phi, theta, psi]`` relative to home (``T =
+    Rz(psi) Ry(theta) Rx(phi)``: ``phi = atan2(T21, T22)``, ``theta = -asin(T20)``,
+    ``psi = atan2(T10, T00)``) and ``out[6:12]`` its time derivative. MuJoCo's free-joint
+    ``qvel`` is the linear velocity of the body origin in the world frame and the angular
+    velocity in the body frame; the Euler rates solve ``T omega_body = E(q) q_dot``.
+    """
+    T = _quat_to_matrix(qpos[3:7])
+    out[0:3] = qpos[0:3]
+    out[2] -= home_height
+    phi, psi = math.atan2(T[2, 1], T[2, 2]), math.atan2(T[1, 0], T[0, 0])
+    theta = -math.asin(max(-1.0, min(1.0, T[2, 0])))
+    out[3:6] = phi, theta, psi
+    out[6:9] = qvel[0:3]
+    wx, wy, wz = T @ qvel[3:6]
+    cs, sn = math.cos(psi), math.sin(psi)
+    phi_dot = (wx * cs + wy * sn) / math.cos(theta)
+    out[9:12] = phi_dot, wy * cs - wx * sn, wz + phi_dot * math.sin(theta)
+
+
+class HexapodSim:
+    """The hexapod of :func:`etzd.mujoco.model_xml` as a MuJoCo model and its state.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    tau : float
+        Control period, s; each :meth:`step` runs ``substeps`` MuJoCo steps of ``tau / substeps``.
+    substeps : int
+        MuJoCo steps per control period.
+    **options
+        Passed to :func:`~etzd.mujoco.model_xml` (``payload_mass``, ``gain``, ``armature``,
+        ``force_range``, ``gravity``, ``leg_contacts``, ``solref``, ``solimp``, ...).
+
+    Attributes
+    ----------
+    model, data : mujoco.MjModel, mujoco.MjData
+    xml : str
+        The MJCF text the model was compiled from.
+    home_lengths : ndarray (6,)
+        Leg lengths at slide position 0, m.
+    """
+
+    def __init__(self, platform: StewartPlatform, tau: float = DEFAULTS["timestep"], substeps: int = 1, **options):
+        self.platform = platform
+        self.xml = model_xml(platform, timestep=tau, substeps=substeps, **options)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        self.tau, self.substeps = float(tau), substeps
+        self.home_lengths = platform.home_leg_lengths
+        _, quats = leg_frames(platform)
+        self._leg_rot = np.array([_quat_to_matrix(q) for q in quats])
+        jnt = self.model.joint
+        self._slide_q = np.array([jnt(f"slide{i}").qposadr[0] for i in range(6)])
+        self._slide_v = np.array([jnt(f"slide{i}").dofadr[0] for i in range(6)])
+        self._hinge_q = np.array([[jnt(f"leg{i}_u{j}").qposadr[0] for j in (1, 2)] for i in range(6)])
+        free = jnt("platform")
+        self._free_q, self._free_v = int(free.qposadr[0]), int(free.dofadr[0])
+        tips = [self.model.site(f"tip{i}").id for i in range(6)]
+        anchors = [self.model.site(f"anchor{i}").id for i in range(6)]
+        # Slices (views) when the compiler kept the sites in order, as it does for model_xml's tree.
+        self._tips = slice(tips[0], tips[0] + 6) if tips == list(range(tips[0], tips[0] + 6)) else np.array(tips)
+        self._anchors = slice(anchors[0], anchors[0] + 6) if anchors == list(range(6)) else np.array(anchors)
+        self._warnings = self.data.warning.number  # a live view
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self, pose0=None) -> None:
+        """Assemble the mechanism at rest at ``pose0`` (6,) (default home).
+
+        The free joint gets ``c`` and the quaternion of ``T``, each slide
+        ``leg_lengths(pose0) - home_length`` and each universal joint the two
+        angles that point its leg at the platform anchor (solved in closed form).
+
+        Raises
+        ------
+        EtzdError
+            ``pose0`` is malformed or outside the workspace (stroke, conditioning).
+        SimulationError
+            The assembled constraints are violated by more than 1e-6 m.
+        """
+        pose = np.zeros(6) if pose0 is None else np.asarray(pose0, dtype=float)
+        if pose.shape != (6,):
+            raise EtzdError(f"pose0: expected shape (6,), got {pose.shape}")
+        self.platform.check_pose(pose)
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        T = rotation_matrix(pose[3:])
+        q = self._free_q
+        d.qpos[q : q + 3] = pose[:3] + [0.0, 0.0, self.platform.home_height]
+        d.qpos[q + 3 : q + 7] = _matrix_to_quat(T)
+        legs = self.platform.leg_vectors(pose)
+        lengths = np.linalg.norm(legs, axis=1)
+        d.qpos[self._slide_q] = lengths - self.home_lengths
+        # Leg body rotation R0 Rx(q1) Ry(q2) takes e_z to the leg direction d: R0^T d = [s2, -s1 c2, c1 c2].
+        local = np.einsum("ikj,ik->ij", self._leg_rot, legs) / lengths[:, None]
+        d.qpos[self._hinge_q[:, 0]] = np.arctan2(-local[:, 1], local[:, 2])
+        d.qpos[self._hinge_q[:, 1]] = np.arcsin(np.clip(local[:, 0], -1.0, 1.0))
+        mujoco.mj_forward(m, d)
+        gap = self.constraint_violation()
+        if not gap <= RESET_TOLERANCE:
+            raise SimulationError(f"reset: the assembled legs miss their anchors by {gap:.3g} m (> 1e-6 m)")
+
+    def constraint_violation(self) -> float:
+        """Largest tip-anchor distance, m, at the positions of the last kinematics pass.
+
+        After :meth:`reset` that is the current state; after :meth:`step` it is the start
+        of the last MuJoCo step (``mj_step`` computes kinematics before integrating).
+        """
+        gap = self.data.site_xpos[self._tips] - self.data.site_xpos[self._anchors]
+        return math.sqrt(float(np.max(np.einsum("ij,ij->i", gap, gap))))
+
+    # ------------------------------------------------------------------ one period
+
+    def step(self, u, tau: float | None = None) -> int:
+        """Hold the leg velocities ``u`` (6,), m/s, over one control period.
+
+        ``u`` goes to ``data.ctrl`` (MuJoCo clips it to ``+-max_leg_speed``); ``tau``
+        (s) changes the period if given. Returns :data:`STATUS_OK` or a nonzero code
+        of :data:`STATUS_MESSAGES`: MuJoCo resets the state after a bad acceleration and
+        only counts a warning, so the warning counters, the finiteness of ``qpos`` and
+        the tip-anchor gap are checked after every period.
+        """
+        m, d = self.model, self.data
+        if tau is not None and tau != self.tau:
+            self.tau = float(tau)
+            m.opt.timestep = self.tau / self.substeps
+        d.ctrl[:] = u
+        warn = self._warnings
+        before = int(warn.sum())
+        for _ in range(self.substeps):
+            mujoco.mj_step(m, d)
+        if int(warn.sum()) != before:
+            if warn[_WARN_QACC]:
+                return STATUS_BAD_ACCELERATION
+            if warn[_WARN_STATE[0]] or warn[_WARN_STATE[1]]:
+                return STATUS_BAD_STATE
+            if warn[_WARN_CTRL]:
+                return STATUS_NONFINITE
+        if not np.isfinite(d.qpos).all():
+            return STATUS_NONFINITE
+        if self.constraint_violation() > SEPARATION_LIMIT:
+            return STATUS_CONSTRAINT
+        return STATUS_OK
+
+    def output(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Pose (6), twist (6) and leg lengths (6) of the current state into ``out`` (18,).
+
+        Pose relative to home (m, rad), twist its time derivative (m/s and Euler-angle
+        rates, rad/s), leg lengths ``home_length + qpos(slide)`` (m); all from ``qpos``
+        and ``qvel`` after the last step, i.e. at ``t_(k+1)``.
+        """
+        if out is None:
+            out = np.empty(OUTPUT_SIZE)
+        d = self.data
+        q, v = self._free_q, self._free_v
+        pose_from_free_joint(d.qpos[q : q + 7], d.qvel[v : v + 6], self.platform.home_height, out)
+        out[12:18] = self.home_lengths + d.qpos[self._slide_q]
+        return out
+
+    @property
+    def leg_velocities(self) -> np.ndarray:
+        """Slide velocities ``lbar_dot`` (6,), m/s."""
+        return self.data.qvel[self._slide_v].copy()
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last :meth:`reset`, s."""
+        return float(self.data.time)
