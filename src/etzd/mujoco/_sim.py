@@ -113,6 +113,8 @@ class HexapodSim:
         The MJCF text the model was compiled from.
     home_lengths : ndarray (6,)
         Leg lengths at slide position 0, m.
+    status : int
+        :data:`STATUS_OK`, or the code of the first failure since the last :meth:`reset`.
     """
 
     def __init__(self, platform: StewartPlatform, tau: float = DEFAULTS["timestep"], substeps: int = 1, **options):
@@ -160,6 +162,7 @@ class HexapodSim:
         self.platform.check_pose(pose)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        self.status = STATUS_OK
         T = rotation_matrix(pose[3:])
         q = self._free_q
         d.qpos[q : q + 3] = pose[:3] + [0.0, 0.0, self.platform.home_height]
@@ -194,8 +197,11 @@ class HexapodSim:
         (s) changes the period if given. Returns :data:`STATUS_OK` or a nonzero code
         of :data:`STATUS_MESSAGES`: MuJoCo resets the state after a bad acceleration and
         only counts a warning, so the warning counters, the finiteness of ``qpos`` and
-        the tip-anchor gap are checked after every period.
+        the tip-anchor gap are checked after every period. A failure is sticky: later
+        calls return the same code without stepping until :meth:`reset`.
         """
+        if self.status != STATUS_OK:
+            return self.status
         m, d = self.model, self.data
         if tau is not None and tau != self.tau:
             self.tau = float(tau)
@@ -207,16 +213,16 @@ class HexapodSim:
             mujoco.mj_step(m, d)
         if int(warn.sum()) != before:
             if warn[_WARN_QACC]:
-                return STATUS_BAD_ACCELERATION
-            if warn[_WARN_STATE[0]] or warn[_WARN_STATE[1]]:
-                return STATUS_BAD_STATE
-            if warn[_WARN_CTRL]:
-                return STATUS_NONFINITE
-        if not np.isfinite(d.qpos).all():
-            return STATUS_NONFINITE
-        if self.constraint_violation() > SEPARATION_LIMIT:
-            return STATUS_CONSTRAINT
-        return STATUS_OK
+                self.status = STATUS_BAD_ACCELERATION
+            elif warn[_WARN_STATE[0]] or warn[_WARN_STATE[1]]:
+                self.status = STATUS_BAD_STATE
+            elif warn[_WARN_CTRL]:
+                self.status = STATUS_NONFINITE
+        if self.status == STATUS_OK and not np.isfinite(d.qpos).all():
+            self.status = STATUS_NONFINITE
+        if self.status == STATUS_OK and self.constraint_violation() > SEPARATION_LIMIT:
+            self.status = STATUS_CONSTRAINT
+        return self.status
 
     def output(self, out: np.ndarray | None = None) -> np.ndarray:
         """Pose (6), twist (6) and leg lengths (6) of the current state into ``out`` (18,).

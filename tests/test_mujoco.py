@@ -1,0 +1,207 @@
+"""The MuJoCo hexapod: model text, assembly, measurement conventions, tracking, blow-up detection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from etzd import StewartPlatform  # noqa: E402
+from etzd.errors import EtzdError, UnreachablePoseError  # noqa: E402
+from etzd.mujoco import (  # noqa: E402
+    STATUS_BAD_ACCELERATION,
+    STATUS_MESSAGES,
+    STATUS_OK,
+    HexapodSim,
+    model_xml,
+)
+
+TAU = 5e-4
+
+
+def zigzag_platform() -> StewartPlatform:
+    """DESIGN.md's default: base joint ``120k + 15s`` deg joins platform joint ``120k + 45s`` deg."""
+    k, s = np.repeat(np.arange(3), 2), np.tile([-1.0, 1.0], 3)
+
+    def ring(radius, deg):
+        rad = np.radians(deg)
+        return np.column_stack([radius * np.cos(rad), radius * np.sin(rad), np.zeros(6)])
+
+    a, b = ring(0.5, 120.0 * k + 15.0 * s), ring(0.3, 120.0 * k + 45.0 * s)
+    home = np.linalg.norm(b + [0.0, 0.0, 0.5] - a, axis=1)
+    return StewartPlatform(a, b, 0.5, home - 0.16, home + 0.16, name="zigzag")
+
+
+PLATFORMS = {"zigzag": zigzag_platform, "default": StewartPlatform.default}
+
+
+@pytest.fixture(params=sorted(PLATFORMS))
+def platform(request) -> StewartPlatform:
+    return PLATFORMS[request.param]()
+
+
+def random_poses(n: int, rng: np.random.Generator) -> np.ndarray:
+    return np.column_stack([rng.uniform(-0.05, 0.05, (n, 3)), rng.uniform(-0.1, 0.1, (n, 3))])
+
+
+def test_zigzag_home_length():
+    assert np.allclose(zigzag_platform().home_leg_lengths, 0.574624, atol=1e-6)
+
+
+def test_model_loads_with_stroke_speed_and_force_limits(platform):
+    xml = model_xml(platform, force_range=500.0, gravity=False)
+    model = mujoco.MjModel.from_xml_string(xml)
+    assert (model.nq, model.nv, model.nu, model.neq) == (7 + 18, 6 + 18, 6, 6)
+    home = platform.home_leg_lengths
+    for i in range(6):
+        slide = model.joint(f"slide{i}")
+        assert np.allclose(slide.range, [platform.min_leg_length[i] - home[i], platform.max_leg_length[i] - home[i]])
+        servo = model.actuator(f"servo{i}")
+        assert np.allclose(servo.ctrlrange, [-platform.max_leg_speed, platform.max_leg_speed])
+        assert np.allclose(servo.forcerange, [-500.0, 500.0])
+        assert servo.gainprm[0] == pytest.approx(2e4)
+    assert np.allclose(model.opt.gravity, 0.0)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+
+
+def test_constraints_hold_at_home_in_qpos0(platform):
+    model = mujoco.MjModel.from_xml_string(model_xml(platform))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    tips = np.array([data.site(f"tip{i}").xpos for i in range(6)])
+    anchors = np.array([data.site(f"anchor{i}").xpos for i in range(6)])
+    assert np.max(np.linalg.norm(tips - anchors, axis=1)) < 1e-6
+    assert HexapodSim(platform).constraint_violation() < 1e-6
+
+
+def test_reset_reproduces_pose_and_leg_lengths(platform):
+    sim = HexapodSim(platform)
+    out = np.empty(18)
+    for pose in random_poses(20, np.random.default_rng(7)):
+        sim.reset(pose)
+        sim.output(out)
+        assert sim.constraint_violation() < 1e-6
+        assert np.allclose(out[:6], pose, atol=1e-6, rtol=0)
+        assert np.allclose(out[12:], platform.leg_lengths(pose), atol=1e-6, rtol=0)
+        assert np.allclose(out[6:12], 0.0)
+
+
+def test_reset_rejects_bad_poses(platform):
+    sim = HexapodSim(platform)
+    with pytest.raises(EtzdError):
+        sim.reset(np.zeros(5))
+    with pytest.raises(UnreachablePoseError):
+        sim.reset([0.0, 0.0, 0.3, 0.0, 0.0, 0.0])
+
+
+def _straight_move(sim: HexapodSim, platform: StewartPlatform, rate: np.ndarray, steps: int) -> np.ndarray:
+    """Drive ``u = A_exact(r) r_dot`` from home; return the actual minus the kinematic pose, per period."""
+    sim.reset()
+    out = np.empty(18)
+    deviation = np.empty((steps, 6))
+    sim.output(out)
+    for k in range(steps):
+        assert sim.step(platform.jacobian(out[:6], "exact") @ rate) == STATUS_OK
+        sim.output(out)
+        deviation[k] = out[:6] - rate * (k + 1) * TAU
+    return deviation
+
+
+RATE = np.array([0.08, -0.05, 0.02, 0.1, -0.05, 0.15])  # m/s, rad/s
+
+
+def test_straight_move_tracks_the_kinematics_without_gravity(platform):
+    # What remains is the servo lag: each leg answers a command with the time constant
+    # (armature + its share of the load) / kv = 0.55 ms, so the pose runs ~0.75 ms behind
+    # (with the held-input discretisation), 6e-5 m at 0.08 m/s.
+    deviation = _straight_move(HexapodSim(platform, gravity=False), platform, RATE, 1000)
+    assert np.max(np.abs(deviation[:, :3])) < 1e-4  # m; measured 4.9e-5 (default), 6.0e-5 (zigzag)
+    assert np.max(np.abs(deviation[:, 3:])) < 2e-4  # rad; measured 8.3e-5, 9.0e-5
+
+
+def test_straight_move_sags_under_gravity(platform):
+    # A velocity servo holds the weight with a constant velocity error F / kv: with no position
+    # feedback the platform sinks at a constant rate (0.38 mm/s zigzag, 0.49 mm/s default), which
+    # the legs plant does not. The closed ZD loop corrects it through lambda e.
+    deviation = _straight_move(HexapodSim(platform), platform, RATE, 1000)
+    sag = deviation[:, 2]
+    assert sag[-1] < -1e-4  # m; measured -2.0e-4 (zigzag), -2.6e-4 (default) after 0.5 s
+    assert np.max(np.abs(deviation[:, :3])) < 5e-4
+    rate = (sag[-1] - sag[499]) / (500 * TAU)
+    assert -1e-3 < rate < -2e-4  # m/s, steady sinking
+
+
+def test_twist_is_the_derivative_of_the_pose(platform):
+    sim = HexapodSim(platform)
+    rate = np.array([0.05, -0.03, 0.02, 0.2, -0.1, 0.3])
+    rows, out = [], np.empty(18)
+    sim.reset([0.01, 0.0, -0.01, 0.05, 0.03, -0.04])
+    sim.output(out)
+    for _ in range(300):
+        sim.step(platform.jacobian(out[:6], "exact") @ rate)
+        rows.append(sim.output(out).copy())
+    rows = np.array(rows)
+    central = (rows[2:, :6] - rows[:-2, :6]) / (2 * TAU)
+    # Skip the start-up transient of the servos (a velocity step at t = 0).
+    assert np.allclose(central[20:], rows[1:-1, 6:12][20:], atol=2e-4, rtol=0)
+    assert np.allclose(rows[-1, 6:12], rate, atol=2e-3, rtol=0)
+
+
+def test_unstable_setting_returns_a_failure_status():
+    sim = HexapodSim(zigzag_platform(), armature=0.0, gain=1e9)
+    statuses = [sim.step(np.full(6, 0.3)) for _ in range(50)]
+    first = next(k for k, s in enumerate(statuses) if s != STATUS_OK)
+    assert first < 5  # measured: the second step
+    assert statuses[first] == STATUS_BAD_ACCELERATION and STATUS_BAD_ACCELERATION in STATUS_MESSAGES
+    # MuJoCo reset the state to qpos0 and went on; the simulator does not pretend nothing happened.
+    assert set(statuses[first:]) == {STATUS_BAD_ACCELERATION} and sim.status == STATUS_BAD_ACCELERATION
+    sim.reset()
+    assert sim.status == STATUS_OK
+
+
+def test_stiff_servo_with_armature_is_stable():
+    # The armature must grow with the gain: the implicit update damps the servo, but the constraint
+    # forces are solved against the explicit servo force, so a command jump opens the tips by about
+    # kv * du * h^2 / armature (0.3 mm for a 1 m/s reversal at the defaults, 1 mm at 1e5 with 5 kg).
+    sim = HexapodSim(zigzag_platform(), gain=1e5, armature=50.0)
+    assert all(sim.step(np.full(6, 0.3 * (-1) ** (k // 400))) == STATUS_OK for k in range(800))
+    assert sim.constraint_violation() < 1e-4
+
+
+def test_substeps_and_period():
+    platform = zigzag_platform()
+    sim = HexapodSim(platform, tau=1e-3, substeps=4)
+    assert sim.model.opt.timestep == pytest.approx(2.5e-4)
+    assert sim.step(np.full(6, 0.1)) == STATUS_OK
+    assert sim.time == pytest.approx(1e-3)
+    sim.step(np.full(6, 0.1), tau=2e-3)
+    assert sim.time == pytest.approx(3e-3)
+
+
+def test_leg_contacts_option():
+    platform = zigzag_platform()
+    sim = HexapodSim(platform, leg_contacts=True)
+    assert not sim.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert sim.model.geom("rod0").contype == 1
+    for _ in range(20):
+        assert sim.step(np.zeros(6)) == STATUS_OK
+    assert sim.data.ncon == 0  # zig-zag legs never meet near home
+    off = HexapodSim(platform)
+    assert off.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+
+
+@pytest.mark.parametrize(
+    "options",
+    [dict(gain=0.0), dict(armature=-1.0), dict(substeps=0), dict(payload_inertia=[1.0, -1.0, 1.0])],
+    ids=["gain", "armature", "substeps", "inertia"],
+)
+def test_bad_model_options_raise(options):
+    with pytest.raises(EtzdError):
+        model_xml(zigzag_platform(), **options)
+
+
+def test_full_payload_inertia():
+    inertia = np.array([[0.05, 0.001, 0.0], [0.001, 0.05, 0.0], [0.0, 0.0, 0.09]])
+    model = mujoco.MjModel.from_xml_string(model_xml(zigzag_platform(), payload_inertia=inertia))
+    assert np.allclose(np.sort(model.body("platform").inertia), np.sort(np.linalg.eigvalsh(inertia)))
