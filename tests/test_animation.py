@@ -1,0 +1,100 @@
+"""Animations of a run: frame count, the platform drawn where the pose says, formats."""
+
+from __future__ import annotations
+
+import shutil
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgb
+from PIL import Image
+
+from etzd import StewartPlatform
+from etzd.animation import PLATFORM_COLOR, animate, frame_count, plot_platform
+from etzd.errors import EtzdError
+
+
+@pytest.fixture(scope="module")
+def platform() -> StewartPlatform:
+    return StewartPlatform.default()
+
+
+def constant_velocity_run(platform: StewartPlatform, duration: float = 1.0, tau: float = 0.01) -> SimpleNamespace:
+    """x from -0.1 m at 0.2 m/s, updates every 10th sample; the actual pose lags by 5 mm."""
+    t = np.arange(round(duration / tau)) * tau
+    desired = np.zeros((len(t), 6))
+    desired[:, 0] = -0.1 + 0.2 * t
+    actual = desired.copy()
+    actual[:, 0] -= 0.005
+    updated = np.arange(len(t)) % 10 == 0
+    return SimpleNamespace(
+        t=t, pose_desired=desired, pose_actual=actual, leg_lengths=platform.leg_lengths(actual), updated=updated
+    )
+
+
+def _platform_centroid_column(frame: Image.Image) -> float:
+    rgb = np.asarray(frame.convert("RGB"), dtype=float)
+    alpha = 0.85  # the platform's face alpha, over the white background
+    expected = 255 * (alpha * np.array(to_rgb(PLATFORM_COLOR)) + (1 - alpha))
+    mask = np.linalg.norm(rgb - expected, axis=2) < 40
+    assert mask.sum() > 200, "platform not found in the frame"
+    return float(np.nonzero(mask)[1].mean())
+
+
+def test_gif_frame_count_and_platform_position(tmp_path, platform):
+    run = constant_velocity_run(platform)
+    path = animate(run, tmp_path / "run.gif", platform, fps=10)
+    assert path == tmp_path / "run.gif"
+    with Image.open(path) as gif:
+        assert gif.n_frames == frame_count(run.t, 10) == 10
+        gif.seek(0)  # x = -0.105 m
+        left = _platform_centroid_column(gif)
+        gif.seek(9)  # t = 0.9 s, x = +0.075 m
+        right = _platform_centroid_column(gif)
+    # The view looks along -y from azimuth -60 deg: +x runs to the right of the image.
+    assert right - left > 20
+
+
+def test_speed_and_fps_set_the_frame_count(tmp_path, platform):
+    run = constant_velocity_run(platform)
+    path = animate(run, tmp_path / "fast.gif", platform, fps=8, speed=2.0)
+    with Image.open(path) as gif:
+        assert gif.n_frames == round(8 * 1.0 / 2.0) == 4
+
+
+def test_bad_suffix_is_a_one_line_error(tmp_path, platform):
+    with pytest.raises(EtzdError, match=r"use \.gif or \.mp4") as info:
+        animate(constant_velocity_run(platform), tmp_path / "run.avi", platform)
+    assert "\n" not in str(info.value)
+    assert not (tmp_path / "run.avi").exists()
+
+
+@pytest.mark.skipif(shutil.which("ffmpeg") is not None, reason="ffmpeg is installed")
+def test_mp4_without_ffmpeg_is_a_one_line_error(tmp_path, platform):
+    with pytest.raises(EtzdError, match="ffmpeg") as info:
+        animate(constant_velocity_run(platform), tmp_path / "run.mp4", platform)
+    assert "\n" not in str(info.value)
+
+
+def test_bad_result_is_rejected(tmp_path, platform):
+    run = constant_velocity_run(platform)
+    run.pose_actual = run.pose_actual[:, :5]
+    with pytest.raises(EtzdError, match="pose_actual"):
+        animate(run, tmp_path / "run.gif", platform)
+
+
+def test_plot_platform_still(tmp_path, platform):
+    run = constant_velocity_run(platform)
+    fig = plot_platform(run, 0.5, platform)
+    fig.savefig(tmp_path / "still.png")
+    assert "t = 0.500 s" in fig.texts[-1].get_text()
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "x (m)" and ax.get_zlabel() == "z (m)"
+    from matplotlib.figure import Figure
+
+    own = Figure()
+    ax3d = own.add_subplot(projection="3d")
+    assert plot_platform(run, 0.2, platform, ax=ax3d) is own
+    with pytest.raises(EtzdError, match="3-D"):
+        plot_platform(run, 0.2, platform, ax=own.add_subplot(2, 2, 4))
