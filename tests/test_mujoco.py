@@ -148,7 +148,8 @@ def test_twist_is_the_derivative_of_the_pose(platform):
     assert np.allclose(rows[-1, 6:12], rate, atol=2e-3, rtol=0)
 
 
-def test_unstable_setting_returns_a_failure_status():
+def test_unstable_setting_returns_a_failure_status(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends its warning to MUJOCO_LOG.TXT in the working folder
     sim = HexapodSim(zigzag_platform(), armature=0.0, gain=1e9)
     statuses = [sim.step(np.full(6, 0.3)) for _ in range(50)]
     first = next(k for k, s in enumerate(statuses) if s != STATUS_OK)
