@@ -108,6 +108,9 @@ STATUS_NONFINITE = 4
 STATUS_TRIGGER = 5
 STATUS_ACTUATOR = 6
 STATUS_PLANT = 7
+STATUS_BAD_ACCELERATION = 8  # a physics engine's plant (etzd.mujoco): the engine reset a bad acceleration
+STATUS_BAD_STATE = 9  # ... a bad position or velocity
+STATUS_CONSTRAINT = 10  # ... the closed-chain constraints came apart
 
 STATUS_MESSAGES = {
     STATUS_SINGULAR: "the Jacobian became singular",
@@ -117,4 +120,7 @@ STATUS_MESSAGES = {
     STATUS_TRIGGER: "the trigger returned a non-finite value",
     STATUS_ACTUATOR: "the actuator reported a failure",
     STATUS_PLANT: "the plant reported a failure",
+    STATUS_BAD_ACCELERATION: "the physics engine found a bad acceleration (unstable: more armature or less gain)",
+    STATUS_BAD_STATE: "the physics engine found a bad position or velocity (unstable)",
+    STATUS_CONSTRAINT: "a leg tip separated from its platform anchor (the constraints failed)",
 }

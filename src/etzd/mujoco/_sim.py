@@ -13,8 +13,10 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from .._core import layout as L
 from ..errors import EtzdError, SimulationError
 from ..kinematics import rotation_matrix
+from ._kernels import free_joint_pose_into, max_gap, output_into, state_status
 from ._model import DEFAULTS, leg_frames, model_xml
 
 if TYPE_CHECKING:
@@ -32,18 +34,17 @@ __all__ = [
     "pose_from_free_joint",
 ]
 
-STATUS_OK = 0
-STATUS_NONFINITE = 4  # same meaning as etzd.plants.STATUS_NONFINITE
-STATUS_BAD_ACCELERATION = 10
-STATUS_BAD_STATE = 11
-STATUS_CONSTRAINT = 12
+# The failure codes are the loop's (etzd._core.layout), so a status passes through the plant unchanged.
+STATUS_OK = L.STATUS_OK
+STATUS_NONFINITE = L.STATUS_NONFINITE
+STATUS_BAD_ACCELERATION = L.STATUS_BAD_ACCELERATION
+STATUS_BAD_STATE = L.STATUS_BAD_STATE
+STATUS_CONSTRAINT = L.STATUS_CONSTRAINT
 STATUS_MESSAGES = {
-    STATUS_NONFINITE: "the state or the command became non-finite",
-    STATUS_BAD_ACCELERATION: "MuJoCo found a bad acceleration (mjWARN_BADQACC) and reset the state: unstable",
-    STATUS_BAD_STATE: "MuJoCo found a bad position or velocity (mjWARN_BADQPOS / mjWARN_BADQVEL): unstable",
-    STATUS_CONSTRAINT: "a leg tip separated from its platform anchor: the constraints failed",
+    code: L.STATUS_MESSAGES[code]
+    for code in (STATUS_NONFINITE, STATUS_BAD_ACCELERATION, STATUS_BAD_STATE, STATUS_CONSTRAINT)
 }
-OUTPUT_SIZE = 18  # pose (6), twist (6), leg lengths (6)
+OUTPUT_SIZE = L.OUT_SIZE  # pose (6), twist (6), leg lengths (6): layout.OUT_*
 RESET_TOLERANCE = 1e-6  # m, tip-anchor distance accepted after reset
 SEPARATION_LIMIT = 1e-3  # m, tip-anchor distance that means the mechanism came apart
 
@@ -79,17 +80,7 @@ def pose_from_free_joint(qpos: np.ndarray, qvel: np.ndarray, home_height: float,
     ``qvel`` is the linear velocity of the body origin in the world frame and the angular
     velocity in the body frame; the Euler rates solve ``T omega_body = E(q) q_dot``.
     """
-    T = _quat_to_matrix(qpos[3:7])
-    out[0:3] = qpos[0:3]
-    out[2] -= home_height
-    phi, psi = math.atan2(T[2, 1], T[2, 2]), math.atan2(T[1, 0], T[0, 0])
-    theta = -math.asin(max(-1.0, min(1.0, T[2, 0])))
-    out[3:6] = phi, theta, psi
-    out[6:9] = qvel[0:3]
-    wx, wy, wz = T @ qvel[3:6]
-    cs, sn = math.cos(psi), math.sin(psi)
-    phi_dot = (wx * cs + wy * sn) / math.cos(theta)
-    out[9:12] = phi_dot, wy * cs - wx * sn, wz + phi_dot * math.sin(theta)
+    free_joint_pose_into(np.ascontiguousarray(qpos, float), np.ascontiguousarray(qvel, float), home_height, out)
 
 
 class HexapodSim:
@@ -124,6 +115,7 @@ class HexapodSim:
         self.data = mujoco.MjData(self.model)
         self.tau, self.substeps = float(tau), substeps
         self.home_lengths = platform.home_leg_lengths
+        self._height = float(platform.home_height)
         _, quats = leg_frames(platform)
         self._leg_rot = np.array([_quat_to_matrix(q) for q in quats])
         jnt = self.model.joint
@@ -134,9 +126,7 @@ class HexapodSim:
         self._free_q, self._free_v = int(free.qposadr[0]), int(free.dofadr[0])
         tips = [self.model.site(f"tip{i}").id for i in range(6)]
         anchors = [self.model.site(f"anchor{i}").id for i in range(6)]
-        # Slices (views) when the compiler kept the sites in order, as it does for model_xml's tree.
-        self._tips = slice(tips[0], tips[0] + 6) if tips == list(range(tips[0], tips[0] + 6)) else np.array(tips)
-        self._anchors = slice(anchors[0], anchors[0] + 6) if anchors == list(range(6)) else np.array(anchors)
+        self._tips, self._anchors = np.array(tips, dtype=np.int64), np.array(anchors, dtype=np.int64)
         self._warnings = self.data.warning.number  # a live view
         self.reset()
 
@@ -185,8 +175,7 @@ class HexapodSim:
         After :meth:`reset` that is the current state; after :meth:`step` it is the start
         of the last MuJoCo step (``mj_step`` computes kinematics before integrating).
         """
-        gap = self.data.site_xpos[self._tips] - self.data.site_xpos[self._anchors]
-        return math.sqrt(float(np.max(np.einsum("ij,ij->i", gap, gap))))
+        return max_gap(self.data.site_xpos, self._tips, self._anchors)
 
     # ------------------------------------------------------------------ one period
 
@@ -207,21 +196,17 @@ class HexapodSim:
             self.tau = float(tau)
             m.opt.timestep = self.tau / self.substeps
         d.ctrl[:] = u
-        warn = self._warnings
-        before = int(warn.sum())
         for _ in range(self.substeps):
             mujoco.mj_step(m, d)
-        if int(warn.sum()) != before:
-            if warn[_WARN_QACC]:
-                self.status = STATUS_BAD_ACCELERATION
-            elif warn[_WARN_STATE[0]] or warn[_WARN_STATE[1]]:
-                self.status = STATUS_BAD_STATE
-            elif warn[_WARN_CTRL]:
-                self.status = STATUS_NONFINITE
-        if self.status == STATUS_OK and not np.isfinite(d.qpos).all():
+        warn = self._warnings  # counters since reset; the first failure is sticky, so any count is new
+        if warn[_WARN_QACC]:
+            self.status = STATUS_BAD_ACCELERATION
+        elif warn[_WARN_STATE[0]] or warn[_WARN_STATE[1]]:
+            self.status = STATUS_BAD_STATE
+        elif warn[_WARN_CTRL]:
             self.status = STATUS_NONFINITE
-        if self.status == STATUS_OK and self.constraint_violation() > SEPARATION_LIMIT:
-            self.status = STATUS_CONSTRAINT
+        else:
+            self.status = state_status(d.qpos, d.site_xpos, self._tips, self._anchors, SEPARATION_LIMIT)
         return self.status
 
     def output(self, out: np.ndarray | None = None) -> np.ndarray:
@@ -234,9 +219,7 @@ class HexapodSim:
         if out is None:
             out = np.empty(OUTPUT_SIZE)
         d = self.data
-        q, v = self._free_q, self._free_v
-        pose_from_free_joint(d.qpos[q : q + 7], d.qvel[v : v + 6], self.platform.home_height, out)
-        out[12:18] = self.home_lengths + d.qpos[self._slide_q]
+        output_into(d.qpos, d.qvel, self._free_q, self._free_v, self._slide_q, self.home_lengths, self._height, out)
         return out
 
     @property
