@@ -206,3 +206,159 @@ def test_full_payload_inertia():
     inertia = np.array([[0.05, 0.001, 0.0], [0.001, 0.05, 0.0], [0.0, 0.0, 0.09]])
     model = mujoco.MjModel.from_xml_string(model_xml(zigzag_platform(), payload_inertia=inertia))
     assert np.allclose(np.sort(model.body("platform").inertia), np.sort(np.linalg.eigvalsh(inertia)))
+
+
+# ---------------------------------------------------------------------- the "mujoco" plant in etzd.simulate
+
+import etzd  # noqa: E402
+from etzd.errors import SimulationError  # noqa: E402
+from etzd.mujoco import _runs  # noqa: E402
+
+# The paper's settings per task (etzd.experiments); ZD runs at the task's lambda.
+CASES = {
+    "rhomboid-ZD": ("rhomboid", lambda: etzd.ZD(lam=50.0)),
+    "ellipse-ZD": ("ellipse", lambda: etzd.ZD(lam=100.0)),
+    "rhomboid-ETZD": ("rhomboid", lambda: etzd.ETZD(lam=50.0, gamma=15.0)),
+    "ellipse-ETZD": ("ellipse", lambda: etzd.ETZD(lam=100.0, gamma=25.0)),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_mujoco_plant_tracks_both_tasks(platform, case):
+    """ZD and ETZD track within 1e-4 m on the multibody plant, 6-70x worse than on the "legs" plant.
+
+    Measured MAPE, m (8 s, tau = 5e-4; default = the crossed geometry now in StewartPlatform.default(),
+    zigzag = DESIGN.md's):
+
+    ==============  =========  ==========  =========  ==========
+    case            legs dflt  mujoco dflt legs zigz  mujoco zigz
+    ==============  =========  ==========  =========  ==========
+    rhomboid ZD     2.33e-06   1.45e-05    2.34e-06   2.80e-05
+    ellipse ZD      7.65e-07   5.41e-05    7.47e-07   6.63e-05
+    rhomboid ETZD   2.33e-06   1.45e-05    2.34e-06   2.80e-05
+    ellipse ETZD    7.65e-07   5.41e-05    7.47e-07   6.63e-05
+    ==============  =========  ==========  =========  ==========
+
+    Why worse.  The "legs" plant moves every leg at exactly ``u`` from the start of the period: its
+    only lag is the sampling one, ``e ~ tau r_d_ddot / (2 lambda)``.  The multibody legs are velocity
+    servos: (1) each answers a command with a time constant ``t_s = (armature + load share) / kv``
+    (about 0.55 ms), which adds ``t_s r_d_ddot / lambda`` to the lag -- and for the ellipse, whose
+    path starts at 0.126 m/s while the legs start at rest, a start-up error of about ``v t_s``
+    (5.4e-5 m at t = 5 ms, the ellipse's MAPE; after 0.2 s its error stays below 7e-6 m);
+    (2) a velocity servo holds the weight only with a steady velocity error ``F / kv``, so the
+    platform sinks at a constant rate ``v_s`` (about 0.5 mm/s), which the loop's ``lambda e`` term
+    cancels at a steady height error ``v_s / lambda`` (1e-5 m at lambda = 50; see
+    :func:`test_gravity_sag_is_rate_over_lambda`).  ETZD fires at nearly every sample on both
+    plants at these settings, so it matches ZD to the printed digits.
+    """
+    task, controller = CASES[case]
+    legs = etzd.simulate(platform, task, controller(), plant="legs")
+    multibody = etzd.simulate(platform, task, controller(), plant="mujoco")
+    assert len(multibody) == 16000 and multibody.params["plant"] == "mujoco"
+    assert multibody.metrics["MAPE"] <= 1e-4
+    assert multibody.metrics["MAOE"] <= 1e-4
+    assert legs.metrics["MAPE"] < multibody.metrics["MAPE"] < 100 * legs.metrics["MAPE"]
+
+
+def _sinking_rate(platform: StewartPlatform) -> float:
+    """Open loop, legs commanded to stand still at home: the steady rate at which the weight sinks, m/s."""
+    sim = HexapodSim(platform)
+    out = np.empty(18)
+    heights = []
+    for _ in range(2000):
+        sim.step(np.zeros(6))
+        heights.append(sim.output(out)[2])
+    return (heights[-1] - heights[999]) / (1000 * TAU)
+
+
+HOLD_HOME = etzd.tasks.from_function(lambda t: np.zeros(6), lambda t: np.zeros(6), name="hold", duration=1.0)
+
+
+@pytest.mark.parametrize("lam", [50.0, 100.0])
+def test_gravity_sag_is_rate_over_lambda(platform, lam):
+    # ZD closes the loop around the sinking: holding home, the height error settles where lambda e_z
+    # cancels the open-loop sinking rate v_s (on the moving paths the load, so v_s, varies along the way).
+    v_s = _sinking_rate(platform)
+    assert -1e-3 < v_s < -2e-4  # m/s; measured -4.8e-4 (default), -3.5e-4 (zigzag)
+    result = etzd.simulate(platform, HOLD_HOME, etzd.ZD(lam=lam), plant="mujoco")
+    late = result.t > 0.5
+    assert np.mean(result.error[late, 2]) == pytest.approx(-v_s / lam, rel=0.01)  # measured: within 0.1%
+    assert np.max(np.abs(result.error[late][:, [0, 1, 3, 4, 5]])) < 1e-8  # symmetric load: only z
+
+
+def test_runs_are_deterministic_and_own_their_simulator(platform):
+    first = etzd.simulate(platform, "ellipse", etzd.ETZD(lam=100.0, gamma=25.0), plant="mujoco", duration=0.5)
+    second = etzd.simulate(platform, "ellipse", etzd.ETZD(lam=100.0, gamma=25.0), plant="mujoco", duration=0.5)
+    assert np.array_equal(first.pose_actual, second.pose_actual) and np.array_equal(first.u, second.u)
+
+
+def test_interleaved_runs_do_not_share_state(platform):
+    import gc
+
+    plant = etzd.PLANTS["mujoco"]
+    before = _runs.active_runs()
+    moving = plant.init(platform, np.zeros(6), 1)
+    still = plant.init(platform, np.zeros(6), 1)
+    assert _runs.active_runs() == before + 2
+    params, state, out0 = moving
+    assert params.dtype == state.dtype == out0.dtype == np.float64 and params.ndim == state.ndim == 1
+    assert out0.shape == (18,) and np.allclose(out0, np.concatenate([np.zeros(12), platform.home_leg_lengths]))
+    out_moving, out_still = out0.copy(), still[2].copy()
+    for k in range(200):
+        assert plant.advance(params, state, k, np.full(6, 0.05), TAU, out_moving) == STATUS_OK
+        assert plant.advance(still[0], still[1], k, np.zeros(6), TAU, out_still) == STATUS_OK
+    assert out_moving[2] > 4e-3 and abs(out_still[2]) < 1e-4  # rose ~5 mm vs sagged < 0.1 mm
+    del moving, still, params, state
+    gc.collect()
+    assert _runs.active_runs() == before
+
+
+def test_twist_is_the_pose_rate_at_the_new_state(platform):
+    # The output at t_(k+1) carries MuJoCo's velocity there, the time derivative of the reported poses.
+    plant = etzd.mujoco.plant()
+    params, state, out = plant.init(platform, np.array([0.01, 0.0, -0.01, 0.05, 0.03, -0.04]), 1)
+    rows = []
+    for k in range(300):
+        u = platform.jacobian(out[:6], "exact") @ np.array([0.05, -0.03, 0.02, 0.2, -0.1, 0.3])
+        assert plant.advance(params, state, k, u, TAU, out) == STATUS_OK
+        rows.append(out.copy())
+    rows = np.array(rows)
+    central = (rows[2:, :6] - rows[:-2, :6]) / (2 * TAU)
+    assert np.allclose(central[20:], rows[1:-1, 6:12][20:], atol=2e-4, rtol=0)
+    # The leg lengths are the slides'; the pose's legs differ by the connect constraints' give, 2e-5 m
+    # while the servos take up the start from rest, then below 1e-7 m.
+    assert np.allclose(rows[:, 12:], platform.leg_lengths(rows[:, :6]), atol=5e-5, rtol=0)
+    assert np.allclose(rows[100:, 12:], platform.leg_lengths(rows[100:, :6]), atol=1e-7, rtol=0)
+
+
+def test_initial_pose_is_where_the_multibody_starts(platform):
+    pose0 = np.array([0.01, -0.01, 0.005, 0.02, -0.01, 0.03])
+    result = etzd.simulate(platform, "ellipse", etzd.ZD(lam=100.0), plant="mujoco", duration=0.3, initial_pose=pose0)
+    assert np.allclose(result.pose_actual[0], pose0, atol=1e-9)
+    assert np.max(np.abs(result.error[-1, :3])) < 1e-4  # converged onto the path
+
+
+def test_unstable_setting_raises_with_the_samples_kept(platform, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends its warning to MUJOCO_LOG.TXT in the working folder
+    plant = etzd.mujoco.plant(armature=0.0, gain=1e9)
+    assert plant.name == "mujoco[armature=0.0,gain=1000000000.0]"
+    # Either blow-up check may fire first; measured: after step 1 the tips stand > 1 mm off their anchors.
+    blow_up = "(a leg tip separated from its platform anchor|the physics engine found a bad acceleration)"
+    with pytest.raises(
+        SimulationError, match=rf"^simulation stopped at step \d+ \(t = [0-9.e-]+ s\): {blow_up}"
+    ) as info:
+        etzd.simulate(platform, "ellipse", etzd.ZD(lam=100.0), plant=plant)
+    assert str(info.value).endswith(f"; {len(info.value.result)} samples kept in exc.result")
+    kept = info.value.result
+    assert 0 < len(kept) < 16000 and info.value.step == len(kept) - 1  # measured: step 1, 2 rows
+    assert kept.params["plant"] == plant.name and np.all(np.isfinite(kept.pose_actual))
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [(dict(stiffness=1.0), "unknown option"), (dict(timestep=1e-3), "unknown option"), (dict(gain=-1.0), "gain")],
+    ids=["unknown", "period", "value"],
+)
+def test_plant_options_are_checked_when_made(options, message):
+    with pytest.raises(EtzdError, match=message):
+        etzd.mujoco.plant(**options)

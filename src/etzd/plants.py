@@ -33,6 +33,7 @@ import numpy as np
 
 from ._core import layout as L
 from ._core import plants as kernels
+from .errors import EtzdError
 from .registry import Registry
 
 __all__ = ["Plant", "PLANTS", "get_plant", "kinematic_init"]
@@ -80,7 +81,28 @@ PLANTS.add(
 
 
 def get_plant(plant: str | Plant) -> Plant:
-    """Look a plant up by name (``"pose"``, ``"legs"``), or pass a :class:`Plant` through."""
+    """Look a plant up by name (``"pose"``, ``"legs"``, ``"mujoco"``), or pass a :class:`Plant` through."""
     if isinstance(plant, Plant):
         return plant
     return PLANTS.get(plant)
+
+
+# "mujoco" (DESIGN.md, "Plants"): an optional extra, imported when a run first uses it, so that
+# ``import etzd`` never imports MuJoCo.  etzd.mujoco.plant(**options) makes one with other options.
+def _mujoco_init(platform, pose0: np.ndarray, jacobian: int):
+    try:
+        from .mujoco._runs import init
+    except ModuleNotFoundError as exc:
+        if exc.name != "mujoco":
+            raise
+        raise EtzdError("plant 'mujoco' needs MuJoCo: pip install 'etzd[mujoco]'") from None
+    return init(platform, pose0, jacobian)
+
+
+def _mujoco_advance(params, state, k, applied, tau, out) -> int:
+    from .mujoco._runs import advance
+
+    return advance(params, state, k, applied, tau, out)
+
+
+PLANTS.add("mujoco", Plant("mujoco", "MuJoCo multibody hexapod, velocity-servoed legs", _mujoco_advance, _mujoco_init))

@@ -1,0 +1,50 @@
+"""``etzd.mujoco.plant(**options)``: the ``"mujoco"`` plant with other model options."""
+
+from __future__ import annotations
+
+import functools
+import inspect
+
+from ..errors import EtzdError
+from ..geometry import StewartPlatform
+from ..plants import Plant
+from . import _runs
+from ._model import model_xml
+
+__all__ = ["plant", "OPTIONS"]
+
+#: Options of :func:`plant`: the model's (:func:`model_xml`, but the period, which is the run's) and ``substeps``.
+OPTIONS = tuple(name for name in inspect.signature(model_xml).parameters if name not in ("platform", "timestep"))
+
+
+def plant(**options) -> Plant:
+    """The MuJoCo hexapod as a :class:`~etzd.plants.Plant` for :func:`etzd.simulate`.
+
+    Parameters
+    ----------
+    **options
+        ``substeps`` (MuJoCo steps per control period) and the model options of
+        :func:`~etzd.mujoco.model_xml`: ``payload_mass``, ``payload_inertia``, ``gain``,
+        ``armature``, ``force_range``, ``gravity``, ``leg_contacts``, ``solref``, ``solimp``,
+        ``cylinder_mass``, ``rod_mass``, ``leg_radius``.  The MuJoCo step is the run's
+        ``tau / substeps``.
+
+    Returns
+    -------
+    Plant
+        Named ``"mujoco"`` with the defaults, ``"mujoco[gain=1e+09,...]"`` otherwise (the name is
+        the run's ``params["plant"]``).  Every run builds its own simulator (:mod:`._runs`).
+
+    Raises
+    ------
+    EtzdError
+        An unknown option or a bad value (checked now, on the default platform).
+    """
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise EtzdError(f"mujoco plant: unknown option(s) {', '.join(unknown)} (known: {', '.join(OPTIONS)})")
+    model_xml(StewartPlatform.default(), **options)
+    settings = ",".join(f"{key}={value!r}" for key, value in sorted(options.items()))
+    name = f"mujoco[{settings}]" if options else "mujoco"
+    description = "MuJoCo multibody hexapod, velocity-servoed legs" + (f" ({settings})" if options else "")
+    return Plant(name, description, _runs.advance, functools.partial(_runs.init, **options))
