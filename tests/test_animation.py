@@ -98,3 +98,18 @@ def test_plot_platform_still(tmp_path, platform):
     assert plot_platform(run, 0.2, platform, ax=ax3d) is own
     with pytest.raises(EtzdError, match="3-D"):
         plot_platform(run, 0.2, platform, ax=own.add_subplot(2, 2, 4))
+
+
+def test_result_methods_delegate_with_the_default_platform(tmp_path, platform):
+    import etzd
+
+    result = etzd.simulate(platform, "ellipse", etzd.ZD(lam=100.0), duration=0.6, tau=0.01)
+    path = result.animate(tmp_path / "run.gif", fps=5)
+    with Image.open(path) as gif:
+        assert gif.n_frames == frame_count(result.t, 5) == 3
+    same = animate(result, tmp_path / "same.gif", platform, fps=5)
+    assert same.read_bytes() == path.read_bytes()  # platform=None is StewartPlatform.default()
+    fig = result.plot_platform(0.3)
+    assert "t = 0.300 s" in fig.texts[-1].get_text()
+    other = StewartPlatform.symmetric(base_radius=0.6)
+    assert result.plot_platform(0.3, other).axes[0].get_xlim() != fig.axes[0].get_xlim()

@@ -12,9 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from . import animation
 from ._core import layout as L
 from ._io import atomic_write_text
 from .errors import EtzdError
+from .geometry import StewartPlatform
 from .metrics import AXES, compute_metrics
 
 __all__ = ["SimulationResult"]
@@ -183,3 +185,23 @@ class SimulationResult:
         from .plotting import plot_run
 
         return plot_run(self, out_prefix, formats=formats)
+
+    # ------------------------------------------------------------------ the platform in motion
+
+    def animate(
+        self, path: str | os.PathLike, platform: StewartPlatform | None = None, fps: float = 30, speed: float = 1.0
+    ) -> Path:
+        """Write a GIF or MP4 of the run; see :func:`etzd.animation.animate`.
+
+        ``platform`` is the geometry the run used: a result does not carry the platform object
+        yet (only its name, ``params["platform"]``), so ``None`` means
+        :meth:`StewartPlatform.default` -- pass yours for any other.
+        """
+        return animation.animate(self, path, StewartPlatform.default() if platform is None else platform, fps, speed)
+
+    def plot_platform(self, t: float, platform: StewartPlatform | None = None):
+        """A still of the platform at time ``t`` (s); see :func:`etzd.animation.plot_platform`.
+
+        ``platform`` as in :meth:`animate` (``None``: :meth:`StewartPlatform.default`). Returns the figure.
+        """
+        return animation.plot_platform(self, t, StewartPlatform.default() if platform is None else platform)
