@@ -225,7 +225,7 @@ CASES = {
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_mujoco_plant_tracks_both_tasks(platform, case):
-    """ZD and ETZD track within 1e-4 m on the multibody plant, 6-70x worse than on the "legs" plant.
+    """ZD and ETZD track within 1e-4 m on the multibody plant, 6-90x worse than on the "legs" plant.
 
     Measured MAPE, m (8 s, tau = 5e-4; default = the crossed geometry now in StewartPlatform.default(),
     zigzag = DESIGN.md's):
