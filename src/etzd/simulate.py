@@ -10,13 +10,11 @@ very same steps, slower.
 
 from __future__ import annotations
 
-import hashlib
-
 import numpy as np
 
 from . import defaults
 from ._core import layout as L
-from ._core.jit import HAVE_NUMBA
+from ._core.jit import HAVE_NUMBA, ensure_compiled
 from ._core.loop import run_loop
 from ._validate import positive_number
 from .actuators import Actuator, get_actuator
@@ -41,28 +39,49 @@ def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     return pose_d, twist_d
 
 
-# The workspace check of a path is a pure function of its samples and the platform: it is kept for
-# the last few (samples, platform) contents, so a sweep (or a fresh task object of the same path)
-# checks once.  The samples are taken anew at every call: a task whose functions read changing
-# state is never run on a stale path.
-_checked: dict[bytes, None] = {}
+# The workspace check of a path is a pure function of its samples and the platform: the samples of
+# the last few checked paths are kept, and a path equal to one of them (a sweep, or a fresh task
+# object of the same path) is not checked again.  The samples are taken anew at every call, so a
+# task whose functions read changing state is never run on a stale path, nor left unchecked.
+_checked: list[tuple] = []
+
+
+def _already_checked(platform: StewartPlatform, pose_d: np.ndarray, twist_d: np.ndarray, tau: float) -> bool:
+    probe = slice(None, None, 997)
+    for entry in _checked:
+        model, limit, step, poses, twists = entry
+        if (
+            step == tau
+            and limit == platform.max_condition
+            and poses.shape == pose_d.shape
+            and np.array_equal(poses[probe], pose_d[probe])
+            and np.array_equal(model, platform.model)
+            and np.array_equal(poses, pose_d)
+            and np.array_equal(twists, twist_d)
+        ):
+            return True
+    return False
 
 
 def _task_arrays(platform: StewartPlatform, task, tau: float, n: int, check: bool):
-    """Sample the task at ``t_k``; check it against the platform unless this content was checked."""
+    """Sample the task at ``t_k``; check it against the platform unless this very path was checked."""
     pose_d, twist_d = _sample_task(task, tau, n)
-    if check:
-        digest = hashlib.blake2b(pose_d.data, digest_size=16)
-        digest.update(twist_d.data)
-        digest.update(platform.model.data)
-        digest.update(np.float64(platform.max_condition).tobytes())
-        key = digest.digest() + np.float64(tau).tobytes()
-        if key not in _checked:
-            check_path(platform, pose_d, twist_d, np.arange(n) * tau, what=f"task {task.name!r}")
-            if len(_checked) >= 64:
-                _checked.clear()
-            _checked[key] = None
+    if check and not _already_checked(platform, pose_d, twist_d, tau):
+        check_path(platform, pose_d, twist_d, np.arange(n) * tau, what=f"task {task.name!r}")
+        if len(_checked) >= 8:
+            _checked.pop(0)
+        _checked.append((platform.model, platform.max_condition, tau, pose_d, twist_d))
     return pose_d, twist_d
+
+
+def _no_noise(n: int, _cache: dict = {}) -> np.ndarray:  # noqa: B006 - a deliberate per-process cache
+    """A read-only (n, 6) array of zeros, shared by the noise-free runs of one length."""
+    zeros = _cache.get(n)
+    if zeros is None:
+        _cache.clear()
+        zeros = _cache[n] = np.zeros((n, 6))
+        zeros.setflags(write=False)
+    return zeros
 
 
 def _initial_pose(platform: StewartPlatform, initial_pose) -> np.ndarray:
@@ -183,7 +202,7 @@ def simulate(
     pose_d, twist_d = _task_arrays(platform, task, tau, n, check_task)
 
     trigger = controller.trigger
-    noise = np.zeros((n, 6)) if sensor is None else sensor.noise(n, rng)
+    noise = _no_noise(n) if sensor is None else sensor.noise(n, rng)
     noise.setflags(write=False)
     options = np.zeros(L.OPT_SIZE, dtype=np.int64)
     options[L.OPT_FD_TWIST] = sensor is not None and sensor.twist == "difference"
@@ -200,11 +219,14 @@ def simulate(
 
     can_compile = HAVE_NUMBA and trigger.compiled and actuator.compiled and plant.compiled
     use_compiled = _stage(can_compile, compiled)
-    loop = run_loop if use_compiled else run_loop.py_func
+    if use_compiled:
+        stages = [ensure_compiled(f) for f in (trigger.kernel_function, actuator.kernel_function, plant.advance)]
+        loop = ensure_compiled(run_loop)
+    else:
+        stages = [trigger.kernel_function, actuator.kernel_function, plant.advance]
+        loop = run_loop.py_func
     rows = loop(
-        trigger.kernel_function,
-        actuator.kernel_function,
-        plant.advance,
+        *stages,
         np.ascontiguousarray(trigger.params, float),
         controller.state,
         np.ascontiguousarray(actuator.params(platform, tau), float),

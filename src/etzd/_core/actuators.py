@@ -8,7 +8,7 @@ from .jit import ACTUATOR_SIG, njit
 STROKE_MARGIN = 1e-12  # m
 
 
-@njit(ACTUATOR_SIG)
+@njit(ACTUATOR_SIG, lazy=True)
 def hold(params, state, k, sig, command, fresh, applied):
     """Zero-order hold of the transmitted command, within the speed and stroke limits.
 

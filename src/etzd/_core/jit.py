@@ -25,27 +25,43 @@ except ImportError:  # pragma: no cover
     types = None
     HAVE_NUMBA = False
 
-__all__ = ["HAVE_NUMBA", "njit", "TRIGGER_SIG", "ACTUATOR_SIG", "PLANT_SIG", "LOOP_SIG"]
+__all__ = ["HAVE_NUMBA", "njit", "ensure_compiled", "TRIGGER_SIG", "ACTUATOR_SIG", "PLANT_SIG", "LOOP_SIG"]
 
 
-def njit(signature: Any = None, inline: bool = False) -> Callable[[Callable], Callable]:
+def njit(signature: Any = None, inline: bool = False, lazy: bool = False) -> Callable[[Callable], Callable]:
     """Compile with ``numba.njit(cache=True)`` when numba is present.
 
     ``inline=True`` inlines the function into its compiled callers (numba IR
-    inlining), for the small kernels of the inner loop.
+    inlining), for the small kernels of the inner loop.  ``lazy=True`` with a
+    ``signature`` compiles (or loads from the cache) on the first
+    :func:`ensure_compiled`, not at import: ``import etzd`` then compiles
+    nothing, and a run compiles only the stages it uses.  Division by zero
+    gives inf or nan (numpy's error model; the kernels check finiteness)
+    rather than raising.
     """
 
     def wrap(func: Callable) -> Callable:
         if not HAVE_NUMBA:
             func.py_func = func  # type: ignore[attr-defined]
             return func
-        options = {"cache": True, "inline": "always" if inline else "never"}
-        compiled = numba.njit(**options)(func) if signature is None else numba.njit(signature, **options)(func)
+        options = {"cache": True, "inline": "always" if inline else "never", "error_model": "numpy"}
+        eager = signature is not None and not lazy
+        compiled = numba.njit(signature, **options)(func) if eager else numba.njit(**options)(func)
         if not hasattr(compiled, "py_func"):  # NUMBA_DISABLE_JIT=1 returns the function itself
             compiled.py_func = compiled
+        elif lazy:
+            compiled.etzd_signature = signature
         return compiled
 
     return wrap
+
+
+def ensure_compiled(function: Any) -> Any:
+    """Compile a ``lazy`` kernel for its signature if it is not yet; return it (any other function as it is)."""
+    signature = getattr(function, "etzd_signature", None)
+    if signature is not None and not function.signatures:
+        function.compile(signature)
+    return function
 
 
 if HAVE_NUMBA:

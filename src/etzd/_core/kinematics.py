@@ -67,7 +67,19 @@ def legs_into(model, pose, R, lv, lens, A, kind):
     Rows of the ``paper`` Jacobian are ``[l_i^T / |l_i|, (T b'_i x l_i)^T / |l_i|]``
     (eq. 9); the ``exact`` one right-multiplies the angular block by ``E(q)``.
     """
-    rotation_into(pose[3], pose[4], pose[5], R)
+    # the rotation written out here (not rotation_into) so that the exact kind reuses its sines and cosines
+    cf, sf = math.cos(pose[3]), math.sin(pose[3])
+    ct, st = math.cos(pose[4]), math.sin(pose[4])
+    cp, sp = math.cos(pose[5]), math.sin(pose[5])
+    R[0, 0] = cp * ct
+    R[0, 1] = cp * st * sf - sp * cf
+    R[0, 2] = cp * st * cf + sp * sf
+    R[1, 0] = sp * ct
+    R[1, 1] = sp * st * sf + cp * cf
+    R[1, 2] = sp * st * cf - cp * sf
+    R[2, 0] = -st
+    R[2, 1] = ct * sf
+    R[2, 2] = ct * cf
     cx = model[OFF_C] + pose[0]
     cy = model[OFF_C + 1] + pose[1]
     cz = model[OFF_C + 2] + pose[2]
@@ -99,8 +111,6 @@ def legs_into(model, pose, R, lv, lens, A, kind):
         A[i, 4] = w1
         A[i, 5] = w2
     if kind == KIND_EXACT:
-        ct, st = math.cos(pose[4]), math.sin(pose[4])
-        cp, sp = math.cos(pose[5]), math.sin(pose[5])
         for i in range(6):
             w0, w1, w2 = A[i, 3], A[i, 4], A[i, 5]
             A[i, 3] = w0 * cp * ct + w1 * sp * ct - w2 * st

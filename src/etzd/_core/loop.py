@@ -89,7 +89,7 @@ def _record_input(command, applied, k, rec):
     return finite
 
 
-@njit(LOOP_SIG)
+@njit(LOOP_SIG, lazy=True)
 def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pose_d, twist_d, noise, options, out0,
              rec, flags, status):  # fmt: skip
     """Run every sample; return the number of complete rows, with ``status = [code, step]``.

@@ -6,13 +6,13 @@ from . import layout as L
 from .jit import TRIGGER_SIG, njit
 
 
-@njit(TRIGGER_SIG)
+@njit(TRIGGER_SIG, lazy=True)
 def always(params, state, k, sig):
     """``J = 1``: every sample is an event (ZD)."""
     return 1.0
 
 
-@njit(TRIGGER_SIG)
+@njit(TRIGGER_SIG, lazy=True)
 def lyapunov(params, state, k, sig):
     """``J = V_dot + gamma V``, ``V = e.e / 2``, ``V_dot = e.e_dot`` (eq. 4); ``params = [gamma]``."""
     v = 0.0
