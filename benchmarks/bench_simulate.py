@@ -1,7 +1,14 @@
-"""Wall time of one 8-s run (16 000 samples): compiled loop vs the simplest per-sample numpy loop.
+"""Wall time of one 8-s run (16 000 samples) as a user calls it, and the loop against a numpy loop.
 
 Run: ``python benchmarks/bench_simulate.py`` (after ``pip install .``).  Prints medians; asserts nothing.
-Also: the first call in a fresh process (numba cache load or compilation) and ``etzd run`` end to end.
+
+* ``fresh task``: ``etzd.simulate(platform, etzd.tasks.rhomboid(), etzd.ETZD(50, 15), plant=...)``
+  with a new task object every call (what a user's script does): sampling the path, its
+  workspace check (skipped when the same path was checked before), the loop and the result;
+* ``same task, no check``: one task object, ``check_task=False``: the loop and the result;
+* ``check``: the compiled workspace check of the path alone;
+* the ratio to the simplest per-sample numpy loop (tests/_reference.py), measured in the same run;
+* the first call in a fresh process (numba cache load or compilation) and ``etzd run`` end to end.
 """
 
 from __future__ import annotations
@@ -16,10 +23,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
+import numpy as np  # noqa: E402
+
 import etzd  # noqa: E402
 from _reference import reference_simulate  # noqa: E402
 
-TARGETS = {"legs": 30.0, "pose": 15.0}
+TARGETS = {"legs": 20.0, "pose": 10.0}
 
 
 def median_ms(fn, repeats: int) -> float:
@@ -58,21 +67,28 @@ def cli_seconds() -> float:
 def main() -> None:
     platform = etzd.StewartPlatform.default()
     task = etzd.tasks.get("rhomboid")
+    t = np.arange(16000) * 5e-4
+    pose_d, twist_d = task.sample(t)
     print(f"etzd {etzd.__version__}: one 8 s run, 16 000 samples, rhomboid; medians")
     print(f"  first call, empty numba cache (compiles):  {first_call_seconds(True):.2f} s  (target <= 10 s)")
     print(f"  first call, warm numba cache (loads):      {first_call_seconds(False):.2f} s")
+    platform.check_path(pose_d, twist_d, t)
+    check = median_ms(lambda: platform.check_path(pose_d, twist_d, t), 15)
+    print(f"  workspace check of the path (16 000 poses): {check:6.2f} ms")
     for plant in ("pose", "legs"):
         for make in (lambda: etzd.ZD(50), lambda: etzd.ETZD(50, 15)):
-            controller = make()
-            etzd.simulate(platform, task, controller, plant=plant)
-            fast = median_ms(lambda c=controller, p=plant: etzd.simulate(platform, task, c, plant=p), 15)
+            name = make().name
+            etzd.simulate(platform, task, make(), plant=plant)
+            fresh = median_ms(lambda m=make, p=plant: etzd.simulate(platform, etzd.tasks.rhomboid(), m(), plant=p), 15)
+            same = median_ms(lambda m=make, p=plant: etzd.simulate(platform, task, m(), plant=p, check_task=False), 15)
             print(
-                f"  {controller.name:<4} plant {plant:<4} compiled       {fast:8.1f} ms   (target <= "
-                f"{TARGETS[plant]:.0f} ms)"
+                f"  {name:<4} plant {plant:<4} fresh task {fresh:6.1f} ms (target <= {TARGETS[plant]:.0f} ms), "
+                f"same task, no check {same:6.1f} ms"
             )
     for plant in ("pose", "legs"):
-        controller = etzd.ETZD(50, 15)
-        compiled = median_ms(lambda c=controller, p=plant: etzd.simulate(platform, task, c, plant=p), 15)
+        compiled = median_ms(
+            lambda p=plant: etzd.simulate(platform, etzd.tasks.rhomboid(), etzd.ETZD(50, 15), plant=p), 15
+        )
         slow = median_ms(lambda p=plant: reference_simulate(platform, task, etzd.ETZD(50, 15), plant=p), 1)
         print(f"  ETZD plant {plant:<4} per-sample numpy loop {slow:8.0f} ms   ratio {slow / compiled:6.0f}x")
     print(f"  etzd run end to end (warm cache): {cli_seconds():.2f} s  (target <= 3 s)")

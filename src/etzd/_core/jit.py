@@ -61,6 +61,10 @@ def ensure_compiled(function: Any) -> Any:
     signature = getattr(function, "etzd_signature", None)
     if signature is not None and not function.signatures:
         function.compile(signature)
+        # as numba does for an eager signature: no further specialisations, so that a call with
+        # other argument types converts them (functions to FunctionType) or fails, and the disk
+        # cache never holds a version typed on some caller's function
+        function.disable_compile()
     return function
 
 
