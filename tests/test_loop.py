@@ -296,3 +296,18 @@ def test_check_of_a_changed_path_is_not_skipped():
     speed["v"] = 0.8
     with pytest.raises(etzd.LegSpeedError):
         simulate(PLATFORM, task, etzd.ZD(50), duration=0.1)
+
+
+def test_a_custom_kernel_leaves_the_disk_cache_usable(tmp_path):
+    """Running the loop with a test's kernel must not cache a loop typed on it (a fresh process would fail)."""
+    import subprocess
+    import sys
+
+    simulate(PLATFORM, "ellipse", Controller(50, Relative(0.02, _relative_jit)), duration=0.01)
+    simulate(PLATFORM, "ellipse", etzd.ETZD(50, 15), actuator=Lag(_half_jit), duration=0.01)
+    code = (
+        "import etzd; print(etzd.simulate(etzd.StewartPlatform.default(), 'rhomboid', etzd.ETZD(50, 15)).update_count)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert int(out.stdout) > 0
