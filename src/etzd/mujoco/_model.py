@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import defaults
 from ..errors import EtzdError
 
 if TYPE_CHECKING:
@@ -29,7 +30,7 @@ DEFAULTS = dict(
     payload_mass=2.0,
     gain=2e4,
     armature=10.0,
-    timestep=5e-4,
+    timestep=defaults.TAU,
     substeps=1,
     solref=(0.001, 1.0),
     solimp=(0.999, 0.9999, 0.001),
