@@ -109,9 +109,9 @@ class ThresholdZD(Controller):
 
 @pytest.fixture
 def registered():
-    CONTROLLERS.add("threshold", ThresholdZD, "ZD law, send-on-delta trigger", replace=True)
+    CONTROLLERS.add("my-threshold", ThresholdZD, "ZD law, send-on-delta trigger", replace=True)
     yield
-    CONTROLLERS._entries.pop("threshold", None)
+    CONTROLLERS._entries.pop("my-threshold", None)
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -121,7 +121,7 @@ def test_registered_controller_and_csv_task_are_swept(registered, tmp_path, work
     rows = np.column_stack([t, 0.01 * np.sin(t), 0.005 * t, 0 * t, 0 * t, 0 * t, 0.01 * t])
     path.write_text("t,x,y,z,phi,theta,psi\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in rows) + "\n")
     configs = sweep_configs(
-        str(path), ["threshold"], "lambda", [20.0, 40.0], None, None, duration=0.5, options=(("eps", 2e-6),)
+        str(path), ["my-threshold"], "lambda", [20.0, 40.0], None, None, duration=0.5, options=(("eps", 2e-6),)
     )
     out = run_sweep(configs, "lambda", tmp_path / f"out{workers}", workers=workers, progress=False)
     assert [r["controller"] for r in out.rows] == ["threshold-ZD"] * 2

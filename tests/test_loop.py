@@ -96,7 +96,7 @@ class Lag(Actuator):
     def __init__(self, kernel):
         self.kernel = kernel
 
-    def params(self, platform, tau):
+    def params(self, platform, tau, pose_desired=None, twist_desired=None):
         return np.array([0.5])
 
 

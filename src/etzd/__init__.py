@@ -3,9 +3,19 @@
 from __future__ import annotations
 
 from . import defaults, tasks
-from .actuators import ACTUATORS, Actuator, Hold
+from .actuators import ACTUATORS, Actuator, FeedForwardHold, FirstOrderHold, Hold
 from .config import RunConfig
-from .controllers import CONTROLLERS, ETZD, TRIGGERS, ZD, AlwaysTrigger, Controller, LyapunovTrigger, Trigger, signals
+from .controllers import (
+    CONTROLLERS,
+    ETZD,
+    ZD,
+    Controller,
+    DynamicZD,
+    ETZDFloor,
+    MixedZD,
+    RelativeZD,
+    ThresholdZD,
+)
 from .errors import (
     ConfigError,
     EtzdError,
@@ -23,6 +33,18 @@ from .plants import PLANTS, Plant
 from .results import SimulationResult
 from .sensors import Sensor
 from .simulate import simulate
+from .triggers import (
+    TRIGGERS,
+    AlwaysTrigger,
+    DynamicTrigger,
+    LyapunovFloorTrigger,
+    LyapunovTrigger,
+    MixedTrigger,
+    RelativeTrigger,
+    ThresholdTrigger,
+    Trigger,
+    signals,
+)
 
 __version__ = "0.1.0"
 
@@ -36,15 +58,27 @@ __all__ = [
     "tasks",
     "ZD",
     "ETZD",
+    "ETZDFloor",
+    "ThresholdZD",
+    "RelativeZD",
+    "MixedZD",
+    "DynamicZD",
     "Controller",
     "Trigger",
     "AlwaysTrigger",
     "LyapunovTrigger",
+    "LyapunovFloorTrigger",
+    "ThresholdTrigger",
+    "RelativeTrigger",
+    "MixedTrigger",
+    "DynamicTrigger",
     "signals",
     "TRIGGERS",
     "CONTROLLERS",
     "Actuator",
     "Hold",
+    "FirstOrderHold",
+    "FeedForwardHold",
     "ACTUATORS",
     "Sensor",
     "Plant",

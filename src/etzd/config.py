@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from . import defaults, tasks
-from ._validate import positive_number, real_number
+from ._validate import positive_number, real_number, whole_number
 from .actuators import ACTUATORS
 from .controllers import CONTROLLERS
 from .errors import ConfigError, EtzdError
@@ -71,9 +71,12 @@ def _sensor(value: Any) -> Sensor | None:
         return value
     if isinstance(value, dict):
         return Sensor(**value)
-    if isinstance(value, (tuple, list)) and len(value) == 4:
+    if isinstance(value, (tuple, list)) and len(value) in (4, 5):
         return Sensor(*value)
     raise EtzdError(f"sensor: expected a Sensor, a dict of its fields or None, got {value!r}")
+
+
+_CHANNEL_DEFAULTS = {"delay": 0, "loss": 0.0, "loss_seed": 0}
 
 
 @dataclass(frozen=True)
@@ -104,6 +107,16 @@ class RunConfig:
         True pose at ``t = 0``; None: home.
     platform : str or None
         Path of a platform TOML file; None: :meth:`StewartPlatform.default`.
+    delay : int
+        Control periods between the controller and the legs (the actuator's channel, :class:`etzd.Hold`).
+    loss : float
+        Probability in [0, 1) that an update is lost on the way (the legs keep the last one received).
+    loss_seed : int
+        Seed of the loss draws.
+
+    The channel fields are passed to the actuator's factory (every built-in hold takes
+    ``delay``, ``loss``, ``seed``); at their defaults they are left out of :meth:`to_dict`, so the
+    identity (and store key) of a run without a channel is what it was before they existed.
     """
 
     task: str
@@ -119,6 +132,9 @@ class RunConfig:
     duration: float | None = None
     initial_pose: tuple | None = None
     platform: str | None = field(default=None)
+    delay: int = 0
+    loss: float = 0.0
+    loss_seed: int = 0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -152,6 +168,13 @@ class RunConfig:
             set_(self, "initial_pose", pose)
         if self.platform is not None:
             set_(self, "platform", str(self.platform))
+        set_(self, "delay", whole_number("delay", self.delay))
+        set_(self, "loss", real_number("loss", self.loss))
+        if not 0.0 <= self.loss < 1.0:
+            raise EtzdError(f"loss: expected a probability in [0, 1), got {self.loss!r}")
+        set_(self, "loss_seed", whole_number("loss_seed", self.loss_seed, 0, 2**32 - 1))
+        if self.channel and not all(_accepts(ACTUATORS.get(self.actuator), k) for k in self.channel):
+            raise EtzdError(f"actuator {self.actuator!r} takes no delay, loss or seed")
         if self.tau * self.lam >= 2.0:
             raise EtzdError(
                 f"lambda {self.lam:g} with tau {self.tau:g}: tau * lambda >= 2 makes the sampled ZD loop "
@@ -166,7 +189,21 @@ class RunConfig:
         data["sensor"] = None if self.sensor is None else self.sensor.as_dict()
         data["options"] = dict(self.options)
         data["initial_pose"] = None if self.initial_pose is None else list(self.initial_pose)
+        for name, default in _CHANNEL_DEFAULTS.items():
+            if data[name] == default:
+                del data[name]
         return data
+
+    @property
+    def channel(self) -> dict:
+        """The actuator factory's channel arguments that differ from the defaults (``delay``, ``loss``, ``seed``)."""
+        values = {"delay": self.delay, "loss": self.loss, "seed": self.loss_seed}
+        defaults_ = {"delay": 0, "loss": 0.0, "seed": 0}
+        return {k: v for k, v in values.items() if v != defaults_[k]}
+
+    def build_actuator(self):
+        """The actuator: the registered factory called with :attr:`channel`."""
+        return ACTUATORS.get(self.actuator)(**self.channel)
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>") -> RunConfig:
@@ -228,7 +265,7 @@ class RunConfig:
             sensor=self.sensor,
             rng=rng,
             check_task=check_task,
-            actuator=self.actuator,
+            actuator=self.build_actuator(),
         )
         result.config = self
         return result

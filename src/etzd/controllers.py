@@ -1,43 +1,47 @@
-"""ZD and ETZD velocity controllers (eq. 2 and eq. 4-5) and their event triggers.
+"""Controllers: the ZD law (eq. 2) recomputed when an event trigger (:mod:`etzd.triggers`) fires.
 
-Both controllers apply the same law, the ZD design formula ``e_dot = -lambda e``
-mapped to the legs through the Jacobian (eq. 2)::
+Every controller applies the same law, the ZD design formula ``e_dot = -lambda e`` mapped to the
+legs through the Jacobian (eq. 2)::
 
     u = A(r) (r_d_dot + lambda (r_d - r_a))
 
-and differ only in *when* they recompute it, decided by a :class:`Trigger`:
-an event function ``J(k, e, e_dot)``; the input is recomputed when ``J > 0``
-and at the first sample (no earlier input exists), and held otherwise.
+and differs only in *when* it recomputes it, decided by its :class:`etzd.Trigger`; the input is
+recomputed when ``J > 0`` and at the first sample (no earlier input exists), and held otherwise.
+Registered (``CONTROLLERS``; factory ``(lam, **params)``, every one also taking
+``min_interval`` and ``max_interval``, samples):
 
-* :class:`AlwaysTrigger` -- ``J = 1``: recompute at every sample (ZD).
-* :class:`LyapunovTrigger` -- ``J = V_dot + gamma V`` with ``V = e.e / 2``,
-  ``V_dot = e.e_dot`` (eq. 4): the ETZD controller of eq. (5).
-
-A trigger's ``kernel(params, state, k, sig) -> J`` is the first stage of the loop.  ``sig``
-(layout ``etzd._core.layout.SIG_*``) holds the error and its rate, the measured pose and twist,
-the held command, the leg lengths, the desired pose and twist, ``t_k``, ``tau`` and the samples
-since the last update; and, when the trigger sets ``needs_command = True``, the command the law
-gives at this sample (``SIG_U_NEW``) -- which costs a Jacobian at every sample: such a trigger
-saves transmissions, not computation.  The kernel is a numba function compiled with
-:data:`etzd._core.jit.TRIGGER_SIG` (the loop is then compiled) or a plain Python function of the
-same arguments (the same loop then runs uncompiled).  ``state`` is a float array the trigger may
-use as memory; it is zeroed by :meth:`Controller.reset` and before every run.
+* ``zd`` -- :class:`ZD`: every sample;
+* ``etzd`` -- :class:`ETZD` (``gamma``): eq. (4-5);
+* ``etzd-floor`` -- :class:`ETZDFloor` (``gamma``, ``epsilon``): eq. (4) above a floor on ``|e|``;
+* ``threshold`` -- :class:`ThresholdZD` (``epsilon``): send-on-delta on ``|e|``;
+* ``relative`` -- :class:`RelativeZD` (``sigma``), ``mixed`` -- :class:`MixedZD` (``sigma``,
+  ``delta``), ``dynamic`` -- :class:`DynamicZD` (``sigma``, ``delta``, ``beta``, ``theta``,
+  ``eta0``): rules on the held command against the law's.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
-from . import defaults
 from ._core import layout as L
-from ._core import triggers as kernels
 from ._core.loop import law_into
 from ._validate import positive_number
 from .errors import EtzdError
 from .registry import Registry
+from .triggers import (
+    TRIGGERS,
+    AlwaysTrigger,
+    DynamicTrigger,
+    LyapunovFloorTrigger,
+    LyapunovTrigger,
+    MixedTrigger,
+    RelativeTrigger,
+    ThresholdTrigger,
+    Trigger,
+    signals,
+)
 
 __all__ = [
     "signals",
@@ -46,130 +50,20 @@ __all__ = [
     "AlwaysTrigger",
     "LyapunovTrigger",
     "Controller",
+    "LyapunovFloorTrigger",
+    "ThresholdTrigger",
+    "RelativeTrigger",
+    "MixedTrigger",
+    "DynamicTrigger",
     "ZD",
     "ETZD",
+    "ETZDFloor",
+    "ThresholdZD",
+    "RelativeZD",
+    "MixedZD",
+    "DynamicZD",
     "CONTROLLERS",
 ]
-
-
-always_kernel = kernels.always
-lyapunov_kernel = kernels.lyapunov
-
-
-_SIGNAL_SLOTS = {
-    "e": L.SIG_E,
-    "e_dot": L.SIG_E_DOT,
-    "pose": L.SIG_POSE,
-    "twist": L.SIG_TWIST,
-    "u_held": L.SIG_U_HELD,
-    "u_new": L.SIG_U_NEW,
-    "leg_lengths": L.SIG_LENGTHS,
-    "pose_desired": L.SIG_POSE_D,
-    "twist_desired": L.SIG_TWIST_D,
-}
-
-
-def signals(t: float = 0.0, tau: float = defaults.TAU, since: int = 0, **parts) -> np.ndarray:
-    """A ``sig`` vector (what a trigger or an actuator sees at one sample) from named parts.
-
-    Parameters
-    ----------
-    t, tau : float
-        ``t_k`` and the control period, s.
-    since : int
-        Samples since the last update.
-    **parts : array_like, shape (6,)
-        Any of ``e``, ``e_dot``, ``pose``, ``twist``, ``u_held``, ``u_new``, ``leg_lengths``,
-        ``pose_desired``, ``twist_desired``; zero when omitted.
-
-    Returns
-    -------
-    ndarray, shape (etzd._core.layout.SIG_SIZE,)
-    """
-    sig = np.zeros(L.SIG_SIZE)
-    for name, value in parts.items():
-        if name not in _SIGNAL_SLOTS:
-            raise EtzdError(f"signals: unknown part {name!r} (known: {', '.join(_SIGNAL_SLOTS)})")
-        if value is not None:
-            offset = _SIGNAL_SLOTS[name]
-            sig[offset : offset + 6] = np.broadcast_to(np.asarray(value, dtype=float), (6,))
-    sig[L.SIG_T], sig[L.SIG_TAU], sig[L.SIG_SINCE] = t, tau, since
-    return sig
-
-
-class Trigger:
-    """An event trigger: ``kernel(params, state, k, sig) -> J``; an event when ``J > 0``.
-
-    Subclasses set ``name``, ``kernel``, and ``params`` (float array) and may set
-    ``state_size``, ``needs_command`` (the kernel reads ``SIG_U_NEW``), ``min_interval``
-    (at least this many samples between updates, a Zeno guard; 1: none) and
-    ``max_interval`` (an update at least every this many samples, a heartbeat; 0: none).
-    """
-
-    name: str = "trigger"
-    kernel: Callable = always_kernel
-    state_size: int = 1
-    needs_command: bool = False
-    min_interval: int = 1
-    max_interval: int = 0
-
-    def __init__(self) -> None:
-        self.params = np.zeros(1)
-
-    @property
-    def kernel_function(self) -> Callable:
-        """The kernel as a plain function (unbound, even when set as a class attribute)."""
-        return getattr(self.kernel, "__func__", self.kernel)
-
-    @property
-    def compiled(self) -> bool:
-        """Whether the kernel is a numba function (the loop can then be compiled)."""
-        kernel = self.kernel_function
-        return hasattr(kernel, "signatures") and hasattr(kernel, "py_func")
-
-    def new_state(self) -> np.ndarray:
-        """A zeroed state vector for one run."""
-        return np.zeros(max(int(self.state_size), 1))
-
-    def value(self, state: np.ndarray, k: int, sig: np.ndarray) -> float:
-        """Evaluate the event function once (outside the simulation loop) on a ``sig`` vector."""
-        return float(self.kernel_function(self.params, state, int(k), np.ascontiguousarray(sig, dtype=float)))
-
-    def describe(self) -> str:
-        return self.name
-
-    def as_dict(self) -> dict:
-        return {"trigger": self.name}
-
-
-class AlwaysTrigger(Trigger):
-    """Recompute at every sample: the periodic (ZD) update."""
-
-    name = "always"
-    kernel = always_kernel
-
-
-class LyapunovTrigger(Trigger):
-    """The paper's trigger (eq. 4): ``J = V_dot + gamma V > 0``.
-
-    Parameters
-    ----------
-    gamma : float
-        ``gamma > 0``, 1/s.  Larger values trigger more often.
-    """
-
-    name = "lyapunov"
-    kernel = lyapunov_kernel
-
-    def __init__(self, gamma: float) -> None:
-        self.gamma = positive_number("gamma", gamma)
-        self.params = np.array([self.gamma])
-
-    def describe(self) -> str:
-        return f"J = V_dot + {self.gamma:g} V > 0"
-
-    def as_dict(self) -> dict:
-        return {"trigger": self.name, "gamma": self.gamma}
 
 
 class Controller:
@@ -260,12 +154,12 @@ class Controller:
 
 
 class ZD(Controller):
-    """The ZD controller (eq. 2): the input is recomputed at every sample."""
+    """The ZD controller (eq. 2): the input is recomputed at every sample (or every ``min_interval``)."""
 
     name = "ZD"
 
-    def __init__(self, lam: float) -> None:
-        super().__init__(lam, AlwaysTrigger())
+    def __init__(self, lam: float, min_interval: int = 1, max_interval: int = 0) -> None:
+        super().__init__(lam, AlwaysTrigger(min_interval, max_interval))
 
     def __repr__(self) -> str:
         return f"ZD(lam={self.lam:g})"
@@ -276,8 +170,8 @@ class ETZD(Controller):
 
     name = "ETZD"
 
-    def __init__(self, lam: float, gamma: float) -> None:
-        super().__init__(lam, LyapunovTrigger(gamma))
+    def __init__(self, lam: float, gamma: float, min_interval: int = 1, max_interval: int = 0) -> None:
+        super().__init__(lam, LyapunovTrigger(gamma, min_interval, max_interval))
 
     @property
     def gamma(self) -> float:
@@ -291,10 +185,81 @@ class ETZD(Controller):
         return f"ETZD(lam={self.lam:g}, gamma={self.gamma:g})"
 
 
-TRIGGERS: Registry = Registry("trigger")
-TRIGGERS.add("always", AlwaysTrigger, "J = 1: every sample (ZD)")
-TRIGGERS.add("lyapunov", LyapunovTrigger, "J = V_dot + gamma V (eq. 4)")
+class _RuleController(Controller):
+    """The ZD law behind one of the further triggers; its label names the rule's parameters."""
+
+    @property
+    def label(self) -> str:
+        values = ", ".join(f"{k}={v:g}" for k, v in self.trigger.rule_params().items())
+        return f"{self.name} (λ={self.lam:g}, {values})"
+
+    def __repr__(self) -> str:
+        values = ", ".join(f"{k}={v:g}" for k, v in self.trigger.rule_params().items())
+        return f"{type(self).__name__}(lam={self.lam:g}, {values})"
+
+
+class ETZDFloor(_RuleController):
+    """ETZD with a floor: eq. (4-5), and no update while ``|e|_inf <= epsilon`` (:class:`LyapunovFloorTrigger`)."""
+
+    name = "ETZD-floor"
+
+    def __init__(self, lam: float, gamma: float, epsilon: float, min_interval: int = 1, max_interval: int = 0):
+        super().__init__(lam, LyapunovFloorTrigger(gamma, epsilon, min_interval, max_interval))
+
+
+class ThresholdZD(_RuleController):
+    """ZD law, send-on-delta: an update when ``|e|_inf > epsilon`` (:class:`ThresholdTrigger`)."""
+
+    name = "threshold"
+
+    def __init__(self, lam: float, epsilon: float = 2e-6, min_interval: int = 1, max_interval: int = 0):
+        super().__init__(lam, ThresholdTrigger(epsilon, min_interval, max_interval))
+
+
+class RelativeZD(_RuleController):
+    """ZD law, relative rule: ``|u_held - u_new|_inf > sigma |u_new|_inf`` (:class:`RelativeTrigger`)."""
+
+    name = "relative"
+
+    def __init__(self, lam: float, sigma: float = 0.05, min_interval: int = 1, max_interval: int = 0):
+        super().__init__(lam, RelativeTrigger(sigma, min_interval, max_interval))
+
+
+class MixedZD(_RuleController):
+    """ZD law, mixed rule: ``|u_held - u_new|_inf > sigma |u_new|_inf + delta`` (:class:`MixedTrigger`)."""
+
+    name = "mixed"
+
+    def __init__(
+        self, lam: float, sigma: float = 0.05, delta: float = 1e-4, min_interval: int = 1, max_interval: int = 0
+    ):
+        super().__init__(lam, MixedTrigger(sigma, delta, min_interval, max_interval))
+
+
+class DynamicZD(_RuleController):
+    """ZD law, dynamic mixed rule with a filter state (:class:`DynamicTrigger`)."""
+
+    name = "dynamic"
+
+    def __init__(
+        self,
+        lam: float,
+        sigma: float = 0.05,
+        delta: float = 1e-4,
+        beta: float = 100.0,
+        theta: float = 1.0,
+        eta0: float = 0.0,
+        min_interval: int = 1,
+        max_interval: int = 0,
+    ):
+        super().__init__(lam, DynamicTrigger(sigma, delta, beta, theta, eta0, min_interval, max_interval))
+
 
 CONTROLLERS: Registry = Registry("controller")
 CONTROLLERS.add("zd", ZD, "ZD (eq. 2): the command recomputed at every sample")
 CONTROLLERS.add("etzd", ETZD, "ETZD (eq. 4-5): recomputed when J = V_dot + gamma V > 0")
+CONTROLLERS.add("etzd-floor", ETZDFloor, "ETZD, and no update while |e|_inf <= epsilon")
+CONTROLLERS.add("threshold", ThresholdZD, "send-on-delta: recomputed when |e|_inf > epsilon")
+CONTROLLERS.add("relative", RelativeZD, "recomputed when |u_held - u_new| > sigma |u_new|")
+CONTROLLERS.add("mixed", MixedZD, "recomputed when |u_held - u_new| > sigma |u_new| + delta")
+CONTROLLERS.add("dynamic", DynamicZD, "dynamic mixed rule with a filter state (Girard 2015)")

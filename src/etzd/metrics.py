@@ -18,6 +18,8 @@ def compute_metrics(
     tau: float,
     command: np.ndarray | None = None,
     flags: np.ndarray | None = None,
+    bytes_per_update: int = 48,
+    upload_bytes: int = 0,
 ) -> dict:
     """Metrics of one run.
 
@@ -35,6 +37,8 @@ def compute_metrics(
         The transmitted command (``u`` when omitted).
     flags : ndarray of int, shape (N,), optional
         The loop's per-sample bits (``etzd._core.layout.FLAG_*``).
+    bytes_per_update, upload_bytes : int
+        The actuator's byte model: bytes sent per update and once before the run.
 
     Returns
     -------
@@ -47,7 +51,9 @@ def compute_metrics(
         ``final_position_error`` / ``final_orientation_error`` (max ``|e|`` over
         the axes at the last sample); ``max_leg_speed`` (max applied ``|u|``, m/s);
         ``max_command_speed`` (max commanded ``|u|``); ``saturated_samples`` (samples at which
-        a leg speed was clipped) and ``stroke_limited_samples``.
+        a leg speed was clipped) and ``stroke_limited_samples``; ``bytes_per_update``,
+        ``upload_bytes`` and ``bytes_sent = update_count * bytes_per_update + upload_bytes``
+        (updates sent, lost ones included).
     """
     abs_e = np.abs(error)
     events = np.flatnonzero(updated)
@@ -72,4 +78,7 @@ def compute_metrics(
     bits = np.zeros(error.shape[0], dtype=np.int64) if flags is None else flags
     out["saturated_samples"] = int(np.count_nonzero(bits & FLAG_SPEED))
     out["stroke_limited_samples"] = int(np.count_nonzero(bits & FLAG_STROKE))
+    out["bytes_per_update"] = int(bytes_per_update)
+    out["upload_bytes"] = int(upload_bytes)
+    out["bytes_sent"] = int(events.size) * int(bytes_per_update) + int(upload_bytes)
     return out

@@ -146,7 +146,8 @@ class SimulationResult:
         """See :func:`etzd.metrics.compute_metrics`."""
         if self.t.size == 0:
             raise EtzdError("this result holds no samples")
-        return compute_metrics(self.error, self.updated, self.u_applied, self.tau, self.u, self.flags)
+        bytes_model = {k: int(self.params[k]) for k in ("bytes_per_update", "upload_bytes") if k in self.params}
+        return compute_metrics(self.error, self.updated, self.u_applied, self.tau, self.u, self.flags, **bytes_model)
 
     @property
     def update_count(self) -> int:

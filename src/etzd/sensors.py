@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._core.layout import NOISE_LEGS, NOISE_POSE, NOISE_SIZE
 from .errors import EtzdError
 
 __all__ = ["Sensor", "TWIST_MODES"]
@@ -16,7 +17,7 @@ TWIST_MODES = ("ideal", "difference")
 
 @dataclass(frozen=True)
 class Sensor:
-    """Gaussian noise on the measured pose; the measured twist ideal or differenced.
+    """Gaussian noise on the measured pose and leg lengths; the measured twist ideal or differenced.
 
     Parameters
     ----------
@@ -31,15 +32,21 @@ class Sensor:
         differentiates the noise.
     seed : int or None
         Seed of the noise when :func:`etzd.simulate` is given no ``rng``.
+    leg_length_std : float
+        Standard deviation of the noise on each measured leg length, m.  When positive the
+        measured pose is the forward kinematics of the noisy lengths (Newton, warm-started at the
+        previous measured pose), to which the pose noise is then added; the ideal twist stays the
+        plant's.
     """
 
     position_std: float = 0.0
     orientation_std: float = 0.0
     twist: str = "ideal"
     seed: int | None = 0
+    leg_length_std: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("position_std", "orientation_std"):
+        for name in ("position_std", "orientation_std", "leg_length_std"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise EtzdError(f"sensor {name}: expected a non-negative finite number, got {value!r}")
@@ -47,13 +54,26 @@ class Sensor:
             raise EtzdError(f"sensor twist: expected one of {', '.join(TWIST_MODES)}, got {self.twist!r}")
 
     def noise(self, n: int, rng: np.random.Generator | None = None) -> np.ndarray:
-        """Pose measurement noise for ``n`` samples, shape (n, 6)."""
+        """Measurement noise for ``n`` samples, shape (n, 12): on the pose (6), on the leg lengths (6).
+
+        The pose noise is drawn first (when its deviations are not zero), then the leg-length noise
+        (when ``leg_length_std > 0``), from one generator: a pose-noise run draws the same numbers as
+        before leg-length noise existed.
+        """
         if rng is None:
             rng = np.random.default_rng(self.seed)
+        out = np.zeros((n, NOISE_SIZE))
         std = np.array([self.position_std] * 3 + [self.orientation_std] * 3)
-        if not np.any(std):
-            return np.zeros((n, 6))
-        return rng.standard_normal((n, 6)) * std
+        if np.any(std):
+            out[:, NOISE_POSE : NOISE_POSE + 6] = rng.standard_normal((n, 6)) * std
+        if self.leg_length_std > 0:
+            out[:, NOISE_LEGS : NOISE_LEGS + 6] = rng.standard_normal((n, 6)) * self.leg_length_std
+        return out
+
+    @property
+    def leg_noise(self) -> bool:
+        """Whether the measured pose comes from noisy leg lengths by forward kinematics."""
+        return self.leg_length_std > 0
 
     def as_dict(self) -> dict:
         return {
@@ -61,4 +81,6 @@ class Sensor:
             "orientation_std": self.orientation_std,
             "twist": self.twist,
             "seed": self.seed,
+            # left out at zero, so that the identity of a run from before leg-length noise is unchanged
+            **({"leg_length_std": self.leg_length_std} if self.leg_length_std else {}),
         }

@@ -75,11 +75,11 @@ def _task_arrays(platform: StewartPlatform, task, tau: float, n: int, check: boo
 
 
 def _no_noise(n: int, _cache: dict = {}) -> np.ndarray:  # noqa: B006 - a deliberate per-process cache
-    """A read-only (n, 6) array of zeros, shared by the noise-free runs of one length."""
+    """A read-only (n, NOISE_SIZE) array of zeros, shared by the noise-free runs of one length."""
     zeros = _cache.get(n)
     if zeros is None:
         _cache.clear()
-        zeros = _cache[n] = np.zeros((n, 6))
+        zeros = _cache[n] = np.zeros((n, L.NOISE_SIZE))
         zeros.setflags(write=False)
     return zeros
 
@@ -158,9 +158,12 @@ def simulate(
     compiled : bool, optional
         Force (True) or refuse (False) the compiled loop; by default compiled whenever the
         trigger, the actuator and the plant are numba functions.
-    actuator : {"zoh", "ideal"} or Actuator
-        What the legs do with the transmitted command: ``"zoh"`` holds it within the
-        platform's speed and stroke limits (the default), ``"ideal"`` holds it unlimited.
+    actuator : {"zoh", "ideal", "foh", "feedforward"} or Actuator
+        What the legs do with the transmitted command (:mod:`etzd.actuators`): ``"zoh"`` holds
+        it within the platform's speed and stroke limits (the default), ``"ideal"`` holds it
+        unlimited, ``"foh"`` extrapolates it, ``"feedforward"`` adds it (as a correction) to the
+        path's preloaded leg velocities; a :class:`etzd.Hold` object sets the channel (delay, loss).
+        Its ``params`` get the desired path.
 
     Returns
     -------
@@ -209,6 +212,7 @@ def simulate(
     options[L.OPT_NEEDS_U_NEW] = bool(trigger.needs_command)
     options[L.OPT_MIN_INTERVAL] = trigger.min_interval
     options[L.OPT_MAX_INTERVAL] = trigger.max_interval
+    options[L.OPT_LEG_NOISE] = sensor is not None and sensor.leg_noise
     law = np.empty(L.LAW_SIZE)
     law[L.LAW_LAMBDA], law[L.LAW_KIND], law[L.LAW_TAU] = controller.lam, kind, tau
     plant_params, plant_state, out0 = plant.init(platform, pose0, kind)
@@ -229,7 +233,7 @@ def simulate(
         *stages,
         np.ascontiguousarray(trigger.params, float),
         controller.state,
-        np.ascontiguousarray(actuator.params(platform, tau), float),
+        np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float),
         actuator.new_state(),
         np.ascontiguousarray(plant_params, float),
         np.ascontiguousarray(plant_state, float),
@@ -267,6 +271,8 @@ def _run_params(task, controller, plant, actuator, jacobian, tau, duration, n, p
         "label": controller.label,
         "actuator": actuator.name,
         **{k: v for k, v in actuator.as_dict().items() if k != "actuator"},
+        "bytes_per_update": int(actuator.bytes_per_update),
+        "upload_bytes": int(actuator.upload_bytes(n)),
         "plant": plant.name,
         "jacobian": jacobian,
         "tau": tau,

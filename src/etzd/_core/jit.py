@@ -93,7 +93,7 @@ if HAVE_NUMBA:
         _vec,  # law
         _rmat,  # pose_desired
         _rmat,  # twist_desired
-        _rmat,  # noise
+        _rmat,  # noise (N, layout.NOISE_SIZE): on the pose, on the leg lengths
         _ivec,  # options
         _vec,  # plant output at t_0
         _mat,  # out: rec

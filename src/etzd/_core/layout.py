@@ -84,7 +84,8 @@ OPT_FD_TWIST = 0  # measured twist by backward difference of the measured poses
 OPT_NEEDS_U_NEW = 1  # compute the law's command at every sample, before the trigger
 OPT_MIN_INTERVAL = 2  # at least this many samples between updates (1: none)
 OPT_MAX_INTERVAL = 3  # an update at least every this many samples (0: none)
-OPT_SIZE = 4
+OPT_LEG_NOISE = 4  # measured pose by forward kinematics of the noisy leg lengths
+OPT_SIZE = 5
 
 # ``law``: the control law's parameters.
 LAW_LAMBDA = 0
@@ -92,11 +93,32 @@ LAW_KIND = 1
 LAW_TAU = 2
 LAW_SIZE = 3
 
-# Parameters of the built-in hold actuator: speed limit, stroke limits.
+# Parameters of the built-in holds: speed limit, stroke limits, the channel (delay in samples, loss
+# probability, seed), then (feedforward only) the leg-space feed-forward l_dot_d, N rows of 6.
 ACT_MAX_SPEED = 0
 ACT_LMIN = 1
 ACT_LMAX = 7
-ACT_SIZE = 13
+ACT_DELAY = 13
+ACT_LOSS = 14
+ACT_SEED = 15
+ACT_SIZE = 16
+ACT_FF = ACT_SIZE
+# State of the built-in holds: what the receiver holds (zoh: u; foh: u, rate; feedforward: c),
+# the time its packet arrived, the sender's last update and its time (foh), the packet being sent,
+# then the delay line: ``delay`` slots of [occupied, packet (12)].
+AST_RX = 0
+AST_RX_T = 12
+AST_TX_PREV = 13
+AST_TX_T = 19
+AST_TX_HAVE = 20
+AST_PACKET = 21
+AST_LINE = 33
+AST_SLOT = 13
+
+# ``noise``: the sensor's per-sample noise, (N, NOISE_SIZE): on the pose, on the leg lengths.
+NOISE_POSE = 0
+NOISE_LEGS = 6
+NOISE_SIZE = 12
 
 # Parameters of the built-in plants: the model vector, then the Jacobian kind of the "pose" plant.
 PLANT_KIND = MODEL_SIZE

@@ -2,8 +2,9 @@
 
 At sample ``k`` (:func:`run_loop`):
 
-1. measure: the pose the plant reports (plus noise) and the twist the applied input produces
-   there (or the backward difference of the measured poses);
+1. measure: the pose the plant reports, or the forward kinematics of its noisy leg lengths, plus
+   noise; and the twist the applied input produces there (or the backward difference of the
+   measured poses);
 2. ``e = r_d - r_m``, ``e_dot = r_d_dot - twist_m``, into ``sig`` with the held command;
 3. the trigger's value ``J``; the command is recomputed and transmitted when ``k == 0``, or
    ``J > 0`` and at least ``min_interval`` samples passed, or ``max_interval`` samples passed;
@@ -43,11 +44,36 @@ def _command_into(model, law, sig, work, u):
 
 
 @njit(inline=True)
-def _measure_into(out, noise, pose_d, twist_d, fd_twist, k, tau, sig, rec):
-    """Steps 1-2: the measured pose and twist, ``e``, ``e_dot`` into ``sig``; row ``k`` of ``rec``."""
-    row = rec[k]
+def _pose_from_legs(model, out, noise, k, sig, work):
+    """The pose by forward kinematics of the noisy leg lengths into ``work[5, 0]``; an FK status.
+
+    Newton (exact Jacobian) warm-started at the previous measured pose (the true one at ``k = 0``).
+    """
+    pose = work[5, 0]
+    lengths = work[5, 1]
     for i in range(6):
-        measured = out[L.OUT_POSE + i] + noise[k, i]
+        pose[i] = sig[L.SIG_POSE + i] if k > 0 else out[L.OUT_POSE + i]
+        lengths[i] = out[L.OUT_LENGTHS + i] + noise[k, L.NOISE_LEGS + i]
+    v = work[4]
+    it = K.fk_into(model, lengths, pose, work[0], work[1], v[0], work[2], work[3], v[4], v[1], v[2])
+    return L.STATUS_OK if it > 0 else L.STATUS_FK
+
+
+@njit(inline=True)
+def _measure_into(out, noise, pose_d, twist_d, fd_twist, leg_noise, model, work, k, tau, sig, rec):
+    """Steps 1-2: the measured pose and twist, ``e``, ``e_dot`` into ``sig``; row ``k`` of ``rec``.
+
+    The measured pose is the plant's pose, or with ``leg_noise`` the forward kinematics of the
+    noisy leg lengths (:func:`_pose_from_legs`), plus the pose noise.  Returns a status.
+    """
+    row = rec[k]
+    source = out[L.OUT_POSE : L.OUT_POSE + 6]
+    if leg_noise:
+        if _pose_from_legs(model, out, noise, k, sig, work) != L.STATUS_OK:
+            return L.STATUS_FK
+        source = work[5, 0]
+    for i in range(6):
+        measured = source[i] + noise[k, L.NOISE_POSE + i]
         if fd_twist:
             twist = (measured - sig[L.SIG_POSE + i]) / tau if k > 0 else 0.0
         else:
@@ -63,6 +89,7 @@ def _measure_into(out, noise, pose_d, twist_d, fd_twist, k, tau, sig, rec):
         row[L.REC_POSE_M + i] = measured
         row[L.REC_LENGTHS + i] = out[L.OUT_LENGTHS + i]
     sig[L.SIG_T] = k * tau
+    return L.STATUS_OK
 
 
 @njit(inline=True)
@@ -107,6 +134,7 @@ def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pos
     needs_u_new = options[L.OPT_NEEDS_U_NEW] != 0
     min_interval = options[L.OPT_MIN_INTERVAL]
     max_interval = options[L.OPT_MAX_INTERVAL]
+    leg_noise = options[L.OPT_LEG_NOISE] != 0
     out = out0.copy()
     sig = np.zeros(L.SIG_SIZE)
     sig[L.SIG_TAU] = tau
@@ -115,7 +143,11 @@ def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pos
     applied = np.zeros(6)
     u_new = sig[L.SIG_U_NEW : L.SIG_U_NEW + 6]
     for k in range(n):
-        _measure_into(out, noise, pose_d, twist_d, fd_twist, k, tau, sig, rec)
+        code = _measure_into(out, noise, pose_d, twist_d, fd_twist, leg_noise, model, work, k, tau, sig, rec)
+        if code != L.STATUS_OK:
+            status[0] = code
+            status[1] = k
+            return k
         if needs_u_new:
             _command_into(model, law, sig, work, u_new)
         J = trigger(tp, ts, k, sig)
