@@ -172,8 +172,11 @@ def _joints(**override):
         (dict(platform_joints=np.zeros((6, 2))), r"^platform_joints: expected shape \(6, 3\), got \(6, 2\)"),
         (dict(base_joints=[["a", "b", "c"]] * 6), r"^base_joints: expected numbers of shape \(6, 3\)"),
         (dict(platform_joints=[[0, 0, 0]] * 5 + [[0, 0]]), r"^platform_joints: expected numbers of shape"),
-        (dict(base_joints=np.full((6, 3), np.nan)), r"^base_joints: contains a non-finite value"),
-        (dict(platform_joints=np.where(np.eye(6, 3) > 0, np.inf, 0.1)), r"^platform_joints: contains a non-finite"),
+        (dict(base_joints=np.full((6, 3), np.nan)), r"^base_joints: non-finite value nan at index \(0, 0\)"),
+        (
+            dict(platform_joints=np.where(np.eye(6, 3) > 0, np.inf, 0.1)),
+            r"^platform_joints: non-finite value inf at",
+        ),
         (dict(home_height=0.0), r"^home_height: expected a positive finite number, got 0\.0"),
         (dict(home_height=-0.5), r"^home_height: expected a positive finite number"),
         (dict(home_height=float("nan")), r"^home_height: expected a positive finite number, got nan"),
@@ -185,7 +188,10 @@ def _joints(**override):
         (dict(fk_max_iterations=2.5), r"^fk_max_iterations: expected a positive integer, got 2\.5"),
         (dict(min_leg_length=np.full(5, 0.5)), r"^min_leg_length: expected a number or 6 numbers"),
         (dict(max_leg_length="long"), r"^max_leg_length: expected a number or 6 numbers"),
-        (dict(max_leg_length=[0.8, 0.8, np.nan, 0.8, 0.8, 0.8]), r"^max_leg_length: contains a non-finite"),
+        (
+            dict(max_leg_length=[0.8, 0.8, np.nan, 0.8, 0.8, 0.8]),
+            r"^max_leg_length: non-finite value nan at",
+        ),
         (dict(min_leg_length=0.9, max_leg_length=0.8), r"^leg 1: stroke \[0\.9, 0\.8\] m is not 0 < min < max"),
         (dict(min_leg_length=[0.5] * 5 + [-0.1]), r"^leg 6: stroke \[-0\.1, .*\] m is not 0 < min < max"),
     ],
@@ -374,10 +380,16 @@ def _replace_line(text: str, key: str, new: str | None) -> str:
         ),
         (
             lambda t: _replace_line(t, "home_height", 'home_height = "0.5"'),
-            r"field 'home_height': expected a number, got the string '0\.5'",
+            r"home_height: expected a positive finite number, got '0\.5'$",
         ),
-        (lambda t: _replace_line(t, "max_leg_speed", 'max_leg_speed = "fast"'), r"field 'max_leg_speed'"),
-        (lambda t: _replace_line(t, "home_height", "home_height = [0.5]"), r"home_height: expected a number"),
+        (
+            lambda t: _replace_line(t, "max_leg_speed", 'max_leg_speed = "fast"'),
+            r"max_leg_speed: expected a .*, got 'fast'$",
+        ),
+        (
+            lambda t: _replace_line(t, "home_height", "home_height = [0.5]"),
+            r"home_height: expected a .*, got \[0\.5\]$",
+        ),
         (lambda t: _replace_line(t, "home_height", None), r"missing field 'home_height'"),
         (lambda t: _replace_line(t, "platform_joints", None), r"missing field 'platform_joints'"),
         (lambda t: _replace_line(t, "max_leg_length", None), r"missing field 'max_leg_length'"),
@@ -398,7 +410,10 @@ def _replace_line(text: str, key: str, new: str | None) -> str:
             r"min_leg_length/max_leg_length need explicit base_joints/platform_joints",
         ),
         (lambda t: "[platform]\nbase_radius = -1.0\n", r"base_radius: expected a positive finite number"),
-        (lambda t: "[platform]\nbase_radius = 'wide'\n", r"field 'base_radius': expected a number"),
+        (
+            lambda t: "[platform]\nbase_radius = 'wide'\n",
+            r"base_radius: expected a .*, got 'wide'$",
+        ),
         (lambda t: "platform = 3\n", r"expected a table of platform fields"),
     ],
 )

@@ -357,7 +357,10 @@ def test_check_path_batches_and_labels(default):
         (dict(poses=np.zeros((3, 6)), times=[0.0, 1.0]), r"^times: shape \(2,\) does not match pose \(3, 6\)"),
         (dict(poses=np.zeros((3, 6)), times=["a", "b", "c"]), r"^times: expected numbers"),
         (dict(poses=np.zeros((3, 6)), times=[0.0, np.inf, 1.0]), r"^times: non-finite value inf"),
-        (dict(poses=np.zeros((3, 6)), max_condition=0.0), r"^max_condition: expected a positive number, got 0\.0"),
+        (
+            dict(poses=np.zeros((3, 6)), max_condition=0.0),
+            r"^max_condition: expected a positive finite number, got 0\.0",
+        ),
         (dict(poses=np.zeros(6), what="initial_pose", twists=np.zeros(5)), r"^twists: expected shape"),
         (dict(poses=[0, 0, np.nan, 0, 0, 0], what="initial_pose"), r"^initial_pose: non-finite value nan"),
     ],

@@ -9,7 +9,6 @@ Leg ``i`` joins base joint ``a_i`` (in {O1}) to platform joint ``b'_i`` (in {O2}
 from __future__ import annotations
 
 import json
-import math
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -20,6 +19,19 @@ import numpy as np
 from . import kinematics
 from ._core import layout as L
 from ._io import atomic_write_text
+from ._validate import (
+    MAX_POSITION,
+    MAX_RATE,
+    as_float_array,
+    describe,
+    file_limit,
+    integer,
+    non_negative_number,
+    number_in_range,
+    one_line_text,
+    positive_number,
+    read_bounded,
+)
 from .errors import ConfigError, EtzdError, GeometryError
 
 __all__ = ["StewartPlatform"]
@@ -53,25 +65,32 @@ _TOML_FIELDS = {
 }
 
 
+#: Largest accepted platform file, bytes: a platform is a few KiB of TOML, and tomllib parses about
+#: 4 MB/s, so 1 MiB bounds the parse to a quarter of a second.  ``ETZD_MAX_FILE_MIB`` raises it.
+MAX_PLATFORM_FILE_BYTES = 2**20
+#: Largest accepted Newton tolerance, m / rad: a looser one would return a wrong pose as converged.
+MAX_FK_TOLERANCE = 1e-3
+#: Largest accepted Newton iteration limit (it converges in under 10 from any pose it can reach).
+MAX_FK_ITERATIONS = 10_000
+
+
 def _frozen_array(value, shape: tuple[int, ...], name: str) -> np.ndarray:
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise GeometryError(f"{name}: expected numbers of shape {shape}, got {value!r}") from None
-    if arr.shape != shape:
-        raise GeometryError(f"{name}: expected shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise GeometryError(f"{name}: contains a non-finite value")
+    arr = as_float_array(name, value, GeometryError, shape=shape, max_abs=MAX_POSITION, unit="m")
     arr.setflags(write=False)
     return arr
 
 
 def _per_leg(value, name: str) -> np.ndarray:
-    try:
-        value = np.broadcast_to(np.asarray(value, dtype=float), (6,))
-    except (TypeError, ValueError):
-        raise GeometryError(f"{name}: expected a number or 6 numbers (m), got {value!r}") from None
-    return _frozen_array(value, (6,), name)
+    if isinstance(value, (bool, np.bool_, str, bytes, dict)) or np.ndim(value) not in (0, 1):
+        raise GeometryError(f"{name}: expected a number or 6 numbers (m), got {describe(value)}")
+    if np.ndim(value) == 1 and np.shape(value) != (6,):
+        raise GeometryError(f"{name}: expected a number or 6 numbers (m), got {np.shape(value)[0]} values")
+    arr = as_float_array(name, value, GeometryError, max_abs=MAX_POSITION, unit="m")
+    return _frozen_array(np.broadcast_to(arr, (6,)), (6,), name)
+
+
+def _length(name: str, value) -> float:
+    return positive_number(name, value, GeometryError, maximum=MAX_POSITION, unit="m")
 
 
 def _check_joints(joints: np.ndarray, name: str, scale: float) -> None:
@@ -134,20 +153,25 @@ class StewartPlatform:
         b = _frozen_array(self.platform_joints, (6, 3), "platform_joints")
         lo = _per_leg(self.min_leg_length, "min_leg_length")
         hi = _per_leg(self.max_leg_length, "max_leg_length")
-        for name in ("home_height", "max_leg_speed", "max_condition", "fk_tolerance"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise GeometryError(f"{name}: expected a positive finite number, got {value!r}")
-        clearance = self.min_leg_clearance
-        if isinstance(clearance, bool) or not isinstance(clearance, (int, float)) or not 0 <= clearance < math.inf:
-            raise GeometryError(f"min_leg_clearance: expected a finite number >= 0 (m), got {clearance!r}")
-        object.__setattr__(self, "min_leg_clearance", float(clearance))
-        if not isinstance(self.fk_max_iterations, int) or self.fk_max_iterations < 1:
-            raise GeometryError(f"fk_max_iterations: expected a positive integer, got {self.fk_max_iterations!r}")
-        for attr, value in (("base_joints", a), ("platform_joints", b), ("min_leg_length", lo), ("max_leg_length", hi)):
+        checked = dict(
+            base_joints=a,
+            platform_joints=b,
+            min_leg_length=lo,
+            max_leg_length=hi,
+            home_height=_length("home_height", self.home_height),
+            max_leg_speed=positive_number("max_leg_speed", self.max_leg_speed, GeometryError, maximum=MAX_RATE),
+            max_condition=positive_number("max_condition", self.max_condition, GeometryError),
+            fk_tolerance=positive_number("fk_tolerance", self.fk_tolerance, GeometryError, maximum=MAX_FK_TOLERANCE),
+            fk_max_iterations=integer(
+                "fk_max_iterations", self.fk_max_iterations, GeometryError, minimum=1, maximum=MAX_FK_ITERATIONS
+            ),
+            min_leg_clearance=non_negative_number(
+                "min_leg_clearance", self.min_leg_clearance, GeometryError, maximum=MAX_POSITION, unit="m"
+            ),
+            name=one_line_text("name", self.name, GeometryError),
+        )
+        for attr, value in checked.items():
             object.__setattr__(self, attr, value)
-        for attr in ("home_height", "max_leg_speed", "max_condition", "fk_tolerance"):
-            object.__setattr__(self, attr, float(getattr(self, attr)))
         scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))), self.home_height)
         _check_joints(a, "base_joints", scale)
         _check_joints(b, "platform_joints", scale)
@@ -213,15 +237,15 @@ class StewartPlatform:
         ``stroke`` is the half-range of every leg about its home length, m.
         Other keyword arguments are passed to the constructor.
         """
-        for name, value in (("base_radius", base_radius), ("platform_radius", platform_radius), ("stroke", stroke)):
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise GeometryError(f"{name}: expected a positive finite number, got {value!r}")
-        for name, value in (
-            ("base_half_angle_deg", base_half_angle_deg),
-            ("platform_half_angle_deg", platform_half_angle_deg),
-        ):
-            if not isinstance(value, (int, float)) or not 0.0 < value < 60.0:
-                raise GeometryError(f"{name}: expected a number in (0, 60) deg (legs would cross), got {value!r}")
+        base_radius, platform_radius = _length("base_radius", base_radius), _length("platform_radius", platform_radius)
+        stroke, home_height = _length("stroke", stroke), _length("home_height", home_height)
+        why = "legs would cross"
+        base_half_angle_deg = number_in_range(
+            "base_half_angle_deg", base_half_angle_deg, 0.0, 60.0, GeometryError, unit="deg", why=why
+        )
+        platform_half_angle_deg = number_in_range(
+            "platform_half_angle_deg", platform_half_angle_deg, 0.0, 60.0, GeometryError, unit="deg", why=why
+        )
         k = np.repeat(np.arange(3), 2)
         s = np.tile([-1.0, 1.0], 3)
         base_deg = 120.0 * k + s * base_half_angle_deg
@@ -232,11 +256,9 @@ class StewartPlatform:
             return np.column_stack([radius * np.cos(rad), radius * np.sin(rad), np.zeros(6)])
 
         a, b = ring(base_radius, base_deg), ring(platform_radius, plat_deg)
-        if not isinstance(home_height, (int, float)) or not math.isfinite(home_height) or home_height <= 0:
-            raise GeometryError(f"home_height: expected a positive finite number, got {home_height!r}")
         home = np.linalg.norm(b + [0.0, 0.0, home_height] - a, axis=1)
         options.setdefault("name", "symmetric")
-        return cls(a, b, float(home_height), home - stroke, home + stroke, max_leg_speed=max_leg_speed, **options)
+        return cls(a, b, home_height, home - stroke, home + stroke, max_leg_speed=max_leg_speed, **options)
 
     @classmethod
     def default(cls) -> StewartPlatform:
@@ -259,27 +281,35 @@ class StewartPlatform:
         ``min_leg_length`` / ``max_leg_length``.
         """
         path = Path(path)
+        limit = file_limit(MAX_PLATFORM_FILE_BYTES)
+        text = read_bounded(path, "a platform TOML file", ConfigError, max_bytes=limit)
         try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-        return cls.from_dict(data.get("platform", data), source=str(path))
+        except RecursionError:
+            raise ConfigError(f"{path}: not valid TOML: arrays or tables nested too deeply") from None
+        if "platform" not in data:
+            return cls.from_dict(data, source=str(path))
+        outside = [key for key in data if key != "platform"]
+        if outside:
+            raise ConfigError(
+                f"{path}: top-level key {outside[0]!r} outside the [platform] table "
+                "(put every field in [platform], or drop the table header)"
+            )
+        return cls.from_dict(data["platform"], source=str(path))
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>") -> StewartPlatform:
         """Build a platform from the fields :meth:`from_toml` accepts; errors name ``source``."""
         if not isinstance(data, dict):
-            raise ConfigError(f"{source}: expected a table of platform fields")
-        unknown = sorted(set(data) - _TOML_FIELDS)
+            raise ConfigError(f"{source}: expected a table of platform fields, got {describe(data)}")
+        unknown = sorted((key for key in data if key not in _TOML_FIELDS), key=str)
         if unknown:
             raise ConfigError(f"{source}: unknown field {unknown[0]!r} (known: {', '.join(sorted(_TOML_FIELDS))})")
         try:
             return cls._from_fields(dict(data))
         except EtzdError as exc:
-            raise ConfigError(f"{source}: {exc}") from None
-        except TypeError as exc:
             raise ConfigError(f"{source}: {exc}") from None
 
     @classmethod
@@ -291,9 +321,6 @@ class StewartPlatform:
         has_limits = "min_leg_length" in data or "max_leg_length" in data
         if has_limits and "stroke" in data:
             raise GeometryError("give either stroke or min_leg_length/max_leg_length, not both")
-        for key, value in data.items():
-            if key != "name" and isinstance(value, str):
-                raise GeometryError(f"field {key!r}: expected a number, got the string {value!r}")
         data.setdefault("name", "custom")
         if not explicit:
             params = {k: data.pop(k) for k in list(data) if k in _DEFAULTS}
@@ -305,19 +332,15 @@ class StewartPlatform:
                 raise GeometryError(f"missing field {key!r}")
         a = _frozen_array(data.pop("base_joints"), (6, 3), "base_joints")
         b = _frozen_array(data.pop("platform_joints"), (6, 3), "platform_joints")
-        height = data.pop("home_height")
-        if not isinstance(height, (int, float)) or isinstance(height, bool):
-            raise GeometryError(f"home_height: expected a number, got {height!r}")
+        height = _length("home_height", data.pop("home_height"))
         if not has_limits:
-            stroke = data.pop("stroke", _DEFAULTS["stroke"])
-            if not isinstance(stroke, (int, float)) or not math.isfinite(stroke) or stroke <= 0:
-                raise GeometryError(f"stroke: expected a positive finite number, got {stroke!r}")
-            home = np.linalg.norm(b + [0.0, 0.0, float(height)] - a, axis=1)
+            stroke = _length("stroke", data.pop("stroke", _DEFAULTS["stroke"]))
+            home = np.linalg.norm(b + [0.0, 0.0, height] - a, axis=1)
             data["min_leg_length"], data["max_leg_length"] = home - stroke, home + stroke
         for key in ("min_leg_length", "max_leg_length"):
             if key not in data:
                 raise GeometryError(f"missing field {key!r} (give both min_leg_length and max_leg_length)")
-        return cls(a, b, float(height), **data)
+        return cls(a, b, height, **data)
 
     def to_toml(self, path: str | os.PathLike) -> Path:
         """Write this platform as TOML (explicit joints; reads back identical with :meth:`from_toml`)."""

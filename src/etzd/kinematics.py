@@ -31,6 +31,17 @@ import numpy as np
 from ._core import kinematics as K
 from ._core import layout as L
 from ._core import workspace as W
+from ._validate import (
+    MAX_ANGLE,
+    MAX_POSITION,
+    MAX_RATE,
+    MAX_TIME,
+    POSE_COLUMNS,
+    POSE_MAX_ABS,
+    POSE_UNITS,
+    as_float_array,
+    positive_number,
+)
 from .errors import EtzdError, ForwardKinematicsError, LegSpeedError, SingularityError, UnreachablePoseError
 
 #: An :class:`etzd.StewartPlatform` (geometry imports this module, so the type is not imported here):
@@ -55,19 +66,23 @@ __all__ = [
 JACOBIAN_KINDS = {"paper": L.KIND_PAPER, "exact": L.KIND_EXACT}
 
 
-def as_batch(value, width: int, name: str) -> tuple[np.ndarray, tuple[int, ...]]:
-    """Validate an array of shape ``(..., width)``; return it as C-contiguous (M, width) and ``...``."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise EtzdError(f"{name}: expected numbers of shape (..., {width}), got {value!r}") from exc
-    if arr.ndim == 0 or arr.shape[-1] != width:
-        raise EtzdError(f"{name}: expected shape (..., {width}), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        bad = np.argwhere(~np.isfinite(arr))[0]
-        raise EtzdError(f"{name}: non-finite value {arr[tuple(bad)]} at index {tuple(int(i) for i in bad)}")
+def as_batch(
+    value, width: int, name: str, *, max_abs: float | np.ndarray | None = None, unit: str | tuple[str, ...] = ""
+) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Validate real numbers of shape ``(..., width)``; return them as C-contiguous (M, width) and ``...``.
+
+    Booleans, complex numbers, objects and strings are refused, not cast; so are non-finite values
+    and, when ``max_abs`` is given, values beyond it (see :mod:`etzd._validate`).
+    """
+    arr = as_float_array(name, value, EtzdError, width=width, max_abs=max_abs, unit=unit)
     batch = arr.shape[:-1]
     return np.ascontiguousarray(arr.reshape(-1, width)), batch
+
+
+def _poses(value, name: str) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Poses ``(..., 6)`` within ``MAX_POSITION`` m and ``MAX_ANGLE`` rad, as :func:`as_batch`."""
+    arr = as_float_array(name, value, EtzdError, width=6, max_abs=POSE_MAX_ABS, unit=POSE_UNITS, columns=POSE_COLUMNS)
+    return np.ascontiguousarray(arr.reshape(-1, 6)), arr.shape[:-1]
 
 
 def _kind_code(kind: str) -> int:
@@ -84,7 +99,7 @@ def _where(batch: tuple[int, ...], flat_index: int) -> str:
 
 
 def _angles_to_matrices(q, batch_kernel) -> np.ndarray:
-    flat, batch = as_batch(q, 3, "q")
+    flat, batch = as_batch(q, 3, "q", max_abs=MAX_ANGLE, unit="rad")
     out = np.empty((flat.shape[0], 3, 3))
     batch_kernel(flat, out)
     return out.reshape(batch + (3, 3))
@@ -124,7 +139,7 @@ def euler_rate_matrix(q) -> np.ndarray:
 
 
 def _legs(platform: StewartPlatform, pose, kind: int):
-    flat, batch = as_batch(pose, 6, "pose")
+    flat, batch = _poses(pose, "pose")
     m = flat.shape[0]
     lv = np.empty((m, 6, 3))
     lens = np.empty((m, 6))
@@ -221,14 +236,14 @@ def forward_kinematics(platform: StewartPlatform, lengths, guess=None) -> np.nda
     ForwardKinematicsError
         If the iteration does not converge; the message gives the residual.
     """
-    flat, batch = as_batch(lengths, 6, "lengths")
+    flat, batch = as_batch(lengths, 6, "lengths", max_abs=MAX_POSITION, unit="m")
     if np.any(flat <= 0):
         m, i = np.argwhere(flat <= 0)[0]
         raise EtzdError(f"lengths{_where(batch, m)}: leg {i + 1} length {flat[m, i]} is not positive")
     if guess is None:
         guesses = np.zeros_like(flat)
     else:
-        g, gbatch = as_batch(guess, 6, "guess")
+        g, gbatch = _poses(guess, "guess")
         try:
             guesses = np.ascontiguousarray(np.broadcast_to(g.reshape(gbatch + (6,)), batch + (6,)).reshape(-1, 6))
         except ValueError:
@@ -256,7 +271,7 @@ def _fk_residual(platform: StewartPlatform, pose: np.ndarray, target: np.ndarray
 
 def closest_legs(platform: StewartPlatform, pose) -> tuple[np.ndarray, np.ndarray]:
     """:func:`leg_clearance` and the two legs (0-based, shape (..., 2)) that realise it."""
-    flat, batch = as_batch(pose, 6, "pose")
+    flat, batch = _poses(pose, "pose")
     distance = np.empty(flat.shape[0])
     pairs = np.empty((flat.shape[0], 2), dtype=np.int64)
     W.batch_leg_clearance(platform.model, flat, distance, pairs)
@@ -325,24 +340,19 @@ def check_path(
     LegSpeedError
         A leg speed above ``platform.max_leg_speed``: names the sample, the leg and the speed.
     """
-    flat, batch = as_batch(poses, 6, what)
+    flat, batch = _poses(poses, what)
     rates = np.empty((0, 6))
     if twists is not None:
-        rates, twist_batch = as_batch(twists, 6, "twists")
+        rates, twist_batch = as_batch(twists, 6, "twists", max_abs=MAX_RATE, unit=("m/s",) * 3 + ("rad/s",) * 3)
         if twist_batch != batch:
             raise EtzdError(f"twists: shape {twist_batch + (6,)} does not match {what} {batch + (6,)}")
     stamps = None
     if times is not None:
-        try:
-            times = np.asarray(times, dtype=float)[..., None]
-        except (TypeError, ValueError):
-            raise EtzdError(f"times: expected numbers of shape {batch}, got {times!r}") from None
-        stamps, time_batch = as_batch(times, 1, "times")
-        if time_batch != batch:
-            raise EtzdError(f"times: shape {time_batch} does not match {what} {batch + (6,)}")
-    limit = platform.max_condition if max_condition is None else float(max_condition)
-    if not limit > 0:
-        raise EtzdError(f"max_condition: expected a positive number, got {max_condition!r}")
+        stamps = as_float_array("times", times, EtzdError, max_abs=MAX_TIME, unit="s")
+        if stamps.shape != batch:
+            raise EtzdError(f"times: shape {stamps.shape} does not match {what} {batch + (6,)}")
+        stamps = stamps.reshape(-1, 1)
+    limit = platform.max_condition if max_condition is None else positive_number("max_condition", max_condition)
     uncertain = np.empty(flat.shape[0], dtype=np.int64)
     index = np.empty(3, dtype=np.int64)
     value = np.empty(1)
