@@ -127,7 +127,7 @@ def test_sample_rejects_bad_times(task):
     for bad, words in [(-1e-3, "negative"), (np.nan, "not finite"), (np.inf, "not finite")]:
         with pytest.raises(TaskError, match=rf"^task '{task.name}': time .* {words}"):
             task.sample(np.array([0.0, 0.5, bad]))
-    with pytest.raises(TaskError, match=f"task '{task.name}': times must be numbers"):
+    with pytest.raises(TaskError, match=f"task '{task.name}': times: expected numbers, got strings$"):
         task.sample(["a"])
     with pytest.raises(TaskError, match="negative"):
         task.pose(-1.0)
@@ -311,7 +311,9 @@ def test_from_csv_unreadable(tmp_path):
         tasks.from_csv(tmp_path)  # a directory
     binary = tmp_path / "binary.csv"
     binary.write_bytes(b"t,x\xff\xfe\n")
-    with pytest.raises(TaskError, match=r"binary.csv: cannot read file: UnicodeDecodeError"):
+    with pytest.raises(
+        TaskError, match=r"binary.csv: not UTF-8 text \(byte 0xff at offset 3\), expected a task CSV file$"
+    ):
         tasks.from_csv(binary)
 
 

@@ -41,7 +41,9 @@ __all__ = [
     "number_in_range",
     "integer",
     "one_line_text",
+    "real_array",
     "as_float_array",
+    "env_limit",
     "file_limit",
     "read_bounded",
 ]
@@ -216,6 +218,27 @@ def _index(index: tuple[int, ...]) -> str:
     return f" at index {tuple(int(i) for i in index)}" if index else ""
 
 
+def real_array(name: str, value: Any, error: type[EtzdError] = EtzdError, *, wanted: str = "...") -> np.ndarray:
+    """``value`` as a new float64 array of any shape, possibly non-finite; only its element type is checked.
+
+    Integers and floats are converted; booleans, complex numbers, strings, dates and objects that are not
+    all real numbers are refused (``wanted`` is the shape named in the message), never cast.
+    """
+    expected = "numbers" if wanted == "..." else f"numbers of shape {wanted}"
+    if isinstance(value, (str, bytes, dict)):
+        raise error(f"{name}: expected {expected}, got {describe(value)}")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{name}: expected {expected}, got {describe(value)} (ragged or not numeric)") from None
+    if raw.dtype.kind == "O":
+        raw = _numeric_objects(raw)
+    if raw.dtype.kind in _REFUSED_KINDS:
+        raise error(f"{name}: expected {expected}, got {_REFUSED_KINDS[raw.dtype.kind]}")
+    with np.errstate(over="ignore"):  # a longdouble beyond the double range becomes inf
+        return raw.astype(np.float64, copy=True)
+
+
 def as_float_array(
     name: str,
     value: Any,
@@ -247,24 +270,11 @@ def as_float_array(
         Names of the last axis' columns, to name the bad element (``"psi = 1e+308"``).
     """
     wanted = shape if shape is not None else ("..." if width is None else f"(..., {width})")
-    if isinstance(value, (str, bytes, dict)):
-        raise error(f"{name}: expected numbers of shape {wanted}, got {describe(value)}")
-    try:
-        raw = np.asarray(value)
-    except (TypeError, ValueError, OverflowError):
-        raise error(
-            f"{name}: expected numbers of shape {wanted}, got {describe(value)} (ragged or not numeric)"
-        ) from None
-    if raw.dtype.kind == "O":
-        raw = _numeric_objects(raw)
-    if raw.dtype.kind in _REFUSED_KINDS:
-        raise error(f"{name}: expected numbers of shape {wanted}, got {_REFUSED_KINDS[raw.dtype.kind]}")
-    if shape is not None and raw.shape != tuple(shape):
-        raise error(f"{name}: expected shape {tuple(shape)}, got {raw.shape}")
-    if width is not None and (raw.ndim == 0 or raw.shape[-1] != width):
-        raise error(f"{name}: expected shape (..., {width}), got {raw.shape}")
-    with np.errstate(over="ignore"):  # float128 beyond the double range becomes inf, refused below
-        arr = raw.astype(np.float64, copy=True)
+    arr = real_array(name, value, error, wanted=str(wanted))
+    if shape is not None and arr.shape != tuple(shape):
+        raise error(f"{name}: expected shape {tuple(shape)}, got {arr.shape}")
+    if width is not None and (arr.ndim == 0 or arr.shape[-1] != width):
+        raise error(f"{name}: expected shape (..., {width}), got {arr.shape}")
     finite = np.isfinite(arr)
     if not finite.all():
         bad = tuple(np.argwhere(~finite)[0])
@@ -306,18 +316,25 @@ def _element(arr: np.ndarray, index: tuple[int, ...], columns: tuple[str, ...] |
 # --- files ---------------------------------------------------------------------------------------------------------
 
 
-def file_limit(default: int = MAX_FILE_BYTES) -> int:
-    """The file-size bound, bytes: ``default``, or the MiB in the environment variable :data:`FILE_LIMIT_ENV`."""
-    text = os.environ.get(FILE_LIMIT_ENV)
+def env_limit(variable: str, default: float, what: str) -> float:
+    """``default``, or the positive number in the environment variable ``variable`` (``what`` names its unit)."""
+    text = os.environ.get(variable)
     if text is None or not text.strip():
         return default
     try:
-        mib = float(text)
+        number = float(text)
     except ValueError:
-        mib = math.nan
-    if not (math.isfinite(mib) and 0 < mib <= 2**40):
-        raise EtzdError(f"{FILE_LIMIT_ENV}: expected a positive number of MiB, got {text!r}")
-    return int(mib * 2**20)
+        number = math.nan
+    if not (math.isfinite(number) and number > 0):
+        raise EtzdError(f"{variable}: expected a positive number of {what}, got {text!r}")
+    return number
+
+
+def file_limit(default: int = MAX_FILE_BYTES) -> int:
+    """The file-size bound, bytes: ``default``, or the MiB in the environment variable :data:`FILE_LIMIT_ENV`."""
+    if not os.environ.get(FILE_LIMIT_ENV, "").strip():
+        return default
+    return int(min(env_limit(FILE_LIMIT_ENV, default / 2**20, "MiB"), 2.0**40) * 2**20)
 
 
 def _size(nbytes: int) -> str:

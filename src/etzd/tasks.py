@@ -18,8 +18,10 @@ and :func:`from_csv`, or by name from the registry :data:`TASKS` via
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,7 +29,23 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .errors import TaskError
+from ._validate import (
+    MAX_ANGLE,
+    MAX_POSITION,
+    MAX_RATE,
+    MAX_TIME,
+    POSE_COLUMNS,
+    POSE_MAX_ABS,
+    POSE_UNITS,
+    env_limit,
+    file_limit,
+    one_line_text,
+    positive_number,
+    read_bounded,
+    real_array,
+    real_number,
+)
+from .errors import EtzdError, TaskError
 from .registry import Registry
 
 __all__ = [
@@ -42,8 +60,11 @@ __all__ = [
     "get",
 ]
 
-#: Names of the six pose components, in order; also the CSV column names after ``t``.
-POSE_COLUMNS = ("x", "y", "z", "phi", "theta", "psi")
+# POSE_COLUMNS, the names of the six pose components in order (also the CSV columns after ``t``), is defined
+# with their limits in the validation layer and re-exported here.
+
+#: Shortest accepted period of an analytic task, s (a thousandth of the shortest control period anyone runs).
+MIN_PERIOD = 1e-6
 
 # Times up to t_end * (1 + tol) (absolute tol below t_end = 1) are accepted and clamped to t_end,
 # so that k * tau rounding at the last sample is not an error.
@@ -86,16 +107,14 @@ class Task:
     t_end: float | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise TaskError(f"task name: expected a non-empty string, got {self.name!r}")
-        if not isinstance(self.description, str) or "\n" in self.description:
-            raise TaskError(f"task '{self.name}': description must be a one-line string")
+        one_line_text("task name", self.name, TaskError)
+        one_line_text(f"task '{self.name}': description", self.description, TaskError, max_length=1000, empty=True)
         if not (callable(self.pose_fn) and callable(self.twist_fn)):
             raise TaskError(f"task '{self.name}': pose_fn and twist_fn must be callable")
-        duration = _positive_float(self.duration, f"task '{self.name}': duration")
+        duration = _time(self.duration, f"task '{self.name}': duration")
         object.__setattr__(self, "duration", duration)
         if self.t_end is not None:
-            t_end = _positive_float(self.t_end, f"task '{self.name}': t_end")
+            t_end = _time(self.t_end, f"task '{self.name}': t_end")
             object.__setattr__(self, "t_end", t_end)
             if duration > t_end + _end_tolerance(t_end):
                 raise TaskError(f"task '{self.name}': duration {duration} s exceeds t_end = {t_end} s")
@@ -156,10 +175,7 @@ class Task:
         return pose.reshape(shape + (6,)), twist.reshape(shape + (6,))
 
     def _check_times(self, t) -> tuple[np.ndarray, tuple[int, ...]]:
-        try:
-            arr = np.asarray(t, dtype=float)
-        except (TypeError, ValueError):
-            raise TaskError(f"task '{self.name}': times must be numbers, got {t!r}") from None
+        arr = real_array(f"task '{self.name}': times", t, TaskError)
         flat = arr.reshape(-1)
         bad = np.flatnonzero(~np.isfinite(flat))
         if bad.size:
@@ -174,16 +190,20 @@ class Task:
                     f"task '{self.name}': time {flat[i]} s (index {i}) is beyond the task's end t_end = {self.t_end} s"
                 )
             flat = np.minimum(flat, self.t_end)
+        if flat.size and flat.max() > MAX_TIME:
+            i = int(np.argmax(flat > MAX_TIME))
+            raise TaskError(f"task '{self.name}': time {flat[i]:g} s (index {i}) is beyond the limit {MAX_TIME:g} s")
         return flat, arr.shape
 
     def _evaluate(self, fn: _FlatFunction, what: str, t: np.ndarray) -> np.ndarray:
+        span = f"t = {t[0]} s" if t.size == 1 else f"t in [{t.min()}, {t.max()}] s" if t.size else "no times"
         try:
-            out = np.asarray(fn(t), dtype=float)
+            result = fn(t)
         except TaskError:
             raise
         except Exception as exc:
-            span = f"t = {t[0]} s" if t.size == 1 else f"t in [{t.min()}, {t.max()}] s"
             raise TaskError(f"task '{self.name}': {what} failed for {span}: {_one_line(exc)}") from exc
+        out = real_array(f"task '{self.name}': {what} for {span}", result, TaskError, wanted=f"({t.size}, 6)")
         if out.shape != (t.size, 6):
             first = f" (first t = {t[0]} s)" if t.size else ""
             raise TaskError(
@@ -195,6 +215,16 @@ class Task:
             raise TaskError(
                 f"task '{self.name}': {what} is not finite at t = {t[row]} s ({POSE_COLUMNS[col]} = {out[row, col]})"
             )
+        limit = POSE_MAX_ABS if what == "pose" else MAX_RATE
+        over = np.abs(out) > limit
+        if over.any():
+            row, col = np.argwhere(over)[0]
+            unit = POSE_UNITS[col] if what == "pose" else POSE_UNITS[col] + "/s"
+            bound = limit[col] if what == "pose" else limit
+            raise TaskError(
+                f"task '{self.name}': {what} {POSE_COLUMNS[col]} = {out[row, col]:g} at t = {t[row]} s "
+                f"is beyond the limit |value| <= {bound:g} {unit}"
+            )
         return out
 
 
@@ -203,25 +233,25 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def _positive_float(value, what: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise TaskError(f"{what}: expected a number, got {value!r}") from None
-    if not (math.isfinite(number) and number > 0.0):
-        raise TaskError(f"{what}: expected a finite number > 0, got {value!r}")
-    return number
+def _time(value, what: str) -> float:
+    """A duration or time > 0 and <= ``MAX_TIME`` s."""
+    return positive_number(what, value, TaskError, maximum=MAX_TIME, unit="s")
 
 
-def _finite_floats(task: str, **values) -> dict[str, float]:
-    out = {}
-    for key, value in values.items():
-        try:
-            out[key] = float(value)
-        except (TypeError, ValueError):
-            raise TaskError(f"task '{task}': {key}: expected a number, got {value!r}") from None
-        if not math.isfinite(out[key]):
-            raise TaskError(f"task '{task}': {key}: expected a finite number, got {value!r}")
+def _period(task: str, period) -> float:
+    period = _time(period, f"task '{task}': period")
+    if period < MIN_PERIOD:
+        raise TaskError(f"task '{task}': period {period:g} s is below the limit {MIN_PERIOD:g} s")
+    return period
+
+
+def _amplitudes(task: str, lengths: dict, angles: dict) -> dict[str, float]:
+    """Lengths within ``MAX_POSITION`` m and angles within ``MAX_ANGLE`` rad, as floats."""
+    out = {
+        k: real_number(f"task '{task}': {k}", v, TaskError, max_abs=MAX_POSITION, unit="m") for k, v in lengths.items()
+    }
+    for key, value in angles.items():
+        out[key] = real_number(f"task '{task}': {key}", value, TaskError, max_abs=MAX_ANGLE, unit="rad")
     return out
 
 
@@ -270,8 +300,8 @@ def ellipse(
     -------
     Task
     """
-    p = _finite_floats("ellipse", a=a, b=b, c=c, phi_amp=phi_amp, theta_amp=theta_amp, psi_amp=psi_amp)
-    period = _positive_float(period, "task 'ellipse': period")
+    p = _amplitudes("ellipse", dict(a=a, b=b, c=c), dict(phi_amp=phi_amp, theta_amp=theta_amp, psi_amp=psi_amp))
+    period = _period("ellipse", period)
     omega = 2.0 * math.pi / period
     a, b, c = p["a"], p["b"], p["c"]
     phi_amp, theta_amp, psi_amp = p["phi_amp"], p["theta_amp"], p["psi_amp"]
@@ -357,8 +387,10 @@ def rhomboid(
     -------
     Task
     """
-    p = _finite_floats("rhomboid", d1=d1, d2=d2, z_amp=z_amp, phi_amp=phi_amp, theta_amp=theta_amp, psi_amp=psi_amp)
-    period = _positive_float(period, "task 'rhomboid': period")
+    p = _amplitudes(
+        "rhomboid", dict(d1=d1, d2=d2, z_amp=z_amp), dict(phi_amp=phi_amp, theta_amp=theta_amp, psi_amp=psi_amp)
+    )
+    period = _period("rhomboid", period)
     omega = 2.0 * math.pi / period
     half1, half2 = p["d1"] / 2, p["d2"] / 2
     # Edge k runs from vertex k to vertex k + 1 (mod 4); columns: start x, start y, step x, step y.
@@ -441,20 +473,24 @@ class _UserFunction:
 
     def _vectorised_call(self, t: np.ndarray) -> np.ndarray | None:
         try:
-            out = np.asarray(self.fn(t.copy()), dtype=float)
-        except Exception:
+            result = self.fn(t.copy())
+        except Exception:  # a scalar-only callable: the per-sample calls run it (and report its errors)
             return None
-        return out if out.shape == (t.size, 6) else None
+        if np.shape(result) != (t.size, 6):
+            return None
+        span = f"t in [{t.min()}, {t.max()}] s" if t.size else "no times"
+        return real_array(f"task '{self.task}': {self.what} function for {span}", result, TaskError, wanted="(n, 6)")
 
     def _per_sample(self, t: np.ndarray) -> np.ndarray:
         out = np.empty((t.size, 6))
         for i, ti in enumerate(t.tolist()):
             try:
-                row = np.asarray(self.fn(ti), dtype=float)
+                value = self.fn(ti)
             except Exception as exc:
                 raise TaskError(
                     f"task '{self.task}': {self.what} function failed at t = {ti} s: {_one_line(exc)}"
                 ) from exc
+            row = real_array(f"task '{self.task}': {self.what} function at t = {ti} s", value, TaskError, wanted="(6,)")
             if row.shape != (6,):
                 raise TaskError(
                     f"task '{self.task}': {self.what} function returned shape {row.shape} at t = {ti} s, "
@@ -501,8 +537,8 @@ def from_function(
     """
     if not (callable(pose_fn) and callable(twist_fn)):
         raise TaskError(f"task '{name}': pose_fn and twist_fn must be callable")
-    duration = _positive_float(duration, f"task '{name}': duration")
-    t_end = None if t_end is None else _positive_float(t_end, f"task '{name}': t_end")
+    duration = _time(duration, f"task '{name}': duration")
+    t_end = None if t_end is None else _time(t_end, f"task '{name}': t_end")
     probe_end = duration if t_end is None else t_end
     return Task(
         name=name,
@@ -516,6 +552,21 @@ def from_function(
 
 _CSV_COLUMNS = ("t",) + POSE_COLUMNS
 _CSV_MIN_ROWS = 4
+_CSV_MAX_ABS = (MAX_TIME,) + tuple(POSE_MAX_ABS)
+_CSV_UNITS = ("s",) + POSE_UNITS
+#: Largest accepted task CSV, bytes (64 MiB: 10^6 rows of seven 9-character numbers).  ``ETZD_MAX_FILE_MIB``
+#: raises it.
+MAX_TASK_FILE_BYTES = 64 * 2**20
+#: Largest accepted number of data rows in a task CSV: parsing 10^6 rows takes a few seconds and the
+#: spline through them 200 MB.  The environment variable :data:`TASK_ROWS_ENV` raises it.
+MAX_TASK_ROWS = 10**6
+TASK_ROWS_ENV = "ETZD_MAX_TASK_ROWS"
+#: Smallest accepted step between two CSV times, s: with |pose| within its limits the spline's slopes
+#: then stay below 1e13 and its coefficients far from overflow.
+MIN_TIME_STEP = 1e-9
+# A plain decimal number: no digit separators ("1_0"), no non-ASCII digits, no hexadecimal.
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_NOT_DECIMAL_CHARACTER = re.compile(r"[^0-9eE+\-. \t]")
 
 
 def from_csv(path: str | os.PathLike, name: str | None = None, duration: float | None = None) -> Task:
@@ -524,8 +575,12 @@ def from_csv(path: str | os.PathLike, name: str | None = None, duration: float |
     The first row is a header naming exactly the columns
     ``t,x,y,z,phi,theta,psi`` in any order (missing, duplicate or extra
     columns are rejected; surrounding spaces are ignored).  Each further
-    non-blank line holds finite numbers, in s, m and rad.  There must be at
-    least 4 rows, ``t`` must start at exactly 0 and increase strictly.
+    non-blank line holds finite plain decimal numbers, in s, m and rad, with
+    ``|t| <= 1e6`` s, ``|x|, |y|, |z| <= 1e3`` m and angles ``<= 1e3`` rad.
+    There must be at least 4 rows and at most :data:`MAX_TASK_ROWS`; ``t`` must
+    start at exactly 0 and increase by at least :data:`MIN_TIME_STEP` per row.
+    The file may hold at most :data:`MAX_TASK_FILE_BYTES` of UTF-8 text (a
+    leading byte-order mark is ignored).
 
     Between samples the pose is a :class:`scipy.interpolate.CubicSpline`
     (``bc_type='not-a-knot'``, which needs no end derivatives and is exact
@@ -556,6 +611,8 @@ def from_csv(path: str | os.PathLike, name: str | None = None, duration: float |
     if times.size < _CSV_MIN_ROWS:
         raise TaskError(f"{label}: need at least {_CSV_MIN_ROWS} data rows, got {times.size}")
     spline = CubicSpline(times, poses, axis=0, bc_type="not-a-knot")
+    if not np.all(np.isfinite(spline.c)):  # unreachable within the limits above; never a silent inf
+        raise TaskError(f"{label}: the spline through the samples overflows (samples too close or too large)")
     velocity = spline.derivative()
     t_end = float(times[-1])
     return Task(
@@ -569,17 +626,28 @@ def from_csv(path: str | os.PathLike, name: str | None = None, duration: float |
 
 
 def _read_csv_lines(path, label: str) -> list[tuple[int, list[str]]]:
-    """Non-blank CSV records with their (1-based) line numbers."""
+    """Non-blank CSV records with their (1-based) line numbers; bounded in bytes and rows."""
+    text = read_bounded(path, "a task CSV file", TaskError, max_bytes=file_limit(MAX_TASK_FILE_BYTES))
     try:
-        with open(path, newline="", encoding="utf-8-sig") as handle:
-            reader = csv.reader(handle)
-            records = [(reader.line_num, row) for row in reader]
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise TaskError(f"{label}: cannot read file: {_one_line(exc)}") from exc
-    lines = [(n, row) for n, row in records if any(cell.strip() for cell in row)]
-    if not lines:
+        max_rows = int(env_limit(TASK_ROWS_ENV, MAX_TASK_ROWS, "rows"))
+    except EtzdError as exc:
+        raise TaskError(str(exc)) from None
+    if text.count("\n") > max_rows and _count_records(text) > max_rows + 1:
+        raise TaskError(
+            f"{label}: more than {max_rows} data rows, the limit for a task CSV (set {TASK_ROWS_ENV} to raise it)"
+        )
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        records = [(reader.line_num, row) for row in reader if "".join(row).strip()]
+    except csv.Error as exc:
+        raise TaskError(f"{label}:{reader.line_num + 1}: not CSV: {_one_line(exc)}") from None
+    if not records:
         raise TaskError(f"{label}: empty file (expected a header row '{','.join(_CSV_COLUMNS)}')")
-    return lines
+    return records
+
+
+def _count_records(text: str) -> int:
+    return sum(1 for line in text.splitlines() if line.strip())
 
 
 def _csv_header(lines: list[tuple[int, list[str]]], label: str) -> list[str]:
@@ -588,7 +656,7 @@ def _csv_header(lines: list[tuple[int, list[str]]], label: str) -> list[str]:
     expected = ",".join(_CSV_COLUMNS)
     for column in columns:
         if column not in _CSV_COLUMNS:
-            raise TaskError(f"{label}:{line}: unexpected column {column!r} (header must name exactly {expected})")
+            raise TaskError(f"{label}:{line}: unexpected column {_shown(column)} (header must name exactly {expected})")
         if columns.count(column) > 1:
             raise TaskError(f"{label}:{line}: duplicate column {column!r}")
     for column in _CSV_COLUMNS:
@@ -597,30 +665,77 @@ def _csv_header(lines: list[tuple[int, list[str]]], label: str) -> list[str]:
     return columns
 
 
+def _shown(text: str) -> str:
+    return repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
+
+
 def _csv_rows(lines: list[tuple[int, list[str]]], columns: list[str], label: str) -> tuple[np.ndarray, np.ndarray]:
-    order = [columns.index(c) for c in _CSV_COLUMNS]
-    values = np.empty((len(lines), len(_CSV_COLUMNS)))
-    for i, (line, row) in enumerate(lines):
-        if len(row) != len(columns):
-            raise TaskError(f"{label}:{line}: expected {len(columns)} fields, got {len(row)}")
-        for j, k in enumerate(order):
-            values[i, j] = _csv_number(row[k], label, line, _CSV_COLUMNS[j])
-        if i == 0 and values[0, 0] != 0.0:
-            raise TaskError(f"{label}:{line}: column 't': the first time must be 0, got {row[order[0]].strip()!r}")
-        if i > 0 and values[i, 0] <= values[i - 1, 0]:
-            raise TaskError(
-                f"{label}: t must be strictly increasing (line {line}: {values[i, 0]:g} after {values[i - 1, 0]:g})"
-            )
+    """The samples, columns in ``_CSV_COLUMNS`` order: vectorised when all is well, else row by row to the error."""
+    values = _csv_table(lines, columns)
+    if values is None:
+        _csv_first_error(lines, columns, label)
+        raise AssertionError("unreachable: the row-by-row pass finds the error the vectorised pass saw")
     return values[:, 0], values[:, 1:]
 
 
-def _csv_number(text: str, label: str, line: int, column: str) -> float:
-    try:
-        number = float(text)
+def _csv_table(lines: list[tuple[int, list[str]]], columns: list[str]) -> np.ndarray | None:
+    """All rows parsed and checked at once (10^6 rows in about a second), or None if any check fails."""
+    width = len(columns)
+    if any(len(row) != width for _, row in lines):
+        return None
+    cells = [cell for _, row in lines for cell in row]
+    if _NOT_DECIMAL_CHARACTER.search("".join(cells)):  # "1_0", "nan", non-ASCII digits, ...
+        return None
+    try:  # what float() parses from these characters alone is a plain decimal number
+        with np.errstate(over="ignore"):
+            table = np.array(cells, dtype=np.float64).reshape(len(lines), width)
     except ValueError:
-        raise TaskError(f"{label}:{line}: column {column!r}: {text.strip()!r} is not a number") from None
+        return None
+    values = table[:, [columns.index(c) for c in _CSV_COLUMNS]]
+    if not np.all(np.abs(values) <= np.array(_CSV_MAX_ABS)):  # also catches 1e400, parsed as inf
+        return None
+    t = values[:, 0]
+    if t.size and (t[0] != 0.0 or not np.all(np.diff(t) >= MIN_TIME_STEP)):
+        return None
+    return values
+
+
+def _csv_first_error(lines: list[tuple[int, list[str]]], columns: list[str], label: str) -> None:
+    """Raise the error of the first bad row, in row order (a slow pass run only when there is one)."""
+    order = [columns.index(c) for c in _CSV_COLUMNS]
+    previous = None
+    for line, row in lines:
+        if len(row) != len(columns):
+            raise TaskError(f"{label}:{line}: expected {len(columns)} fields, got {len(row)}")
+        values = [_csv_number(row[k], label, line, j) for j, k in enumerate(order)]
+        t = values[0]
+        if previous is None and t != 0.0:
+            raise TaskError(f"{label}:{line}: column 't': the first time must be 0, got {row[order[0]].strip()!r}")
+        if previous is not None and t <= previous:
+            raise TaskError(f"{label}: t must be strictly increasing (line {line}: {t:g} after {previous:g})")
+        if previous is not None and t - previous < MIN_TIME_STEP:
+            raise TaskError(
+                f"{label}:{line}: column 't': step {t - previous:g} s from the previous row "
+                f"is below the limit {MIN_TIME_STEP:g} s"
+            )
+        previous = t
+
+
+def _csv_number(text: str, label: str, line: int, j: int) -> float:
+    column, cell = _CSV_COLUMNS[j], text.strip()
+    try:
+        number = float(cell)
+    except ValueError:
+        raise TaskError(f"{label}:{line}: column {column!r}: {_shown(cell)} is not a number") from None
     if not math.isfinite(number):
-        raise TaskError(f"{label}:{line}: column {column!r}: {text.strip()!r} is not finite")
+        raise TaskError(f"{label}:{line}: column {column!r}: {_shown(cell)} is not finite")
+    if not _DECIMAL.fullmatch(cell):
+        raise TaskError(f"{label}:{line}: column {column!r}: {_shown(cell)} is not a plain decimal number")
+    if abs(number) > _CSV_MAX_ABS[j]:
+        raise TaskError(
+            f"{label}:{line}: column {column!r}: {_shown(cell)} is beyond the limit "
+            f"|value| <= {_CSV_MAX_ABS[j]:g} {_CSV_UNITS[j]}"
+        )
     return number
 
 
