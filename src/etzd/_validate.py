@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -233,6 +234,8 @@ def real_array(name: str, value: Any, error: type[EtzdError] = EtzdError, *, wan
         raise error(f"{name}: expected {expected}, got {describe(value)} (ragged or not numeric)") from None
     if raw.dtype.kind == "O":
         raw = _numeric_objects(raw)
+    elif raw.dtype.kind in "iuf" and isinstance(value, (list, tuple)) and _holds_bool(value):
+        raise error(f"{name}: expected {expected}, got booleans among the numbers")
     if raw.dtype.kind in _REFUSED_KINDS:
         raise error(f"{name}: expected {expected}, got {_REFUSED_KINDS[raw.dtype.kind]}")
     with np.errstate(over="ignore"):  # a longdouble beyond the double range becomes inf
@@ -293,6 +296,12 @@ def as_float_array(
     return arr
 
 
+def _holds_bool(value: list | tuple) -> bool:
+    """Whether a nested list of numbers holds a boolean (numpy silently promotes ``[True, 0.5]`` to floats)."""
+    items = np.asarray(value, dtype=object).ravel().tolist()
+    return any(isinstance(x, _BOOLS) for x in items)
+
+
 def _numeric_objects(raw: np.ndarray) -> np.ndarray:
     """An object array whose elements are all real numbers (huge ints, Fractions, ...) as floats; else unchanged."""
     items = raw.ravel().tolist()
@@ -305,7 +314,7 @@ def _as_double(number: Any) -> float:
     try:
         return float(number)
     except OverflowError:  # an int beyond the double range: infinite, refused by the caller as non-finite
-        return math.copysign(math.inf, number)
+        return math.inf if number > 0 else -math.inf
 
 
 def _element(arr: np.ndarray, index: tuple[int, ...], columns: tuple[str, ...] | None) -> str:
@@ -356,15 +365,21 @@ def read_bounded(
     limit = file_limit() if max_bytes is None else max_bytes
     how = f"set {FILE_LIMIT_ENV} to a larger size in MiB to read it"
     try:
-        with open(Path(path), "rb") as handle:
-            size = os.fstat(handle.fileno()).st_size
-            if size > limit:
-                raise error(f"{label}: {_size(size)} is larger than the {_size(limit)} limit for {what} ({how})")
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below as not a regular file.
+        fd = os.open(Path(path), os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as handle:
+            status = os.fstat(handle.fileno())
+            if not stat.S_ISREG(status.st_mode):
+                raise error(f"{label}: not a regular file (a pipe, device or socket), expected {what}")
+            if status.st_size > limit:
+                raise error(
+                    f"{label}: {_size(status.st_size)} is larger than the {_size(limit)} limit for {what} ({how})"
+                )
             data = handle.read(limit + 1)
     except OSError as exc:
         reason = f"{type(exc).__name__}: {exc.strerror}" if exc.strerror else type(exc).__name__
         raise error(f"{label}: cannot read file: {reason}") from None
-    if len(data) > limit:  # a pipe or device, whose size fstat does not know
+    if len(data) > limit:  # the file grew after fstat
         raise error(f"{label}: larger than the {_size(limit)} limit for {what} ({how})")
     nul = data.find(b"\x00")
     if nul >= 0:

@@ -31,6 +31,7 @@ from ._validate import (
     one_line_text,
     positive_number,
     read_bounded,
+    real_array,
 )
 from .errors import ConfigError, EtzdError, GeometryError
 
@@ -81,11 +82,14 @@ def _frozen_array(value, shape: tuple[int, ...], name: str) -> np.ndarray:
 
 
 def _per_leg(value, name: str) -> np.ndarray:
-    if isinstance(value, (bool, np.bool_, str, bytes, dict)) or np.ndim(value) not in (0, 1):
-        raise GeometryError(f"{name}: expected a number or 6 numbers (m), got {describe(value)}")
-    if np.ndim(value) == 1 and np.shape(value) != (6,):
-        raise GeometryError(f"{name}: expected a number or 6 numbers (m), got {np.shape(value)[0]} values")
-    arr = as_float_array(name, value, GeometryError, max_abs=MAX_POSITION, unit="m")
+    expected = f"{name}: expected a number or 6 numbers (m)"
+    if isinstance(value, (bool, np.bool_, str, bytes, dict)) or value is None:
+        raise GeometryError(f"{expected}, got {describe(value)}")
+    arr = real_array(name, value, GeometryError, wanted="() or (6,)")
+    if arr.ndim > 1:
+        raise GeometryError(f"{expected}, got shape {arr.shape}")
+    if arr.ndim == 1 and arr.shape != (6,):
+        raise GeometryError(f"{expected}, got {arr.shape[0]} values")
     return _frozen_array(np.broadcast_to(arr, (6,)), (6,), name)
 
 
@@ -289,6 +293,8 @@ class StewartPlatform:
             raise ConfigError(f"{path}: not valid TOML: {exc}") from None
         except RecursionError:
             raise ConfigError(f"{path}: not valid TOML: arrays or tables nested too deeply") from None
+        if not data or data.get("platform") == {}:
+            raise ConfigError(f"{path}: no platform fields (an empty file?); the default platform needs no file")
         if "platform" not in data:
             return cls.from_dict(data, source=str(path))
         outside = [key for key in data if key != "platform"]

@@ -640,7 +640,7 @@ def _read_csv_lines(path, label: str) -> list[tuple[int, list[str]]]:
     try:
         records = [(reader.line_num, row) for row in reader if "".join(row).strip()]
     except csv.Error as exc:
-        raise TaskError(f"{label}:{reader.line_num + 1}: not CSV: {_one_line(exc)}") from None
+        raise TaskError(f"{label}:{reader.line_num}: not CSV: {_one_line(exc)}") from None
     if not records:
         raise TaskError(f"{label}: empty file (expected a header row '{','.join(_CSV_COLUMNS)}')")
     return records
