@@ -86,6 +86,7 @@ class SimulationResult:
     u_applied: np.ndarray | None = None
     flags: np.ndarray | None = None
     config: Any = None  # the RunConfig that produced this result, when it was run from one
+    platform: StewartPlatform | None = None  # the platform it ran on (not serialised; None: unknown)
 
     def __post_init__(self) -> None:
         if self.u_applied is None:
@@ -216,15 +217,19 @@ class SimulationResult:
     ) -> Path:
         """Write a GIF or MP4 of the run; see :func:`etzd.animation.animate`.
 
-        ``platform`` is the geometry the run used: a result does not carry the platform object
-        yet (only its name, ``params["platform"]``), so ``None`` means
-        :meth:`StewartPlatform.default` -- pass yours for any other.
+        ``platform``: the geometry to draw; by default the one the run used (``self.platform``,
+        set by :func:`etzd.simulate`), else :meth:`StewartPlatform.default`.
         """
-        return animation.animate(self, path, StewartPlatform.default() if platform is None else platform, fps, speed)
+        return animation.animate(self, path, self._platform(platform), fps, speed)
 
     def plot_platform(self, t: float, platform: StewartPlatform | None = None):
         """A still of the platform at time ``t`` (s); see :func:`etzd.animation.plot_platform`.
 
-        ``platform`` as in :meth:`animate` (``None``: :meth:`StewartPlatform.default`). Returns the figure.
+        ``platform`` as in :meth:`animate`. Returns the figure.
         """
-        return animation.plot_platform(self, t, StewartPlatform.default() if platform is None else platform)
+        return animation.plot_platform(self, t, self._platform(platform))
+
+    def _platform(self, platform: StewartPlatform | None) -> StewartPlatform:
+        if platform is not None:
+            return platform
+        return self.platform if self.platform is not None else StewartPlatform.default()

@@ -250,6 +250,7 @@ def simulate(
     )
     params = _run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
     result = SimulationResult.from_record(rec[:rows], flags[:rows], pose_d[:rows], twist_d[:rows], tau, params)
+    result.platform = platform
     if int(status[0]) != L.STATUS_OK:
         step_k = int(status[1])
         code = int(status[0])
