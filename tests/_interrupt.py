@@ -1,4 +1,4 @@
-"""A stand-in for ``etzd.sweep._simulate_one`` shared by the resume tests."""
+"""A stand-in for ``etzd.batch.worker.simulate_one`` shared by the resume tests."""
 
 from __future__ import annotations
 

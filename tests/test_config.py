@@ -13,9 +13,9 @@ import etzd
 from etzd import CONTROLLERS, Controller, RunConfig, Trigger, simulate
 from etzd._core import layout as L
 from etzd._core.jit import TRIGGER_SIG, njit
+from etzd.batch import run_sweep, sweep_configs
 from etzd.cli import main
 from etzd.errors import ConfigError, EtzdError
-from etzd.sweep import run_sweep, sweep_configs
 
 
 def test_config_round_trips_and_runs_like_simulate():

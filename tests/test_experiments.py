@@ -8,13 +8,13 @@ import re
 import numpy as np
 import pytest
 
-import etzd.sweep as sweep_mod
+import etzd.batch.worker as worker_mod
 from _interrupt import Interrupt
-from etzd import experiments
+from etzd import paper
+from etzd.batch import Runner
 from etzd.cli import main
 from etzd.config import RunConfig
-from etzd.report import build_report
-from etzd.sweep import Runner
+from etzd.paper import build_report
 
 OPTIONS = {"duration": 0.2, "points": 3, "formats": ("png",)}
 PAPER_NUMBERS = ("13080", "2.785563e-06", "2.827976e-06", "12440", "77.75%", "λ = 1000", "λ = 2000")
@@ -23,18 +23,18 @@ PAPER_NUMBERS = ("13080", "2.785563e-06", "2.827976e-06", "12440", "77.75%", "λ
 @pytest.fixture(scope="module")
 def reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
-    return experiments.reproduce(out, workers=2, progress=False, **OPTIONS)
+    return paper.reproduce(out, workers=2, progress=False, **OPTIONS)
 
 
 def test_registry_covers_the_paper():
     expected = {f"fig{i}" for i in range(3, 13)} | {"table2", "table-ellipse"}
-    assert expected <= set(experiments.names())
-    for name in experiments.names():
-        exp = experiments.get(name)
+    assert expected <= set(paper.names())
+    for name in paper.names():
+        exp = paper.get(name)
         assert exp.section.startswith("§3") and exp.description and "\n" not in exp.description
 
 
-@pytest.mark.parametrize("name", experiments.names())
+@pytest.mark.parametrize("name", paper.names())
 def test_every_experiment_writes_its_files(reproduction, name):
     out = reproduction.out
     summary = json.loads((out / f"{name}.json").read_text())
@@ -53,7 +53,7 @@ def test_sweeps_have_the_paper_ranges(reproduction):
     assert (s["fig6"]["grid"]["max"], s["fig11"]["grid"]["max"]) == (2000.0, 2500.0)
     assert s["fig5"]["grid"]["points"] == 3 and s["fig5"]["fixed"] == {"lambda": 50.0}
     assert set(s["fig6"]["series"]) == {"ZD", "ETZD"} and s["fig6"]["fixed"] == {"gamma": 15.0}
-    full = experiments.Context(reproduction.out, None)
+    full = paper.Context(reproduction.out, None)
     assert len(full.grid("fig5")) == 100 and full.grid("fig6")[:2] == [10.0, 20.0]
 
 
@@ -66,13 +66,13 @@ def test_shared_runs_are_simulated_once(reproduction):
 
 def test_report(reproduction):
     text = (reproduction.out / "report.md").read_text()
-    for name in experiments.names():
+    for name in paper.names():
         assert f"### {name} " in text
     for link in re.findall(r"\]\(([^)]+)\)", text):
         assert (reproduction.out / link).is_file(), link
     for number in PAPER_NUMBERS:
         assert number in text
-    for label, *_ in experiments.MODEL_VARIANTS:
+    for label, *_ in paper.MODEL_VARIANTS:
         assert f"ours: {label}" in text
     assert "impossible" in text and "Differences, explained" in text
     assert "Gaussian noise σ = 1e-06 m" in text
@@ -80,11 +80,11 @@ def test_report(reproduction):
     ours = reproduction.summaries["table2"]["ours"]["ETZD"]
     assert f"{ours['MAPE']:.4e}" in text
     assert (reproduction.out / "timings.log").is_file()
-    assert build_report(reproduction.out, experiments.names()).read_text() == text
+    assert build_report(reproduction.out, paper.names()).read_text() == text
 
 
 def test_reproduction_is_byte_identical(reproduction, tmp_path):
-    again = experiments.reproduce(tmp_path, only=["table2", "fig7"], workers=1, progress=False, **OPTIONS)
+    again = paper.reproduce(tmp_path, only=["table2", "fig7"], workers=1, progress=False, **OPTIONS)
     for name in ("table2.csv", "fig7.csv", "fig6.csv"):
         if (tmp_path / name).exists():
             assert (tmp_path / name).read_bytes() == (reproduction.out / name).read_bytes(), name
@@ -94,26 +94,26 @@ def test_reproduction_is_byte_identical(reproduction, tmp_path):
 
 def test_resume_reproduction(reproduction, tmp_path, monkeypatch):
     only = ["fig3", "fig5", "fig6", "fig7"]  # 1 trace + 3 + 6 runs (fig7 shares fig6's)
-    real = sweep_mod._simulate_one
-    monkeypatch.setattr(sweep_mod, "_simulate_one", Interrupt(real, limit=4))
+    real = worker_mod.simulate_one
+    monkeypatch.setattr(worker_mod, "simulate_one", Interrupt(real, limit=4))
     with pytest.raises(KeyboardInterrupt):
-        experiments.reproduce(tmp_path, only=only, workers=1, progress=False, **OPTIONS)
+        paper.reproduce(tmp_path, only=only, workers=1, progress=False, **OPTIONS)
     assert len(list((tmp_path / "runs").glob("*.json"))) == 4
     assert not list(tmp_path.rglob("*.tmp"))
     counter = Interrupt(real)
-    monkeypatch.setattr(sweep_mod, "_simulate_one", counter)
-    resumed = experiments.reproduce(tmp_path, only=only, workers=1, progress=False, resume=True, **OPTIONS)
+    monkeypatch.setattr(worker_mod, "simulate_one", counter)
+    resumed = paper.reproduce(tmp_path, only=only, workers=1, progress=False, resume=True, **OPTIONS)
     assert counter.calls == resumed.simulated == 10 - 4 and resumed.recalled == 4
     for name in ("fig3.csv", "fig5.csv", "fig6.csv", "fig7.csv"):
         assert (tmp_path / name).read_bytes() == (reproduction.out / name).read_bytes(), name
-    again = experiments.reproduce(tmp_path, only=only, workers=2, progress=False, resume=True, **OPTIONS)
+    again = paper.reproduce(tmp_path, only=only, workers=2, progress=False, resume=True, **OPTIONS)
     assert again.simulated == 0 and again.recalled == 10 and counter.calls == 6
 
 
 def test_lag_analysis_on_a_zd_run():
     runner = Runner(None, workers=1, progress=False)
     zd = runner.trace(RunConfig("rhomboid", "ZD", 50.0, duration=1.0))
-    lag = experiments.lag_analysis(zd, 15.0)
+    lag = paper.lag_analysis(zd, 15.0)
     assert 0.5 < lag["lag_ratio_median"] < 1.5
     assert lag["J_positive_fraction"] > 0.9
     assert np.isfinite(lag["lag_ratio_p05"])
@@ -122,7 +122,7 @@ def test_lag_analysis_on_a_zd_run():
 def test_cli_reproduce_list(capsys):
     assert main(["reproduce", "--list"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in lines] == experiments.names()
+    assert [line.split()[0] for line in lines] == paper.names()
     assert all("§3" in line for line in lines)
 
 

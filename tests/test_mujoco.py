@@ -214,7 +214,7 @@ import etzd  # noqa: E402
 from etzd.errors import SimulationError  # noqa: E402
 from etzd.mujoco import _runs  # noqa: E402
 
-# The paper's settings per task (etzd.experiments); ZD runs at the task's lambda.
+# The paper's settings per task (etzd.paper.published); ZD runs at the task's lambda.
 CASES = {
     "rhomboid-ZD": ("rhomboid", lambda: etzd.ZD(lam=50.0)),
     "ellipse-ZD": ("ellipse", lambda: etzd.ZD(lam=100.0)),

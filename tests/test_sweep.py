@@ -1,4 +1,4 @@
-"""Tests of etzd.sweep and `etzd sweep`: value parsing, tidy CSV, determinism, parallel = serial, resume."""
+"""Tests of etzd.batch and `etzd sweep`: value parsing, tidy CSV, determinism, parallel = serial, resume."""
 
 from __future__ import annotations
 
@@ -6,12 +6,12 @@ import io
 
 import pytest
 
-import etzd.sweep as sweep_mod
+import etzd.batch.worker as worker_mod
 from _interrupt import Interrupt
+from etzd.batch import CSV_COLUMNS, Runner, parse_values, progress_bar, run_sweep, sweep_configs
 from etzd.cli import main
 from etzd.config import RunConfig
 from etzd.errors import EtzdError
-from etzd.sweep import CSV_COLUMNS, Progress, Runner, parse_values, run_sweep, sweep_configs
 
 DURATION = 0.05  # 100 samples: fast, yet ETZD holds the input at some of them
 
@@ -111,15 +111,15 @@ def test_parallel_equals_serial(tmp_path):
 
 def test_resume_after_interrupt(tmp_path, monkeypatch):
     reference = run_sweep(_specs(), "lambda", tmp_path / "reference", workers=1, progress=False)
-    real = sweep_mod._simulate_one
-    monkeypatch.setattr(sweep_mod, "_simulate_one", Interrupt(real, limit=5))
+    real = worker_mod.simulate_one
+    monkeypatch.setattr(worker_mod, "simulate_one", Interrupt(real, limit=5))
     with pytest.raises(KeyboardInterrupt):
         run_sweep(_specs(), "lambda", tmp_path / "run", workers=1, progress=False)
     assert len(list((tmp_path / "run" / "runs").glob("*.json"))) == 5
     assert not (tmp_path / "run" / "sweep_rhomboid_lambda.csv").exists()
     assert not list((tmp_path / "run").rglob("*.tmp"))  # nothing half-written
     counter = Interrupt(real)
-    monkeypatch.setattr(sweep_mod, "_simulate_one", counter)
+    monkeypatch.setattr(worker_mod, "simulate_one", counter)
     resumed = run_sweep(_specs(), "lambda", tmp_path / "run", workers=1, progress=False, resume=True)
     assert counter.calls == 12 - 5 and resumed.simulated == 7 and resumed.recalled == 5
     assert resumed.csv.read_bytes() == reference.csv.read_bytes()
@@ -145,18 +145,16 @@ def test_progress_only_on_a_terminal():
             return True
 
     quiet = io.StringIO()
-    bar = Progress(3, "x", stream=quiet)
-    bar.advance(3)
-    bar.close()
+    with progress_bar(3, "x", stream=quiet) as bar:
+        bar.update(3)
     assert quiet.getvalue() == ""
     tty = Tty()
-    bar = Progress(3, "x", stream=tty)
-    bar.advance(3)
-    bar.close()
-    assert "3/3" in tty.getvalue() and "runs/s" in tty.getvalue()
+    with progress_bar(3, "x", stream=tty) as bar:
+        bar.update(3)
+    assert "3/3" in tty.getvalue() and "run/s" in tty.getvalue()
     off = Tty()
-    bar = Progress(3, "x", stream=off, enabled=False)
-    bar.advance(3)
+    with progress_bar(3, "x", stream=off, enabled=False) as bar:
+        bar.update(3)
     assert off.getvalue() == ""
 
 

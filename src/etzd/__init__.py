@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from . import defaults, tasks
 from .actuators import ACTUATORS, Actuator, Hold
+from .batch import Study
 from .config import RunConfig
 from .controllers import CONTROLLERS, ETZD, TRIGGERS, ZD, AlwaysTrigger, Controller, LyapunovTrigger, Trigger, signals
 from .errors import (
@@ -31,6 +32,7 @@ __all__ = [
     "StewartPlatform",
     "simulate",
     "RunConfig",
+    "Study",
     "defaults",
     "SimulationResult",
     "tasks",

@@ -9,15 +9,15 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import __version__, defaults, experiments, tasks
+from . import __version__, defaults, paper, tasks
 from .actuators import ACTUATORS
+from .batch import SCHEDULER_ENV, batch_executor, parse_seeds, parse_values, run_sweep, sweep_configs
 from .config import RunConfig, load_platform, load_task
 from .controllers import CONTROLLERS
 from .errors import EtzdError
 from .kinematics import JACOBIAN_KINDS
 from .plants import PLANTS
 from .sensors import TWIST_MODES, Sensor
-from .sweep import parse_values, run_sweep, sweep_configs
 
 __all__ = ["main", "build_parser"]
 
@@ -165,32 +165,39 @@ def _formats(text: str) -> tuple[str, ...]:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     values = parse_values(args.values)
+    seeds = None if args.seeds is None else parse_seeds(args.seeds)
     base = _config(args, lam=1.0 if args.lam is None else args.lam, gamma=1.0 if args.gamma is None else args.gamma)
+    if seeds is not None and base.sensor is None:
+        raise EtzdError("--seeds: Monte Carlo needs a noisy sensor (--noise-position or --noise-orientation > 0)")
     common = {k: v for k, v in base.to_dict().items() if k not in ("task", "controller", "lam", "gamma", "options")}
     configs = sweep_configs(base.task, args.controller.split(","), args.param, values, args.lam, args.gamma, **common)
     start = time.perf_counter()
-    out = run_sweep(
-        configs,
-        args.param,
-        args.out,
-        name=args.name,
-        workers=args.workers,
-        resume=args.resume,
-        progress=not args.quiet,
-        formats=args.formats,
-    )
+    with batch_executor(args.scheduler, args.cluster) as executor:
+        out = run_sweep(
+            configs,
+            args.param,
+            args.out,
+            name=args.name,
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.quiet,
+            formats=args.formats,
+            seeds=seeds,
+            executor=executor,
+        )
     if not args.quiet:
+        wrote = ", ".join(str(p) for p in (out.csv, out.summary) if p is not None)
         print(
             f"{len(out.rows)} runs ({out.simulated} simulated, {out.recalled} resumed) in "
-            f"{time.perf_counter() - start:.1f} s; wrote {out.csv} and {', '.join(p.name for p in out.figures)}"
+            f"{time.perf_counter() - start:.1f} s; wrote {wrote} and {', '.join(p.name for p in out.figures)}"
         )
     return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     if args.list:
-        for name in experiments.names():
-            exp = experiments.get(name)
+        for name in paper.names():
+            exp = paper.get(name)
             print(f"{name:<14} {exp.section:<9} {exp.description}")
         return 0
     if args.out is None:
@@ -199,21 +206,23 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if only is not None and not only:
         raise EtzdError("--only: expected a comma list of experiment names (see 'etzd reproduce --list')")
     start = time.perf_counter()
-    result = experiments.reproduce(
-        args.out,
-        only=only,
-        workers=args.workers,
-        resume=args.resume,
-        progress=not args.quiet,
-        duration=args.duration,
-        points=args.points,
-        plant=args.plant,
-        jacobian=args.jacobian,
-        actuator=args.actuator,
-        sensor=_sensor_tuple(args),
-        tau=args.tau,
-        formats=args.formats,
-    )
+    with batch_executor(args.scheduler, args.cluster) as executor:
+        result = paper.reproduce(
+            args.out,
+            only=only,
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.quiet,
+            executor=executor,
+            duration=args.duration,
+            points=args.points,
+            plant=args.plant,
+            jacobian=args.jacobian,
+            actuator=args.actuator,
+            sensor=_sensor_tuple(args),
+            tau=args.tau,
+            formats=args.formats,
+        )
     if not args.quiet:
         print(
             f"{len(result.summaries)} experiments, {result.distinct_runs} runs ({result.simulated} simulated, "
@@ -223,7 +232,20 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _add_batch_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: all cores)")
+    """Where runs are computed, resuming, quiet: shared by ``sweep`` and ``reproduce``."""
+    parser.add_argument(
+        "--workers", type=_positive_int, default=None, help="local worker processes (default: all cores)"
+    )
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help=f"compute on the Dask scheduler at ADDRESS, e.g. tcp://host:8786 (default: ${SCHEDULER_ENV} if set)",
+    )
+    where.add_argument(
+        "--cluster", metavar="local:N", default=None, help="compute on a local Dask cluster of N worker processes"
+    )
     parser.add_argument("--resume", action="store_true", help="reuse the finished runs in OUT/runs/")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
 
@@ -244,6 +266,13 @@ def _add_sweep_parser(sub) -> None:
     sweep.add_argument("--lambda", dest="lam", type=float, default=50.0, help="lambda when sweeping gamma (default 50)")
     sweep.add_argument("--gamma", type=float, default=None, help="gamma of ETZD when sweeping lambda")
     add_run_options(sweep)
+    sweep.add_argument(
+        "--seeds",
+        metavar="A:B|A,B,C",
+        default=None,
+        help="Monte Carlo: every run once per sensor seed A..B-1 (replaces --seed; needs sensor noise); "
+        "adds <name>_summary.csv with the mean, std and 95%% interval of every metric",
+    )
     sweep.add_argument("--out", required=True, metavar="DIR", help="output folder")
     sweep.add_argument("--name", default=None, help="file stem (default: sweep_<task>_<param>)")
     sweep.add_argument("--formats", type=_formats, default=("png",), help="figure formats (default: png)")

@@ -313,10 +313,18 @@ def plot_run(
 # --------------------------------------------------------------------------------------------
 
 
-def _check_table(table: Sequence[Mapping[str, Any]], param: str, group: str, panels: Sequence[Sequence[str]]) -> None:
+def _check_table(
+    table: Sequence[Mapping[str, Any]],
+    param: str,
+    group: str,
+    panels: Sequence[Sequence[str]],
+    band: tuple[str, str] | None = None,
+) -> None:
     if len(table) == 0:
         raise EtzdError("plot_sweep: the table is empty")
     needed = {param, group, *(m for panel in panels for m in panel)}
+    if band is not None:
+        needed |= {edge.format(m) for edge in band for panel in panels for m in panel}
     for i, row in enumerate(table):
         missing = sorted(needed - set(row))
         if missing:
@@ -370,12 +378,16 @@ def _sweep_panel(
     panel: Sequence[str],
     colors: Mapping[str, str],
     log_y: bool | None,
+    band: tuple[str, str] | None = None,
 ) -> None:
     for index, metric in enumerate(panel):
         dash, marker = _METRIC_STYLES[index % len(_METRIC_STYLES)]
         series = _series(table, param, group, metric)
+        edges = None if band is None else [_series(table, param, group, edge.format(metric)) for edge in band]
         for name in _group_order(list(series)):
             x, y = series[name]
+            if edges is not None:
+                ax.fill_between(x, edges[0][name][1], edges[1][name][1], color=colors[name], alpha=0.2, linewidth=0)
             # ZD is drawn first and wider, so an ETZD line lying on it leaves a visible blue rim.
             width, size = (2.6, 6.5) if name.upper() == "ZD" else (1.3, 4.0)
             ax.plot(
@@ -422,6 +434,7 @@ def plot_sweep(
     log_y: bool | None = None,
     title: str | None = None,
     formats: Sequence[str] = ("png",),
+    band: tuple[str, str] | None = None,
 ) -> list[Path] | Figure:
     """Plot metrics over a swept parameter, one line per group (paper Figures 5-7, 10-12).
 
@@ -448,6 +461,9 @@ def plot_sweep(
     title : str, optional
         Figure heading; default names the task and the parameter.
     formats : sequence of {"png", "svg", "pdf"}
+    band : (str, str), optional
+        Keys of a band's lower and upper edge drawn around each line, as templates of the metric's
+        name, e.g. ``("{}_ci_low", "{}_ci_high")`` (a Monte Carlo sweep's 95% interval of the mean).
 
     Returns
     -------
@@ -455,7 +471,7 @@ def plot_sweep(
     """
     panels = _check_panels(metrics)
     chosen = _check_formats(formats)
-    _check_table(table, param, group, panels)
+    _check_table(table, param, group, panels, band)
     colors = _group_colors(_group_order(list({str(row[group]) for row in table})))
     with _style():
         ncols = 2 if len(panels) == 4 else len(panels)  # four panels as the paper's 2 x 2 (Figures 6, 11)
@@ -463,7 +479,7 @@ def plot_sweep(
         fig = _new_figure((4.3 * ncols, 3.9 * nrows))
         axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True).ravel()
         for letter, ax, panel in zip("abcdefghijklmnopqrstuvwxyz", axes, panels, strict=False):
-            _sweep_panel(ax, table, param, group, panel, colors, log_y)
+            _sweep_panel(ax, table, param, group, panel, colors, log_y, band)
             ax.set_title(f"({letter}) " + " & ".join(_metric_title(m) for m in panel))
             ax.set_xlabel(_PARAM_LABELS.get(param, param))
             if log_x:

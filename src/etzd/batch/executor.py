@@ -1,0 +1,135 @@
+"""Executors that compute runs: the local process pool (the default) and Dask distributed.
+
+Any :class:`concurrent.futures.Executor` computes runs (a thread pool, a process pool, Dask's
+``client.get_executor()``); this module builds the two the command line offers and says how many
+runs one of them computes at once.  Dask is an optional extra (``pip install 'etzd[dask]'``),
+imported only when asked for.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import multiprocessing
+import os
+import signal
+from collections.abc import Iterator, Mapping
+
+from ..errors import EtzdError
+
+__all__ = ["LocalPool", "executor_workers", "dask_executor", "batch_executor", "SCHEDULER_ENV"]
+
+#: Environment variable naming a Dask scheduler (``tcp://host:port``) when ``--scheduler`` is not given.
+SCHEDULER_ENV = "ETZD_SCHEDULER"
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C reaches the whole process group; the parent decides what to keep and stops the pool.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class LocalPool:
+    """A local process pool (fork where available) that can be replaced when a worker dies.
+
+    A killed worker breaks a :class:`~concurrent.futures.ProcessPoolExecutor` for good; :meth:`renew`
+    shuts the broken one down and starts a fresh one.  Use as a context manager.
+    """
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        self._context = multiprocessing.get_context(method)
+        self.executor = self._start()
+
+    def _start(self) -> cf.ProcessPoolExecutor:
+        return cf.ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_ignore_sigint)
+
+    def renew(self) -> cf.Executor:
+        self.executor.shutdown(wait=False, cancel_futures=True)
+        self.executor = self._start()
+        return self.executor
+
+    def __enter__(self) -> LocalPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.executor.shutdown(wait=True, cancel_futures=True)
+
+
+def executor_workers(executor: cf.Executor) -> int:
+    """How many runs ``executor`` computes at once: a Dask client's threads, a pool's workers, else the cores."""
+    client = getattr(executor, "_client", None)
+    if client is not None:
+        with contextlib.suppress(Exception):
+            return max(1, sum(client.nthreads().values()))
+    workers = getattr(executor, "_max_workers", None)
+    if isinstance(workers, int) and workers > 0:
+        return workers
+    return os.cpu_count() or 1
+
+
+def _parse_cluster(text: str) -> int:
+    kind, _, count = text.partition(":")
+    if kind != "local" or not count.isdigit() or int(count) < 1:
+        raise EtzdError(f"--cluster: expected local:N (N local Dask worker processes), got {text!r}")
+    return int(count)
+
+
+def _dask():
+    try:
+        from dask import distributed
+    except ImportError:
+        raise EtzdError("a Dask scheduler or cluster needs Dask: pip install 'etzd[dask]'") from None
+    return distributed
+
+
+@contextlib.contextmanager
+def dask_executor(scheduler: str | None = None, cluster: str | None = None) -> Iterator[cf.Executor]:
+    """A Dask executor on the scheduler at ``scheduler`` (``tcp://host:port``), or on a local cluster
+    ``cluster = "local:N"`` (N worker processes of one thread each, on 127.0.0.1), closed on exit.
+
+    The workers must be able to import etzd; runs travel to them as configurations and come back as
+    records, so no file system is shared.
+    """
+    if (scheduler is None) == (cluster is None):
+        raise EtzdError("give a Dask scheduler address or a local cluster, not both")
+    distributed = _dask()
+    local = None
+    if cluster is not None:
+        local = distributed.LocalCluster(
+            n_workers=_parse_cluster(cluster),
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        )
+    try:
+        try:
+            client = distributed.Client(local if local is not None else scheduler, timeout=30)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise EtzdError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
+        try:
+            yield client.get_executor(pure=False)
+        finally:
+            client.close()
+    finally:
+        if local is not None:
+            local.close()
+
+
+@contextlib.contextmanager
+def batch_executor(
+    scheduler: str | None = None, cluster: str | None = None, environ: Mapping[str, str] | None = None
+) -> Iterator[cf.Executor | None]:
+    """The executor the command line asked for: ``--cluster local:N``, ``--scheduler ADDRESS`` or
+    ``$ETZD_SCHEDULER``; None (the local process pool) when none is given."""
+    environ = os.environ if environ is None else environ
+    if scheduler is not None and cluster is not None:
+        raise EtzdError("--scheduler and --cluster: give one of them")
+    if scheduler is None and cluster is None:
+        scheduler = environ.get(SCHEDULER_ENV) or None
+    if scheduler is None and cluster is None:
+        yield None
+        return
+    with dask_executor(scheduler, cluster) as executor:
+        yield executor

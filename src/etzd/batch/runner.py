@@ -1,0 +1,171 @@
+"""The runner: computes (or recalls) runs over an executor, keeps each one once, saves it at once.
+
+* each distinct configuration is simulated once per runner (figures that share runs share them);
+* every finished run is saved at once in the :class:`RunStore` by this process (the client), so an
+  interrupted batch keeps what it finished and ``resume=True`` recomputes nothing already stored;
+* runs go to the executor in chunks (:mod:`etzd.batch.chunks`); without one, to a local process
+  pool.  Results do not depend on the executor, the number of workers or the order runs finish in.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import os
+import time
+from collections.abc import Sequence
+
+from ..config import RunConfig
+from ..errors import EtzdError
+from ..results import SimulationResult
+from .chunks import ChunkStats, run_chunks
+from .executor import LocalPool, executor_workers
+from .progress import progress_bar
+from .store import RunStore, make_record, result_from_arrays
+from .worker import run_record
+
+__all__ = ["Runner"]
+
+
+class Runner:
+    """Computes (or recalls) the metrics of runs; saves every finished run at once.
+
+    Parameters
+    ----------
+    store : path-like or None
+        Folder of the per-run files (``<key>.json``, ``<key>.npz``); None keeps runs in memory only.
+    workers : int or None
+        Worker processes of the local pool (default ``os.cpu_count()``); 1 runs in this process.
+        Ignored when ``executor`` is given.
+    resume : bool
+        Reuse the runs already in ``store`` (otherwise they are recomputed and overwritten).
+    progress : bool
+        Draw a progress bar on stderr (only when it is a terminal).
+    executor : concurrent.futures.Executor or None
+        Computes the runs (Dask's ``client.get_executor()``, a thread pool, ...); None: a local process pool.
+    chunk : int or None
+        Runs per chunk; None measures it (:mod:`etzd.batch.chunks`).
+    """
+
+    def __init__(
+        self,
+        store: str | os.PathLike | None = None,
+        workers: int | None = None,
+        resume: bool = False,
+        progress: bool = True,
+        executor: cf.Executor | None = None,
+        chunk: int | None = None,
+    ) -> None:
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+            raise EtzdError(f"workers: expected a positive integer, got {workers!r}")
+        if executor is not None and not isinstance(executor, cf.Executor):
+            raise EtzdError(f"executor: expected a concurrent.futures.Executor, got {type(executor).__name__}")
+        self.store = None if store is None else RunStore(store)
+        self.executor = executor
+        self.workers = executor_workers(executor) if executor is not None else (workers or os.cpu_count() or 1)
+        self.resume = resume
+        self.progress = progress
+        self.chunk = chunk
+        self.simulated = 0  # runs simulated by this runner (not recalled)
+        self.recalled = 0  # runs read back from the store
+        self.seconds = 0.0  # wall time spent simulating
+        self.chunks = ChunkStats()  # chunk sizes and resubmissions, over all batches
+        self._records: dict[str, dict] = {}
+        self._traces: dict[str, SimulationResult] = {}
+
+    # -------------------------------------------------------------- public
+
+    @property
+    def distinct(self) -> int:
+        """Number of distinct runs this runner holds (simulated or recalled)."""
+        return len(self._records)
+
+    def metrics(self, specs: Sequence[RunConfig], label: str = "runs") -> list[dict]:
+        """The records ``{"spec": columns, "metrics": dict | None, "error": str | None, ...}``, in order."""
+        specs = [s.resolved() for s in specs]
+        keys = [s.key() for s in specs]
+        todo: dict[str, RunConfig] = {}
+        for key, spec in zip(keys, specs, strict=True):
+            if key not in self._records and key not in todo and not self._recall(key, spec, trace=False):
+                todo[key] = spec
+        self._compute(list(todo.values()), keep_trace=False, label=label)
+        return [self._records[k] for k in keys]
+
+    def traces(self, specs: Sequence[RunConfig], label: str = "traces") -> list[SimulationResult]:
+        """The whole results of runs, arrays included (the missing ones computed together, then recalled)."""
+        specs = [s.resolved() for s in specs]
+        todo: dict[str, RunConfig] = {}
+        for spec in specs:
+            key = spec.key()
+            if key not in self._traces and key not in todo and not self._recall(key, spec, trace=True):
+                todo[key] = spec
+        self._compute(list(todo.values()), keep_trace=True, label=label)
+        return [self.trace(spec) for spec in specs]
+
+    def trace(self, spec: RunConfig) -> SimulationResult:
+        """The whole result of one run, arrays included (simulated once, then recalled)."""
+        spec = spec.resolved()
+        key = spec.key()
+        if key not in self._traces and not self._recall(key, spec, trace=True):
+            self._compute([spec], keep_trace=True, label=spec.task)
+        record = self._records[key]
+        if record["error"] is not None:
+            raise EtzdError(f"{spec.task} {spec.label}: {record['error']}")
+        return self._traces[key]
+
+    # -------------------------------------------------------------- storage
+
+    def _recall(self, key: str, spec: RunConfig, trace: bool) -> bool:
+        if key in self._records and not trace:
+            return True
+        if not (self.resume and self.store is not None):
+            return False
+        stored = self.store.load(key, arrays=trace)
+        if stored is None:
+            return False
+        record, arrays = stored
+        self._records[key] = record
+        if trace:
+            self._traces[key] = result_from_arrays(spec, arrays, record)
+        self.recalled += 1
+        return True
+
+    def _save(self, spec: RunConfig, result: dict, arrays: dict | None) -> None:
+        record = make_record(spec, result)
+        if self.store is not None:
+            self.store.save(record, arrays)
+        self._records[record["key"]] = record
+        if arrays is not None:
+            self._traces[record["key"]] = result_from_arrays(spec, arrays, record)
+        self.simulated += 1
+
+    # -------------------------------------------------------------- execution
+
+    def _compute(self, specs: list[RunConfig], keep_trace: bool, label: str) -> None:
+        if not specs:
+            return
+        start = time.perf_counter()
+        with progress_bar(len(specs), label, enabled=self.progress) as bar:
+
+            def done(chunk: Sequence[RunConfig], results) -> None:
+                for spec, (result, arrays) in zip(chunk, results, strict=True):
+                    self._save(spec, result, arrays)
+                bar.update(len(chunk))
+
+            try:
+                if self.executor is not None:
+                    self._chunked(self.executor, specs, keep_trace, done)
+                elif self.workers == 1 or len(specs) < 4:
+                    for spec in specs:
+                        done([spec], [run_record(spec, keep_trace)])
+                else:
+                    with LocalPool(min(self.workers, len(specs))) as pool:
+                        self._chunked(pool, specs, keep_trace, done)
+            finally:
+                self.seconds += time.perf_counter() - start
+
+    def _chunked(self, pool, specs: list[RunConfig], keep_trace: bool, done) -> None:
+        workers = min(self.workers, len(specs))
+        stats = run_chunks(pool, specs, keep_trace, done, workers, self.chunk)
+        self.chunks.sizes += stats.sizes
+        self.chunks.retries += stats.retries
+        self.chunks.seconds_per_run = stats.seconds_per_run

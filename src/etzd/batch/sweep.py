@@ -1,0 +1,145 @@
+"""``etzd sweep``: one parameter over a grid, per controller (paper Figures 5-7, 10-12), optionally
+under many sensor seeds; one tidy CSV, a summary CSV with seeds, one figure of every metric."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import RunConfig, load_platform, load_task
+from ..errors import EtzdError
+from ..plotting import plot_sweep
+from .montecarlo import STAT_SUFFIXES
+from .runner import Runner
+from .study import Study
+from .table import METRIC_COLUMNS
+
+__all__ = ["SWEEP_PARAMS", "SweepOutput", "sweep_configs", "check_configs", "run_sweep"]
+
+SWEEP_PARAMS = ("gamma", "lambda")
+
+
+@dataclass
+class SweepOutput:
+    """What :func:`run_sweep` wrote and computed (``summary``: the Monte Carlo summary CSV, if seeds)."""
+
+    csv: Path
+    figures: list[Path]
+    rows: list[dict]
+    simulated: int
+    recalled: int
+    summary: Path | None = None
+    summary_rows: list[dict] | None = None
+
+
+def sweep_configs(
+    task: str,
+    controllers: Sequence[str],
+    param: str,
+    values: Sequence[float],
+    lam: float | None,
+    gamma: float | None,
+    **common,
+) -> list[RunConfig]:
+    """The runs of a sweep of ``param`` ("gamma" or "lambda") over ``values``, for each controller.
+
+    ``common`` holds the other :class:`etzd.RunConfig` fields (plant, jacobian, actuator, tau, ...).
+    """
+    if param not in SWEEP_PARAMS:
+        raise EtzdError(f"--param: expected one of {', '.join(SWEEP_PARAMS)}, got {param!r}")
+    for value in values:
+        if value <= 0:
+            raise EtzdError(f"--values: {param} must be positive, got {value:g}")
+    if param == "gamma" and lam is None:
+        raise EtzdError("--lambda is required when sweeping gamma")
+    configs = []
+    for name in (c.strip() for c in controllers):
+        probe = RunConfig(task, name, 1.0 if lam is None else lam, 1.0 if gamma is None else gamma, **common)
+        takes_gamma = probe.gamma is not None
+        if param == "gamma" and not takes_gamma:
+            raise EtzdError(f"--param gamma: {probe.controller_label} has no gamma; sweep gamma with --controller etzd")
+        if param == "lambda" and takes_gamma and gamma is None:
+            raise EtzdError(f"--gamma is required for the {probe.controller} controller")
+        for value in values:
+            lam_v, gamma_v = (value, gamma) if param == "lambda" else (lam, value)
+            configs.append(RunConfig(task, name, lam_v, gamma_v if takes_gamma else None, **common))
+    return configs
+
+
+def check_configs(configs: Sequence[RunConfig]) -> None:
+    """Read each distinct task and platform file once, up front (a bad file fails before any run)."""
+    for config in {(c.task, c.platform): c for c in configs}.values():
+        load_task(config.task)
+        load_platform(config.platform)
+
+
+def _sweep_title(specs: Sequence[RunConfig], param: str, seeds: Sequence[int] | None) -> str:
+    first = specs[0]
+    controllers = " vs ".join(dict.fromkeys(s.controller_label for s in specs))
+    symbol = {"gamma": "γ", "lambda": "λ"}[param]
+    fixed = f"λ = {first.lam:g}" if param == "gamma" else ("" if first.gamma is None else f"γ = {first.gamma:g}")
+    noise = "" if first.sensor is None else ", noisy sensor"
+    if seeds is not None:
+        noise += f", mean and 95% interval over {len(seeds)} seeds"
+    model = f"plant {first.plant!r}, Jacobian {first.jacobian!r}{noise}"
+    return f"{first.task}: {controllers} over {symbol} ({', '.join(x for x in (fixed, model) if x)})"
+
+
+def _band_rows(summary: Sequence[dict]) -> list[dict]:
+    """Summary rows with each metric's mean under the metric's name (the line plot_sweep draws)."""
+    rows = []
+    for row in summary:
+        if row["runs"] == 0:
+            continue
+        rows.append({**row, **{m: row[f"{m}_mean"] for m in METRIC_COLUMNS}})
+    return rows
+
+
+def run_sweep(
+    specs: Sequence[RunConfig],
+    param: str,
+    out: str | os.PathLike,
+    name: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    formats: Sequence[str] = ("png",),
+    title: str | None = None,
+    seeds: Sequence[int] | None = None,
+    executor: cf.Executor | None = None,
+    chunk: int | None = None,
+) -> SweepOutput:
+    """Run ``specs`` (each once per seed of ``seeds``, if given) and write ``<out>/<name>.csv`` (one row
+    per run), with seeds ``<out>/<name>_summary.csv`` (statistics per grid point), and a figure of
+    every metric against ``param`` (with seeds: the mean and its 95% band); per-run files go to
+    ``<out>/runs/``."""
+    check_configs(specs)
+    study = Study(specs, seeds)
+    out = Path(out)
+    name = name or f"sweep_{specs[0].task}_{param}"
+    runner = Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor, chunk=chunk)
+    table = study.run_on(runner, label=name)
+    csv_path = table.to_csv(out / f"{name}.csv")
+    summary_path = None if table.summary is None else table.summary_to_csv(out / f"{name}_summary.csv")
+    figures: list[Path] = []
+    title = title if title is not None else _sweep_title(specs, param, seeds)
+    if table.summary is not None:
+        band_rows = _band_rows(table.summary)
+        if band_rows:
+            band = (f"{{}}_{STAT_SUFFIXES[2]}", f"{{}}_{STAT_SUFFIXES[3]}")
+            figures = plot_sweep(band_rows, param, out / f"{name}.png", title=title, formats=formats, band=band)
+    else:
+        good = [r for r in table.rows if r["error"] is None]
+        if good:
+            figures = plot_sweep(good, param, out / f"{name}.png", log_x=False, title=title, formats=formats)
+    failed = table.failed
+    if failed:
+        raise EtzdError(
+            f"{len(failed)} of {len(table)} runs failed (rows kept in {csv_path}); first: {failed[0]['error']}"
+        )
+    return SweepOutput(
+        csv_path, list(figures), table.rows, table.simulated, table.recalled, summary_path, table.summary
+    )
