@@ -101,7 +101,7 @@ def dask_executor(scheduler: str | None = None, cluster: str | None = None) -> I
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address=None,
+            dashboard_address="127.0.0.1:0",
         )
     try:
         try:
