@@ -88,6 +88,7 @@ class ChunkStats:
     sizes: list[int] = field(default_factory=list)
     retries: int = 0
     seconds_per_run: float | None = None
+    run_seconds: float = 0.0  # the runs' own times, summed, as the workers measured them
 
 
 Done = Callable[[Sequence[RunConfig], list[tuple[dict, dict | None]]], None]
@@ -119,7 +120,9 @@ def run_chunks(
 
     def finish(future: cf.Future, indices: list[int]) -> None:
         results = future.result()
-        sizer.observe([seconds for *_, seconds in results])
+        seconds = [s for *_, s in results]
+        sizer.observe(seconds)
+        stats.run_seconds += sum(seconds)
         stats.sizes.append(len(indices))
         on_done([specs[i] for i in indices], [(record, arrays) for record, arrays, _ in results])
 

@@ -168,4 +168,5 @@ class Runner:
         stats = run_chunks(pool, specs, keep_trace, done, workers, self.chunk)
         self.chunks.sizes += stats.sizes
         self.chunks.retries += stats.retries
+        self.chunks.run_seconds += stats.run_seconds
         self.chunks.seconds_per_run = stats.seconds_per_run

@@ -1,0 +1,86 @@
+"""Runs per second of a 2000-run sweep on the local process pool and on a local Dask cluster, and the
+overhead of each against the sum of the single runs' times.
+
+Run as ``PYTHONPATH=src python benchmarks/bench_batch.py [--runs 2000] [--duration 1] [--workers 2]``.
+A script, not a test: it prints and asserts nothing.  The runs are short (1 s of simulated time,
+2000 samples, plant "pose"), the hardest case for scheduling overhead.  Overhead is
+``wall * workers / sum(single-run times) - 1``: the share of the workers' time not spent simulating
+(process start, scheduling, transfer, imbalance at the end, and CPU contention: two processes on this
+machine's two logical cores each run ~1.6x slower than one alone, which this measure counts as
+overhead).  "vs worker time" divides by the runs' times as the workers measured them instead, which
+leaves contention out.  Target: Dask within 10% of the local pool.
+Both executors are warmed up first (worker processes started, numba's cache loaded).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+
+from etzd.batch import Runner, Study, dask_executor, sweep_configs
+
+
+def configs(runs: int, duration: float) -> list:
+    lambdas = [float(v) for v in range(1, runs // 2 + 1)]
+    common = {"duration": duration, "plant": "pose", "jacobian": "paper"}
+    return sweep_configs("rhomboid", ["zd", "etzd"], "lambda", lambdas, None, 15.0, **common)
+
+
+def single_times(specs: list) -> list[float]:
+    specs[0].run()  # compile / load the kernels
+    times = []
+    for spec in specs:
+        start = time.perf_counter()
+        spec.run()
+        times.append(time.perf_counter() - start)
+    return times
+
+
+def timed(specs: list, **run) -> tuple[float, Runner]:
+    runner = Runner(progress=False, **run)
+    start = time.perf_counter()
+    Study(specs).run_on(runner)
+    return time.perf_counter() - start, runner
+
+
+def report(name: str, wall: float, runner: Runner, total: float, workers: int, count: int) -> None:
+    sizes = runner.chunks.sizes
+    overhead = wall * workers / total - 1.0
+    own = wall * workers / runner.chunks.run_seconds - 1.0
+    print(
+        f"{name:<22} {wall:7.2f} s  {count / wall:8.1f} runs/s  overhead {100 * overhead:6.1f}% "
+        f"(vs worker time {100 * own:5.1f}%)  "
+        f"chunks {len(sizes)} (median {statistics.median(sizes):.0f} runs, max {max(sizes)}), "
+        f"retries {runner.chunks.retries}"
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=2000)
+    parser.add_argument("--duration", type=float, default=1.0, help="simulated time per run, s")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    specs = configs(args.runs, args.duration)
+    times = single_times(specs)
+    total = sum(times)
+    print(
+        f"{len(specs)} runs of {args.duration:g} s: single runs sum {total:.2f} s "
+        f"(median {1e3 * statistics.median(times):.2f} ms), serial {len(specs) / total:.1f} runs/s"
+    )
+    timed(specs[:40], workers=args.workers)  # warm-up: fork, kernels
+    wall, runner = timed(specs, workers=args.workers)
+    report(f"local pool ({args.workers})", wall, runner, total, args.workers, len(specs))
+    pool_wall = wall
+    with dask_executor(cluster=f"local:{args.workers}") as executor:
+        timed(specs[:40], executor=executor)  # warm-up: worker imports, numba's cache
+        wall, runner = timed(specs, executor=executor)
+        report(f"Dask local:{args.workers}", wall, runner, total, args.workers, len(specs))
+    print(f"Dask / local pool wall time: {wall / pool_wall:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
