@@ -91,6 +91,15 @@ class ChunkStats:
     run_seconds: float = 0.0  # the runs' own times, summed, as the workers measured them
 
 
+def _error(future: cf.Future) -> BaseException | None:
+    """The future's exception, or None; Dask hands a chunk cancelled mid-flight back as a *result*
+    that is an exception (``FutureCancelledError``), which counts as its exception."""
+    error = future.exception()
+    if error is None and isinstance(future.result(), BaseException):
+        return future.result()
+    return error
+
+
 Done = Callable[[Sequence[RunConfig], list[tuple[dict, dict | None]]], None]
 
 
@@ -115,8 +124,14 @@ def run_chunks(
 
     def submit(indices: list[int], attempt: int) -> None:
         items = [(specs[i].to_dict(), keep_trace) for i in indices]
-        executor = pool.executor
-        futures[executor.submit(worker.run_chunk, items, attempt)] = (indices, attempt, executor)
+        for _ in range(MAX_ATTEMPTS):
+            executor = pool.executor
+            try:
+                futures[executor.submit(worker.run_chunk, items, attempt)] = (indices, attempt, executor)
+                return
+            except cf.BrokenExecutor:  # a worker died between two chunks: the pool refuses work
+                pool.renew()
+        raise EtzdError(f"the executor broke {MAX_ATTEMPTS} times in a row; no chunk could be submitted")
 
     def finish(future: cf.Future, indices: list[int]) -> None:
         results = future.result()
@@ -137,7 +152,7 @@ def run_chunks(
                 if future.cancelled():  # cancelled with a broken pool: not its fault
                     submit(indices, attempt)
                     continue
-                error = future.exception()
+                error = _error(future)
                 if error is None:
                     finish(future, indices)
                     continue
@@ -157,7 +172,7 @@ def run_chunks(
         for future in futures:
             future.cancel()
         for future, (indices, _, _) in futures.items():
-            if not future.cancelled() and future.exception() is None:
+            if not future.cancelled() and _error(future) is None:
                 finish(future, indices)
         raise
     stats.seconds_per_run = sizer.seconds_per_run
