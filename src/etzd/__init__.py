@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from . import defaults, tasks
 from .actuators import ACTUATORS, Actuator, FeedForwardHold, FirstOrderHold, Hold
+from .batch import Study
 from .config import RunConfig
 from .controllers import (
     CONTROLLERS,
@@ -53,6 +54,7 @@ __all__ = [
     "StewartPlatform",
     "simulate",
     "RunConfig",
+    "Study",
     "defaults",
     "SimulationResult",
     "tasks",
