@@ -113,3 +113,32 @@ def test_result_methods_delegate_with_the_default_platform(tmp_path, platform):
     assert "t = 0.300 s" in fig.texts[-1].get_text()
     other = StewartPlatform.symmetric(base_radius=0.6)
     assert result.plot_platform(0.3, other).axes[0].get_xlim() != fig.axes[0].get_xlim()
+
+
+def test_cli_animate_re_runs_a_saved_run(tmp_path, capsys):
+    import stat
+
+    from PIL import Image
+
+    from etzd.cli import main
+
+    assert main(["run", "--task", "ellipse", "--controller", "zd", "--duration", "0.5", "--out", str(tmp_path)]) == 0
+    run_json = tmp_path / "ellipse_zd.json"
+    gif = tmp_path / "e.gif"
+    assert main(["animate", str(run_json), "--out", str(gif), "--fps", "10"]) == 0
+    with Image.open(gif) as im:
+        assert im.n_frames == 5
+    assert stat.S_IMODE(gif.stat().st_mode) == 0o666 & ~_umask()
+    capsys.readouterr()
+    (tmp_path / "bare.json").write_text('{"params": {}}')
+    assert main(["animate", str(tmp_path / "bare.json"), "--out", str(gif)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "holds no run configuration" in err[0]
+
+
+def _umask() -> int:
+    import os
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask

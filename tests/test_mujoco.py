@@ -362,3 +362,12 @@ def test_unstable_setting_raises_with_the_samples_kept(platform, tmp_path, monke
 def test_plant_options_are_checked_when_made(options, message):
     with pytest.raises(EtzdError, match=message):
         etzd.mujoco.plant(**options)
+
+
+def test_cli_mujoco_model_writes_a_loadable_model(tmp_path):
+    from etzd.cli import main
+
+    out = tmp_path / "hexapod.xml"
+    assert main(["mujoco-model", "--out", str(out), "--payload-mass", "3.5"]) == 0
+    model = mujoco.MjModel.from_xml_string(out.read_text())
+    assert model.nu == 6 and model.neq == 6

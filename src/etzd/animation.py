@@ -10,16 +10,14 @@ towards the limit they approach: green at the home length, red at the limit.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import shutil
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._io import atomic_path
 from .errors import EtzdError
 from .kinematics import rotation_matrix
 
@@ -189,20 +187,6 @@ def _writer(path: Path, fps: float):
     return animation.FFMpegWriter(fps=fps, codec="h264", extra_args=["-pix_fmt", "yuv420p"])
 
 
-@contextlib.contextmanager
-def _atomic(path: Path) -> Iterator[Path]:
-    """A temporary file beside ``path`` with its suffix (writers pick the format from it)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-
-
 def animate(
     result: Any,
     path: str | os.PathLike,
@@ -243,7 +227,7 @@ def animate(
     fig, scene = _figure(result, platform, dpi)
     times = np.arange(frame_count(scene.t, fps, speed)) * speed / fps
     samples = [int(k) for k in _nearest(scene.t, times)]
-    with _atomic(path) as tmp:
+    with atomic_path(path, suffix=path.suffix) as tmp:
         if writer is None:
             _write_gif(fig, scene, samples, tmp, fps)
         else:

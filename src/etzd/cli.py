@@ -10,11 +10,13 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__, defaults, paper, tasks
+from ._io import atomic_write_text
+from ._validate import read_bounded
 from .actuators import ACTUATORS
 from .batch import SCHEDULER_ENV, batch_executor, parse_seeds, parse_values, run_sweep, sweep_configs
 from .config import RunConfig, load_platform, load_task
 from .controllers import CONTROLLERS
-from .errors import EtzdError
+from .errors import ConfigError, EtzdError
 from .kinematics import JACOBIAN_KINDS
 from .plants import PLANTS
 from .sensors import TWIST_MODES, Sensor
@@ -297,6 +299,54 @@ def _add_reproduce_parser(sub) -> None:
     rep.set_defaults(func=_cmd_reproduce)
 
 
+def _run_from_file(path: str) -> RunConfig:
+    """The configuration saved in a run's JSON (``etzd run --out`` or a sweep's ``runs/<key>.json``)."""
+    try:
+        record = json.loads(read_bounded(path, "a run's JSON file", ConfigError))
+    except ValueError as exc:
+        if isinstance(exc, EtzdError):
+            raise
+        raise ConfigError(f"{path}: not valid JSON: {exc}") from None
+    if not isinstance(record, dict) or not isinstance(record.get("config"), dict):
+        raise ConfigError(
+            f"{path}: holds no run configuration ('config'); write runs with etzd run --out or etzd sweep"
+        )
+    return RunConfig.from_dict(record["config"], source=path)
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    config = _run_from_file(args.run)
+    result = config.run()
+    path = result.animate(args.out, platform=load_platform(config.platform), fps=args.fps, speed=args.speed)
+    print(f"wrote {path} ({result.label} on {result.task_name!r}, {len(result)} samples)")
+    return 0
+
+
+def _cmd_mujoco_model(args: argparse.Namespace) -> int:
+    try:  # the optional extra, imported only by the command that needs it
+        from . import mujoco as mj
+    except ModuleNotFoundError as exc:
+        raise EtzdError(f"etzd mujoco-model needs MuJoCo: pip install 'etzd[mujoco]' ({exc})") from None
+    xml = mj.model_xml(load_platform(args.platform), payload_mass=args.payload_mass)
+    out = atomic_write_text(args.out, xml)
+    print(f"wrote {out} (MJCF, {len(xml.splitlines())} lines)")
+    return 0
+
+
+def _add_model_parsers(sub) -> None:
+    anim = sub.add_parser("animate", help="re-run a saved run and write a GIF (or MP4 with ffmpeg) of the platform")
+    anim.add_argument("run", metavar="RUN.json", help="a run's JSON: etzd run --out, or a sweep's runs/<key>.json")
+    anim.add_argument("--out", required=True, metavar="FILE", help="the .gif (or .mp4) to write")
+    anim.add_argument("--fps", type=float, default=30.0, help="frames per second (default: 30)")
+    anim.add_argument("--speed", type=float, default=1.0, help="playback speed, 2 = twice real time (default: 1)")
+    anim.set_defaults(func=_cmd_animate)
+    model = sub.add_parser("mujoco-model", help="write the MuJoCo (MJCF) model of a platform")
+    model.add_argument("--platform", metavar="TOML", help="platform file (default: the built-in default)")
+    model.add_argument("--payload-mass", type=float, default=2.0, help="mass of the platform and payload, kg")
+    model.add_argument("--out", required=True, metavar="FILE", help="the .xml to write")
+    model.set_defaults(func=_cmd_mujoco_model)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="etzd",
@@ -324,6 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_cmd_run)
     _add_sweep_parser(sub)
     _add_reproduce_parser(sub)
+    _add_model_parsers(sub)
     return parser
 
 

@@ -186,8 +186,12 @@ class SimulationResult:
         return write_csv(path, self.columns(), int_columns=("updated", "saturated"))
 
     def summary(self) -> dict[str, Any]:
-        """``{"params": ..., "metrics": ...}``: what :meth:`to_json` writes."""
-        return {"params": self.params, "metrics": self.metrics}
+        """``{"params", "metrics"}`` and, for a run made from a :class:`etzd.RunConfig`, its ``"config"``
+        (what ``etzd animate`` re-runs): what :meth:`to_json` writes."""
+        out: dict[str, Any] = {"params": self.params, "metrics": self.metrics}
+        if self.config is not None:
+            out["config"] = self.config.to_dict()
+        return out
 
     def to_json(self, path: str | os.PathLike | None = None) -> str:
         """The run's parameters and metrics as JSON; written atomically when ``path`` is given."""
