@@ -227,8 +227,8 @@ CASES = {
 def test_mujoco_plant_tracks_both_tasks(platform, case):
     """ZD and ETZD track within 1e-4 m on the multibody plant, 6-90x worse than on the "legs" plant.
 
-    Measured MAPE, m (8 s, tau = 5e-4; default = the crossed geometry now in StewartPlatform.default(),
-    zigzag = DESIGN.md's):
+    Measured MAPE, m (8 s, tau = 5e-4; "dflt" was measured on the crossed geometry the default had
+    before; the default is now the zig-zag, so both columns of a plant are the zig-zag's today):
 
     ==============  =========  ==========  =========  ==========
     case            legs dflt  mujoco dflt legs zigz  mujoco zigz
@@ -371,3 +371,28 @@ def test_cli_mujoco_model_writes_a_loadable_model(tmp_path):
     assert main(["mujoco-model", "--out", str(out), "--payload-mass", "3.5"]) == 0
     model = mujoco.MjModel.from_xml_string(out.read_text())
     assert model.nu == 6 and model.neq == 6
+
+
+# The best configurations of the triggers issue (benchmarks/bench_triggers.py), lambda = 50.
+BEST = {
+    "rhomboid-threshold-feedforward": ("rhomboid", "threshold", None, (("epsilon", 2.5e-6),), "feedforward"),
+    "ellipse-etzd-floor-feedforward": ("ellipse", "etzd-floor", 15.0, (("epsilon", 2e-6),), "feedforward"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BEST))
+def test_best_triggers_track_on_the_physics_plant(case):
+    """The sparsest triggers of the legs plant still track within 1e-4 m on the multibody plant.
+
+    Measured (8 s): rhomboid threshold + feedforward, legs 212 updates at MAPE 2.58e-6 m, mujoco
+    16000 at 2.80e-5 m; ellipse etzd-floor + feedforward, legs 208 at 2.07e-6 m, mujoco 15957 at
+    7.57e-5 m.  The servo lag and the sag (see test_mujoco_plant_tracks_both_tasks) keep |e| above
+    the triggers' epsilon (2-2.5 um), so on the physics plant they fire at almost every sample: the
+    savings of a threshold rule need a plant that follows the command, or an epsilon above the
+    servo's steady error.
+    """
+    task, controller, gamma, options, hold = BEST[case]
+    legs = etzd.RunConfig(task, controller, 50.0, gamma, options=options, actuator=hold).run()
+    multibody = etzd.RunConfig(task, controller, 50.0, gamma, options=options, actuator=hold, plant="mujoco").run()
+    assert legs.update_count < 320 < multibody.update_count
+    assert multibody.metrics["MAPE"] <= 1e-4 and multibody.metrics["MAOE"] <= 1e-4
