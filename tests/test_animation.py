@@ -142,3 +142,16 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+@pytest.mark.skipif(shutil.which("ffmpeg") is None or shutil.which("ffprobe") is None, reason="needs ffmpeg")
+def test_mp4_with_ffmpeg_has_the_frame_count(tmp_path, platform):
+    import subprocess
+
+    path = animate(constant_velocity_run(platform), tmp_path / "run.mp4", platform, fps=10)
+    probe = subprocess.run(
+        ["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
+         "stream=nb_read_frames", "-of", "csv=p=0", str(path)],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    assert int(probe.stdout.strip()) == frame_count(constant_velocity_run(platform).t, 10)
