@@ -35,6 +35,11 @@ __all__ = [
     "POSE_UNITS",
     "MAX_FILE_BYTES",
     "FILE_LIMIT_ENV",
+    "MAX_SAMPLES",
+    "SAMPLES_LIMIT_ENV",
+    "MAX_GAIN",
+    "sample_limit",
+    "sample_count",
     "describe",
     "real_number",
     "positive_number",
@@ -47,6 +52,7 @@ __all__ = [
     "env_limit",
     "file_limit",
     "read_bounded",
+    "read_bounded_bytes",
 ]
 
 #: Largest accepted |position| (and length), m: 1e3 m keeps every square and product of the
@@ -67,6 +73,16 @@ POSE_UNITS = ("m",) * 3 + ("rad",) * 3
 MAX_FILE_BYTES = 64 * 2**20
 #: Environment variable that raises (or lowers) every file-size limit, in MiB.
 FILE_LIMIT_ENV = "ETZD_MAX_FILE_MIB"
+
+#: Default bound of the samples of one run, ``N = duration / tau``: the loop holds about 450 bytes
+#: per sample (the record's 31 doubles, flags, 12 noise and 12 desired values), so 10^7 samples
+#: is about 4.5 GB -- a few such runs in parallel still fit a 24 GiB machine.
+MAX_SAMPLES = 10**7
+#: Environment variable that raises (or lowers) :data:`MAX_SAMPLES`.
+SAMPLES_LIMIT_ENV = "ETZD_MAX_SAMPLES"
+#: Largest accepted rate parameter (``lambda``, ``gamma``), 1/s: ``exp(-gamma t)`` and
+#: ``gamma V`` stay far from overflow, and ``tau * lambda < 2`` needs ``tau < 2e-9`` s beyond it.
+MAX_GAIN = 1e9
 
 _NUMBER_TYPES = (numbers.Real, np.integer, np.floating)
 _BOOLS = (bool, np.bool_)
@@ -355,18 +371,36 @@ def file_limit(default: int = MAX_FILE_BYTES) -> int:
     return int(min(env_limit(FILE_LIMIT_ENV, default / 2**20, "MiB"), 2.0**40) * 2**20)
 
 
+def sample_limit() -> int:
+    """The samples-per-run bound: :data:`MAX_SAMPLES`, or the number in :data:`SAMPLES_LIMIT_ENV`."""
+    return int(min(env_limit(SAMPLES_LIMIT_ENV, MAX_SAMPLES, "samples"), 2.0**62))
+
+
+def sample_count(duration: float, tau: float, error: type[EtzdError] = EtzdError) -> int:
+    """``N = round(duration / tau)``, checked against :func:`sample_limit` before anything is allocated."""
+    count = duration / tau
+    limit = sample_limit()
+    if not count < limit + 0.5:
+        raise error(
+            f"duration {duration:g} s with tau {tau:g} s is {count:.3g} samples, above the limit of {limit:g} "
+            f"samples per run (about 450 bytes each): use shorter runs or a larger tau, "
+            f"or set {SAMPLES_LIMIT_ENV} to raise the limit"
+        )
+    return int(round(count))
+
+
 def _size(nbytes: int) -> str:
     return f"{nbytes / 2**20:.4g} MiB" if nbytes >= 2**20 else f"{nbytes} bytes"
 
 
-def read_bounded(
+def read_bounded_bytes(
     path: str | os.PathLike, what: str, error: type[EtzdError] = EtzdError, *, max_bytes: int | None = None
-) -> str:
-    """The text of a UTF-8 file of at most ``max_bytes`` (default :func:`file_limit`); a leading BOM is dropped.
+) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes`` (default :func:`file_limit`).
 
-    Raises ``error`` (one line starting with the path) if the file cannot be opened or read, is larger
-    than the bound (the message states it and the environment variable that raises it), is not UTF-8
-    or holds NUL bytes (a binary file).  Never reads more than ``max_bytes + 1`` bytes.
+    Raises ``error`` (one line starting with the path) if the file cannot be opened or read, is not
+    a regular file (a FIFO is refused, never waited on) or is larger than the bound (the message
+    states it and the environment variable that raises it).  Never reads more than ``max_bytes + 1`` bytes.
     """
     if not isinstance(path, (str, os.PathLike)):
         raise error(f"{what}: expected a file path, got {describe(path)}")
@@ -390,6 +424,19 @@ def read_bounded(
         raise error(f"{label}: cannot read file: {reason}") from None
     if len(data) > limit:  # the file grew after fstat
         raise error(f"{label}: larger than the {_size(limit)} limit for {what} ({how})")
+    return data
+
+
+def read_bounded(
+    path: str | os.PathLike, what: str, error: type[EtzdError] = EtzdError, *, max_bytes: int | None = None
+) -> str:
+    """The text of a UTF-8 file of at most ``max_bytes`` (default :func:`file_limit`); a leading BOM is dropped.
+
+    Raises ``error`` (one line starting with the path) as :func:`read_bounded_bytes` does, and if the
+    file is not UTF-8 or holds NUL bytes (a binary file).
+    """
+    label = str(path)
+    data = read_bounded_bytes(path, what, error, max_bytes=max_bytes)
     nul = data.find(b"\x00")
     if nul >= 0:
         raise error(f"{label}: binary data (NUL byte at offset {nul}), expected {what}")

@@ -33,7 +33,7 @@ import numpy as np
 
 from ._core import actuators as kernels
 from ._core import layout as L
-from ._validate import real_number, whole_number
+from ._validate import MAX_SAMPLES, real_number, whole_number
 from .errors import EtzdError
 from .kinematics import jacobian
 from .registry import Registry
@@ -109,7 +109,7 @@ class Hold(Actuator):
 
     def __init__(self, limits: bool = True, delay: int = 0, loss: float = 0.0, seed: int = 0) -> None:
         self.limits = bool(limits)
-        self.delay = whole_number("delay", delay)
+        self.delay = whole_number("delay", delay, 0, MAX_SAMPLES)
         self.loss = real_number("loss", loss)
         if not 0.0 <= self.loss < 1.0:
             raise EtzdError(f"loss: expected a probability in [0, 1), got {loss!r}")

@@ -12,13 +12,23 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
+import os
 from dataclasses import asdict, dataclass, field, fields, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from . import defaults, tasks
-from ._validate import positive_number, real_number, whole_number
+from ._validate import (
+    MAX_GAIN,
+    MAX_SAMPLES,
+    MAX_TIME,
+    positive_number,
+    read_bounded_bytes,
+    real_number,
+    sample_count,
+    whole_number,
+)
 from .actuators import ACTUATORS
 from .controllers import CONTROLLERS
 from .errors import ConfigError, EtzdError
@@ -36,12 +46,19 @@ def _is_file_task(name: str) -> bool:
     return name.endswith(".csv") or Path(name).is_file()
 
 
-@lru_cache(maxsize=32)
-def _file_digest(path: str) -> str:
+def _file_digest(path: str, what: str) -> str:
+    """A short hash of a file's content, read bounded; recomputed whenever its mtime or size changes."""
     try:
-        return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:16]
+        status = os.stat(path)
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    return _digest_of(path, status.st_mtime_ns, status.st_size, what)
+
+
+@lru_cache(maxsize=32)
+def _digest_of(path: str, mtime_ns: int, size: int, what: str) -> str:
+    # keyed on (mtime, size): an edited file is hashed again; a FIFO or an oversized file is refused
+    return hashlib.sha1(read_bounded_bytes(path, what, ConfigError)).hexdigest()[:16]
 
 
 @lru_cache(maxsize=16)
@@ -51,7 +68,7 @@ def _platform_cached(path: str | None, digest: str | None) -> StewartPlatform:
 
 def load_platform(path: str | None) -> StewartPlatform:
     """The platform of a TOML file (None: the default), built once per file content and process."""
-    return _platform_cached(path, None if path is None else _file_digest(path))
+    return _platform_cached(path, None if path is None else _file_digest(path, "a platform TOML file"))
 
 
 def load_task(name: str):
@@ -144,13 +161,13 @@ class RunConfig:
             tasks.TASKS.get(self.task)
         set_(self, "controller", CONTROLLERS.canonical(str(self.controller)))
         factory = CONTROLLERS.get(self.controller)
-        set_(self, "lam", positive_number("lambda", self.lam))
+        set_(self, "lam", positive_number("lambda", self.lam, maximum=MAX_GAIN, unit="1/s"))
         if not _accepts(factory, "gamma"):
             set_(self, "gamma", None)
         elif self.gamma is None:
             raise EtzdError(f"gamma is required for the {self.controller} controller")
         else:
-            set_(self, "gamma", positive_number("gamma", self.gamma))
+            set_(self, "gamma", positive_number("gamma", self.gamma, maximum=MAX_GAIN, unit="1/s"))
         options = dict(self.options)
         set_(self, "options", tuple(sorted((str(k), real_number(str(k), v)) for k, v in options.items())))
         set_(self, "actuator", ACTUATORS.canonical(str(self.actuator)))
@@ -160,7 +177,8 @@ class RunConfig:
         set_(self, "sensor", _sensor(self.sensor))
         set_(self, "tau", positive_number("tau", self.tau))
         if self.duration is not None:
-            set_(self, "duration", positive_number("duration", self.duration))
+            set_(self, "duration", positive_number("duration", self.duration, maximum=MAX_TIME, unit="s"))
+            sample_count(self.duration, self.tau)
         if self.initial_pose is not None:
             pose = tuple(real_number("initial_pose", v) for v in self.initial_pose)
             if len(pose) != 6:
@@ -168,7 +186,7 @@ class RunConfig:
             set_(self, "initial_pose", pose)
         if self.platform is not None:
             set_(self, "platform", str(self.platform))
-        set_(self, "delay", whole_number("delay", self.delay))
+        set_(self, "delay", whole_number("delay", self.delay, 0, MAX_SAMPLES))
         set_(self, "loss", real_number("loss", self.loss))
         if not 0.0 <= self.loss < 1.0:
             raise EtzdError(f"loss: expected a probability in [0, 1), got {self.loss!r}")
@@ -225,6 +243,7 @@ class RunConfig:
     def resolved(self) -> RunConfig:
         """This configuration with the task's duration filled in and file paths made absolute."""
         duration = load_task(self.task).duration if self.duration is None else self.duration
+        sample_count(duration, self.tau)
         task = str(Path(self.task).resolve()) if _is_file_task(self.task) else self.task
         platform = None if self.platform is None else str(Path(self.platform).resolve())
         return replace(self, task=task, duration=float(duration), platform=platform)
@@ -233,8 +252,8 @@ class RunConfig:
         """:meth:`to_dict` with files named by their content (a moved file names the same run)."""
         data = self.to_dict()
         if _is_file_task(self.task):
-            data["task"] = "csv:" + _file_digest(self.task)
-        data["platform"] = None if self.platform is None else _file_digest(self.platform)
+            data["task"] = "csv:" + _file_digest(self.task, "a task CSV file")
+        data["platform"] = None if self.platform is None else _file_digest(self.platform, "a platform TOML file")
         return data
 
     def key(self) -> str:

@@ -27,7 +27,7 @@ import numpy as np
 
 from ._core import layout as L
 from ._core.loop import law_into
-from ._validate import positive_number
+from ._validate import MAX_GAIN, positive_number
 from .errors import EtzdError
 from .registry import Registry
 from .triggers import (
@@ -80,7 +80,7 @@ class Controller:
     name = "controller"
 
     def __init__(self, lam: float, trigger: Trigger) -> None:
-        self.lam = positive_number("lambda", lam)
+        self.lam = positive_number("lambda", lam, maximum=MAX_GAIN, unit="1/s")
         if not isinstance(trigger, Trigger):
             raise EtzdError(f"trigger: expected an etzd Trigger, got {trigger!r}")
         self.trigger = trigger

@@ -8,11 +8,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._core.layout import NOISE_LEGS, NOISE_POSE, NOISE_SIZE
+from ._validate import MAX_ANGLE, MAX_POSITION, non_negative_number, whole_number
 from .errors import EtzdError
 
 __all__ = ["Sensor", "TWIST_MODES"]
 
 TWIST_MODES = ("ideal", "difference")
+_STD_LIMITS = (
+    ("position_std", MAX_POSITION, "m"),
+    ("orientation_std", MAX_ANGLE, "rad"),
+    ("leg_length_std", MAX_POSITION, "m"),
+)
 
 
 @dataclass(frozen=True)
@@ -46,10 +52,14 @@ class Sensor:
     leg_length_std: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("position_std", "orientation_std", "leg_length_std"):
+        # a deviation beyond the workspace bounds only measures noise (and squares overflow sooner)
+        for name, limit, unit in _STD_LIMITS:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise EtzdError(f"sensor {name}: expected a non-negative finite number, got {value!r}")
+            non_negative_number(f"sensor {name}", value, maximum=limit, unit=unit)
+        if self.seed is not None:
+            object.__setattr__(self, "seed", whole_number("sensor seed", self.seed, 0, 2**63 - 1))
         if self.twist not in TWIST_MODES:
             raise EtzdError(f"sensor twist: expected one of {', '.join(TWIST_MODES)}, got {self.twist!r}")
 

@@ -16,7 +16,7 @@ from . import defaults
 from ._core import layout as L
 from ._core.jit import HAVE_NUMBA, ensure_compiled
 from ._core.loop import run_loop
-from ._validate import positive_number
+from ._validate import MAX_TIME, positive_number, sample_count
 from .actuators import Actuator, get_actuator
 from .controllers import Controller
 from .errors import EtzdError, SimulationError, SingularityError, TaskError, UnreachablePoseError
@@ -185,13 +185,13 @@ def simulate(
         raise EtzdError(f"controller: expected an etzd controller (ZD, ETZD, ...), got {controller!r}")
     task = _resolve_task(task)
     tau = positive_number("tau", tau)
-    duration = positive_number("duration", task.duration if duration is None else duration)
+    duration = positive_number("duration", task.duration if duration is None else duration, maximum=MAX_TIME, unit="s")
     if tau * controller.lam >= 2.0:
         raise EtzdError(
             f"tau * lambda = {tau * controller.lam:g} >= 2: the sampled ZD loop e_(k+1) = (1 - tau lambda) e_k "
             f"is unstable; lower lambda below {2.0 / tau:g} or the control period"
         )
-    n = int(round(duration / tau))
+    n = sample_count(duration, tau)
     if n < 1:
         raise EtzdError(f"duration {duration:g} s is shorter than one control period {tau:g} s")
     if jacobian not in JACOBIAN_KINDS:
@@ -199,6 +199,9 @@ def simulate(
     kind = JACOBIAN_KINDS[jacobian]
     plant = get_plant(plant)
     actuator = get_actuator(actuator)
+    delay = int(getattr(actuator, "delay", 0) or 0)
+    if delay > n:
+        raise EtzdError(f"delay: {delay} control periods is longer than the run's {n} samples")
     if sensor is not None and not isinstance(sensor, Sensor):
         raise EtzdError(f"sensor: expected an etzd Sensor or None, got {sensor!r}")
     pose0 = _initial_pose(platform, initial_pose)

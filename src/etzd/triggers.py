@@ -37,7 +37,7 @@ import numpy as np
 from . import defaults
 from ._core import layout as L
 from ._core import triggers as kernels
-from ._validate import non_negative_number, positive_number, whole_number
+from ._validate import MAX_GAIN, non_negative_number, positive_number, whole_number
 from .errors import EtzdError
 from .registry import Registry
 
@@ -181,7 +181,7 @@ class LyapunovTrigger(Trigger):
     kernel = kernels.lyapunov
 
     def __init__(self, gamma: float, min_interval: int = 1, max_interval: int = 0) -> None:
-        self.gamma = positive_number("gamma", gamma)
+        self.gamma = positive_number("gamma", gamma, maximum=MAX_GAIN, unit="1/s")
         self.params = np.array([self.gamma])
         self.set_intervals(min_interval, max_interval)
 
@@ -213,7 +213,7 @@ class LyapunovFloorTrigger(Trigger):
     kernel = kernels.lyapunov_floor
 
     def __init__(self, gamma: float, epsilon: float, min_interval: int = 1, max_interval: int = 0) -> None:
-        self.gamma = positive_number("gamma", gamma)
+        self.gamma = positive_number("gamma", gamma, maximum=MAX_GAIN, unit="1/s")
         self.epsilon = non_negative_number("epsilon", epsilon)
         self.params = np.array([self.gamma, self.epsilon])
         self.set_intervals(min_interval, max_interval)

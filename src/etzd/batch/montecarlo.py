@@ -13,6 +13,7 @@ from scipy import stats
 from ..config import CONFIG_COLUMNS, RunConfig
 from ..errors import EtzdError
 from .table import METRIC_COLUMNS
+from .values import MAX_RUNS
 
 __all__ = ["seeded_configs", "mean_interval", "summarize", "SUMMARY_COLUMNS", "STAT_SUFFIXES", "CONFIDENCE"]
 
@@ -39,6 +40,12 @@ def seeded_configs(configs: Sequence[RunConfig], seeds: Sequence[int]) -> list[R
                 f"seeds: Monte Carlo needs a noisy sensor (position or orientation noise > 0); "
                 f"{config.task} {config.label} has {'none' if sensor is None else 'a noise-free one'}"
             )
+    runs = len(configs) * len(seeds)
+    if runs > MAX_RUNS:
+        raise EtzdError(
+            f"seeds: {len(configs)} grid points x {len(seeds)} seeds is {runs} runs, above the limit of "
+            f"{MAX_RUNS} runs per sweep: use fewer values or seeds"
+        )
     return [replace(c, sensor=replace(c.sensor, seed=int(s))) for c in configs for s in seeds]
 
 

@@ -7,9 +7,12 @@ from collections import Counter
 
 from ..errors import EtzdError
 
-__all__ = ["parse_values", "parse_seeds", "MAX_VALUES"]
+__all__ = ["parse_values", "parse_seeds", "MAX_VALUES", "MAX_RUNS"]
 
+#: Largest number of values of one swept parameter, of Monte Carlo seeds, or of sweep points.
 MAX_VALUES = 100_000
+#: Largest number of runs of one sweep (values x controllers x seeds): a million records of ~1 kB.
+MAX_RUNS = 1_000_000
 
 
 def _clean(value: float) -> float:

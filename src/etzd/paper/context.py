@@ -15,8 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import defaults
+from .._validate import integer
 from ..batch.runner import Runner
 from ..batch.table import record_row
+from ..batch.values import MAX_VALUES
 from ..config import RunConfig
 from ..errors import EtzdError
 from ..plotting import save_figure
@@ -126,8 +128,10 @@ def make_context(out: str | os.PathLike, runner: Runner, options: dict) -> Conte
     if unknown:
         raise EtzdError(f"unknown experiment option {unknown[0]!r} (known: {', '.join(sorted(known))})")
     points = options.get("points")
-    if points is not None and (isinstance(points, bool) or not isinstance(points, int) or points < 1):
-        raise EtzdError(f"points: expected a positive integer, got {points!r}")
+    if points is not None:
+        points = integer("points", points, minimum=1)
+        if points > MAX_VALUES:
+            raise EtzdError(f"points: {points} is above the limit of {MAX_VALUES} points per sweep grid")
     sensor = options.get("sensor")
     if sensor is not None and not isinstance(sensor, tuple):
         sensor = (sensor.position_std, sensor.orientation_std, sensor.twist, sensor.seed)
