@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -187,6 +189,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             seeds=seeds,
             executor=executor,
         )
+    _report_rejected(out.rejected)
     if not args.quiet:
         wrote = ", ".join(str(p) for p in (out.csv, out.summary) if p is not None)
         print(
@@ -225,6 +228,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             tau=args.tau,
             formats=args.formats,
         )
+    _report_rejected(result.rejected)
     if not args.quiet:
         print(
             f"{len(result.summaries)} experiments, {result.distinct_runs} runs ({result.simulated} simulated, "
@@ -378,14 +382,49 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where SIGINT raises KeyboardInterrupt, so that both keep what is finished."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise _Terminated
+
+
+def _kept(args: argparse.Namespace) -> str:
+    """What an interrupted command leaves behind, for the message on stderr."""
+    out = getattr(args, "out", None)
+    if args.func in (_cmd_sweep, _cmd_reproduce) and out is not None:
+        return f"; finished runs are kept in {Path(out) / 'runs'} (run again with --resume to continue)"
+    return ""
+
+
+def _report_rejected(rejected: Sequence[str]) -> None:
+    """One summary line on stderr (even with --quiet) when stored runs failed verification."""
+    if rejected:
+        more = f" (and {len(rejected) - 1} more)" if len(rejected) > 1 else ""
+        print(
+            f"etzd: warning: {len(rejected)} stored run(s) did not verify and were recomputed: {rejected[0]}{more}",
+            file=sys.stderr,
+        )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help()
         return 0
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         return args.func(args)
+    except _Terminated:
+        print(f"etzd: terminated{_kept(args)}", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print(f"etzd: interrupted{_kept(args)}", file=sys.stderr)
+        return 130
     except EtzdError as exc:
         print(f"etzd: error: {exc}", file=sys.stderr)
         return 2
@@ -393,9 +432,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"etzd: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("etzd: interrupted", file=sys.stderr)
-        return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

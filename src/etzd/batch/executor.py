@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import ctypes
 import multiprocessing
 import os
 import signal
+import sys
+import threading
+import time
 from collections.abc import Iterator, Mapping
 
 from ..errors import EtzdError
@@ -23,13 +27,45 @@ __all__ = ["LocalPool", "executor_workers", "dask_executor", "batch_executor", "
 SCHEDULER_ENV = "ETZD_SCHEDULER"
 
 
-def _ignore_sigint() -> None:
+#: Seconds between two looks of a worker at its parent (the portable orphan check).
+PARENT_POLL_SECONDS = 0.5
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent: int) -> None:
+    """End this worker when the process ``parent`` ends, even by ``kill -9``.
+
+    Linux: ``prctl(PR_SET_PDEATHSIG, SIGTERM)``; everywhere (and as a second line): a daemon thread
+    that sends this process SIGTERM once its parent id is no longer ``parent``.
+    """
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_SECONDS)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="etzd-parent-watch", daemon=True).start()
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+def _init_worker(parent: int) -> None:
     # Ctrl-C reaches the whole process group; the parent decides what to keep and stops the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # A forked worker inherits the command line's SIGTERM handler; a worker just ends on SIGTERM.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent(parent)
 
 
 class LocalPool:
     """A local process pool (fork where available) that can be replaced when a worker dies.
+
+    Its workers ignore SIGINT (the parent decides what to keep), end on SIGTERM and end with the
+    parent, however it ends (:func:`_die_with_parent`).
 
     A killed worker breaks a :class:`~concurrent.futures.ProcessPoolExecutor` for good; :meth:`renew`
     shuts the broken one down and starts a fresh one.  Use as a context manager.
@@ -42,7 +78,9 @@ class LocalPool:
         self.executor = self._start()
 
     def _start(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_ignore_sigint)
+        return cf.ProcessPoolExecutor(
+            self.workers, mp_context=self._context, initializer=_init_worker, initargs=(os.getpid(),)
+        )
 
     def renew(self) -> cf.Executor:
         self.executor.shutdown(wait=False, cancel_futures=True)

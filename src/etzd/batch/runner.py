@@ -3,6 +3,9 @@
 * each distinct configuration is simulated once per runner (figures that share runs share them);
 * every finished run is saved at once in the :class:`RunStore` by this process (the client), so an
   interrupted batch keeps what it finished and ``resume=True`` recomputes nothing already stored;
+* a stored run that does not verify (:class:`~etzd.batch.store.StoredRunError`: truncated, edited,
+  wrong schema) is recomputed and overwritten; :attr:`Runner.rejected` lists the files and why, one
+  line each also on stderr unless ``progress`` is off (the command line prints a summary always);
 * runs go to the executor in chunks (:mod:`etzd.batch.chunks`); without one, to a local process
   pool.  Results do not depend on the executor, the number of workers or the order runs finish in.
 """
@@ -11,8 +14,11 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+import sys
 import time
 from collections.abc import Sequence
+
+from tqdm import tqdm
 
 from ..config import RunConfig
 from ..errors import EtzdError
@@ -20,7 +26,7 @@ from ..results import SimulationResult
 from .chunks import ChunkStats, run_chunks
 from .executor import LocalPool, executor_workers
 from .progress import progress_bar
-from .store import RunStore, make_record, result_from_arrays
+from .store import RunStore, StoredRunError, make_record, result_from_arrays
 from .worker import run_record
 
 __all__ = ["Runner"]
@@ -68,6 +74,7 @@ class Runner:
         self.simulated = 0  # runs simulated by this runner (not recalled)
         self.recalled = 0  # runs read back from the store
         self.seconds = 0.0  # wall time spent simulating
+        self.rejected: list[str] = []  # "file: why" of every stored run that did not verify (recomputed)
         self.chunks = ChunkStats()  # chunk sizes and resubmissions, over all batches
         self._records: dict[str, dict] = {}
         self._traces: dict[str, SimulationResult] = {}
@@ -119,7 +126,11 @@ class Runner:
             return True
         if not (self.resume and self.store is not None):
             return False
-        stored = self.store.load(key, arrays=trace)
+        try:
+            stored = self.store.load(key, arrays=trace)
+        except StoredRunError as exc:
+            self._reject(str(exc))
+            return False
         if stored is None:
             return False
         record, arrays = stored
@@ -129,8 +140,13 @@ class Runner:
         self.recalled += 1
         return True
 
+    def _reject(self, why: str) -> None:
+        self.rejected.append(why)
+        if self.progress:
+            tqdm.write(f"etzd: recomputing a stored run that does not verify: {why}", file=sys.stderr)
+
     def _save(self, spec: RunConfig, result: dict, arrays: dict | None) -> None:
-        record = make_record(spec, result)
+        record = make_record(spec, result, arrays)
         if self.store is not None:
             self.store.save(record, arrays)
         self._records[record["key"]] = record

@@ -5,7 +5,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..config import RunConfig
@@ -29,6 +29,7 @@ class StudyTable:
     summary: list[dict] | None
     simulated: int
     recalled: int
+    rejected: list[str] = field(default_factory=list)  # stored runs that did not verify, recomputed
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -111,7 +112,9 @@ class Study:
 
     def run_on(self, runner: Runner, label: str = "runs") -> StudyTable:
         """Compute every run with ``runner`` (shared with other studies, so that shared runs run once)."""
-        simulated, recalled = runner.simulated, runner.recalled
+        simulated, recalled, rejected = runner.simulated, runner.recalled, len(runner.rejected)
         rows = [record_row(r) for r in runner.metrics(self.configs, label=label)]
         summary = None if self.seeds is None else summarize(rows, self.seeds)
-        return StudyTable(rows, summary, runner.simulated - simulated, runner.recalled - recalled)
+        return StudyTable(
+            rows, summary, runner.simulated - simulated, runner.recalled - recalled, runner.rejected[rejected:]
+        )

@@ -6,7 +6,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..config import RunConfig, load_platform, load_task
@@ -33,6 +33,7 @@ class SweepOutput:
     recalled: int
     summary: Path | None = None
     summary_rows: list[dict] | None = None
+    rejected: list[str] = field(default_factory=list)  # stored runs that did not verify, recomputed
 
 
 def sweep_configs(
@@ -141,5 +142,12 @@ def run_sweep(
             f"{len(failed)} of {len(table)} runs failed (rows kept in {csv_path}); first: {failed[0]['error']}"
         )
     return SweepOutput(
-        csv_path, list(figures), table.rows, table.simulated, table.recalled, summary_path, table.summary
+        csv_path,
+        list(figures),
+        table.rows,
+        table.simulated,
+        table.recalled,
+        summary_path,
+        table.summary,
+        table.rejected,
     )

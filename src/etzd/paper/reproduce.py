@@ -9,7 +9,7 @@ import json
 import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .._io import atomic_write_text
@@ -32,6 +32,7 @@ class Reproduction:
     distinct_runs: int
     seconds: dict[str, float]
     report: Path | None
+    rejected: list[str] = field(default_factory=list)  # stored runs that did not verify, recomputed
 
 
 def run_one(name: str, ctx: Context) -> dict:
@@ -102,7 +103,9 @@ def reproduce(
         start = time.perf_counter()
         report_path = build_report(out, names())
         seconds["report"] = time.perf_counter() - start
-    result = Reproduction(out, summaries, runner.simulated, runner.recalled, runner.distinct, seconds, report_path)
+    result = Reproduction(
+        out, summaries, runner.simulated, runner.recalled, runner.distinct, seconds, report_path, runner.rejected
+    )
     _write_timings(result, runner)
     return result
 
