@@ -31,7 +31,8 @@ def test_registry_covers_the_paper():
     assert expected <= set(paper.names())
     for name in paper.names():
         exp = paper.get(name)
-        assert exp.section.startswith("§3") and exp.description and "\n" not in exp.description
+        assert exp.section.startswith("§3") or exp.section == "Beyond the paper"
+        assert exp.description and "\n" not in exp.description
 
 
 @pytest.mark.parametrize("name", paper.names())
@@ -123,7 +124,7 @@ def test_cli_reproduce_list(capsys):
     assert main(["reproduce", "--list"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in lines] == paper.names()
-    assert all("§3" in line for line in lines)
+    assert all("§3" in line or "Beyond the paper" in line for line in lines)
 
 
 def test_cli_reproduce_only(tmp_path, capsys):

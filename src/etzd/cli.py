@@ -13,11 +13,12 @@ from . import __version__, defaults, paper, tasks
 from ._io import atomic_write_text
 from ._validate import read_bounded
 from .actuators import ACTUATORS
-from .batch import SCHEDULER_ENV, batch_executor, parse_seeds, parse_values, run_sweep, sweep_configs
+from .batch import SCHEDULER_ENV, Runner, batch_executor, parse_seeds, parse_values, run_sweep, sweep_configs
 from .config import RunConfig, load_platform, load_task
 from .controllers import CONTROLLERS
 from .errors import ConfigError, EtzdError
 from .kinematics import JACOBIAN_KINDS
+from .paper.pareto import describe, pareto_study
 from .plants import PLANTS
 from .sensors import TWIST_MODES, Sensor
 
@@ -299,6 +300,54 @@ def _add_reproduce_parser(sub) -> None:
     rep.set_defaults(func=_cmd_reproduce)
 
 
+def _cmd_pareto(args: argparse.Namespace) -> int:
+    noisy = args.noise_position or args.noise_orientation
+    sensor = (args.noise_position, args.noise_orientation, "difference", args.seed) if noisy else None
+    start = time.perf_counter()
+    with batch_executor(args.scheduler, args.cluster) as executor:
+        runner = Runner(
+            Path(args.out) / "runs",
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.quiet,
+            executor=executor,
+        )
+        out = pareto_study(args.task, args.out, runner, sensor, args.points, args.duration, args.tau, args.formats)
+    if not args.quiet:
+        for target in out.summary["targets"].values():
+            best = target["best"]
+            text = "none within the MAPE bound" if best is None else (
+                f"{describe(best)}: {best['update_count']} updates ({100 * best['update_ratio']:.2f}%), "
+                f"{best['MAPE_ratio']:.2f}x ZD's MAPE, {best['bytes_sent']} B" + ("" if best["met"] else " (NOT met)")
+            )  # fmt: skip
+            print(f"{target['label']}: {text}")
+        print(
+            f"{len(out.rows) + 1} runs ({out.simulated} simulated, {out.recalled} resumed) in "
+            f"{time.perf_counter() - start:.1f} s; wrote {out.csv}, {out.json.name}, "
+            f"{', '.join(p.name for p in out.figures)}"
+        )
+    return 0
+
+
+def _add_pareto_parser(sub) -> None:
+    par = sub.add_parser(
+        "pareto", help="every trigger x hold at lambda = 50: updates and bytes vs MAPE, the Pareto fronts (issue 8)"
+    )
+    par.add_argument("--task", required=True, choices=tasks.names(), help="task (see 'etzd tasks')")
+    par.add_argument("--out", required=True, metavar="DIR", help="output folder (CSV, JSON, figure, runs/)")
+    par.add_argument(
+        "--points", type=_positive_int, default=None, help="values of each swept parameter range (default: 10)"
+    )
+    par.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the task's, 8)")
+    par.add_argument("--tau", type=float, default=defaults.TAU, help="control period, s (default: %(default)s)")
+    par.add_argument("--noise-position", type=float, default=0.0, metavar="STD", help="pose noise std, m")
+    par.add_argument("--noise-orientation", type=float, default=0.0, metavar="STD", help="angle noise std, rad")
+    par.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (twist: differenced; default: 0)")
+    par.add_argument("--formats", type=_formats, default=("png",), help="figure formats (default: png)")
+    _add_batch_options(par)
+    par.set_defaults(func=_cmd_pareto)
+
+
 def _run_from_file(path: str) -> RunConfig:
     """The configuration saved in a run's JSON (``etzd run --out`` or a sweep's ``runs/<key>.json``)."""
     try:
@@ -374,6 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_cmd_run)
     _add_sweep_parser(sub)
     _add_reproduce_parser(sub)
+    _add_pareto_parser(sub)
     _add_model_parsers(sub)
     return parser
 

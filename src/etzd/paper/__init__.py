@@ -12,7 +12,8 @@ is simulated twice in one reproduction.
 
 from __future__ import annotations
 
-# The experiment modules register their experiments on import, in the paper's order: §3.1, §3.2, models.
+# The experiment modules register their experiments on import, in the paper's order: §3.1, §3.2, models;
+# then beyond the paper: pareto (issue 8).
 from . import rhomboid  # noqa: F401
 
 # isort: split
@@ -20,6 +21,9 @@ from . import ellipse  # noqa: F401
 
 # isort: split
 from . import models  # noqa: F401
+
+# isort: split
+from . import pareto  # noqa: F401
 
 # isort: split
 from .context import GRIDS, Context
