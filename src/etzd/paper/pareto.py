@@ -62,9 +62,9 @@ PARETO_MODEL = {"plant": "legs", "jacobian": "exact"}
 CHANNEL = {"delay": 2, "loss": 0.1}
 #: Full-resolution points of each swept range (``points`` replaces it): 120 settings x 3 holds.
 FULL_POINTS = 10
-#: Points of each swept range in ``etzd reproduce`` (48 settings x 3 holds), which keeps the whole
-#: reproduction within a minute on two cores; ``etzd pareto`` runs the full grid.
-REPRODUCE_POINTS = 4
+#: Points of each swept range in ``etzd reproduce``, noise-free and noisy (48 and 36 settings x 3 holds),
+#: which keeps the whole reproduction within a minute on two cores; ``etzd pareto`` runs the full grid.
+REPRODUCE_POINTS = {"noise-free": 4, "noisy": 3}
 
 # controller -> (fixed values of the other parameters (their product), swept parameter, its log range).
 TRIGGER_GRID: dict[str, tuple[dict[str, Sequence[float]], str, tuple[float, float]]] = {
@@ -355,6 +355,15 @@ def _robust_rows(study: dict) -> list[list[str]]:
     return rows
 
 
+def _grid_text(studies: Sequence[dict]) -> str:
+    sizes = {}
+    for study in studies:
+        variant = "noise-free" if study["sensor"] is None else "noisy"
+        grid = study["grid"]
+        sizes[variant] = f"{variant} {grid['points']} values, {grid['settings']} settings, {grid['runs']} runs per task"
+    return "; ".join(sizes.values())
+
+
 def render_pareto(summary: dict) -> str:
     """The section: figures, model and grid, the best configuration per target, the re-runs."""
     first = summary["studies"][0]
@@ -367,9 +376,10 @@ def render_pareto(summary: dict) -> str:
         "the zero-order hold is the reference of every ratio. Noisy variant: sensor "
         f"{sensor_text(summary['studies'][1]['sensor'])}, ratios to ZD under the same sensor.",
         "",
-        f"Grid: {grid['settings']} trigger settings (each swept range at {grid['points']} log-spaced values) x "
-        f"{len(grid['holds'])} holds ({', '.join(grid['holds'])}) = {grid['runs'] - 1} runs per task and sensor, "
-        "plus ZD. On the front: no other run with at most its updates (or bytes) and at most its MAPE.",
+        f"Grid: each trigger's swept range at log-spaced values x {len(grid['holds'])} holds "
+        f"({', '.join(grid['holds'])}), plus ZD: {_grid_text(summary['studies'])} (`etzd pareto` runs "
+        f"{FULL_POINTS} values per range). On the front: no other run with at most its updates (or bytes) and at "
+        "most its MAPE.",
         "",
         "Ours, the best configuration for each target (fewest updates within the MAPE bound):",
         "",
@@ -382,7 +392,7 @@ def render_pareto(summary: dict) -> str:
             rows.append([study["task"], variant, name, *_best_cells(target["best"])])
         zd = [f"ZD + zoh (reference, MAPE {sci(ref['MAPE'])} m)", str(ref["update_count"]), "1.00x"]
         rows.append([study["task"], variant, "–", *zd, str(ref["bytes_sent"]), "–"])
-    lines += [table(["task", "sensor", "target", "configuration", "updates", "MAPE / ZD", "bytes", "target"], rows)]
+    lines += [table(["task", "sensor", "target", "configuration", "updates", "MAPE / ZD", "bytes", "met?"], rows)]
     lines += [
         "",
         "The noise-free best configurations re-run with the noisy sensor and over a channel with delay 2 and loss "
@@ -406,22 +416,34 @@ def render_pareto(summary: dict) -> str:
     render_pareto,
 )
 def pareto(ctx: Context) -> dict:
+    variants = [
+        (task, sensor, REPRODUCE_POINTS["noise-free" if sensor is None else "noisy"])
+        for task in ("rhomboid", "ellipse")
+        for sensor in (None, NOISE_SENSOR)
+    ]
+    variants = [(t, s, p if ctx.points is None else min(ctx.points, p)) for t, s, p in variants]
+    model = {"duration": ctx.duration, "tau": ctx.tau}
+    # Every grid in one batch (one pool, no idle tail between grids); the studies then recall them.
+    ctx.runner.metrics([c for t, s, p in variants for c in pareto_configs(t, p, sensor=s, **model)], label="pareto")
     studies = []
-    points = REPRODUCE_POINTS if ctx.points is None else min(ctx.points, REPRODUCE_POINTS)
-    for task in ("rhomboid", "ellipse"):
-        for sensor in (None, NOISE_SENSOR):
-            done = pareto_study(task, ctx.out, ctx.runner, sensor, points, ctx.duration, ctx.tau, ctx.formats)
-            ctx.files += [done.csv.name, done.json.name] + [p.name for p in done.figures]
-            study = {"task": task, "sensor": sensor_dict(sensor), **done.summary}
-            if sensor is None:
-                study["robustness"] = {}
-                for name, target in done.summary["targets"].items():
-                    best = target["best"]
-                    if best is not None:
-                        reference = done.summary["reference"]
-                        study["robustness"][name] = {
-                            "noisy sensor": _rerun(ctx, task, best, reference, sensor=NOISE_SENSOR),
-                            "delay 2, loss 0.1": _rerun(ctx, task, best, reference, **CHANNEL),
-                        }
-            studies.append(study)
+    for task, sensor, points in variants:
+        done = pareto_study(task, ctx.out, ctx.runner, sensor, points, ctx.duration, ctx.tau, ctx.formats)
+        ctx.files += [done.csv.name, done.json.name] + [p.name for p in done.figures]
+        study = {"task": task, "sensor": sensor_dict(sensor), **done.summary}
+        if sensor is None:
+            study["robustness"] = _robustness(ctx, task, done.summary)
+        studies.append(study)
     return {"studies": studies, "lambda": LAM, "pareto_model": PARETO_MODEL, "channel": CHANNEL}
+
+
+def _robustness(ctx: Context, task: str, summary: dict) -> dict:
+    """Each target's best configuration re-run with the noisy sensor and over :data:`CHANNEL`."""
+    out = {}
+    for name, target in summary["targets"].items():
+        best = target["best"]
+        if best is not None:
+            out[name] = {
+                "noisy sensor": _rerun(ctx, task, best, summary["reference"], sensor=NOISE_SENSOR),
+                "delay 2, loss 0.1": _rerun(ctx, task, best, summary["reference"], **CHANNEL),
+            }
+    return out
