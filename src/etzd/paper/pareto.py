@@ -177,10 +177,9 @@ def _row(config: RunConfig, record: dict, reference: dict) -> dict[str, Any]:
         **{m: metrics.get(m) for m in ("update_count", "bytes_sent", "MAPE", "MAOE")},
         "error": record.get("error"),
     }
-    for metric, ratio in (("update_count", "update_ratio"), ("bytes_sent", "bytes_ratio")):
+    ratios = {"update_count": "update_ratio", "bytes_sent": "bytes_ratio", "MAPE": "MAPE_ratio", "MAOE": "MAOE_ratio"}
+    for metric, ratio in ratios.items():  # to ZD's, under the same sensor
         row[ratio] = None if row[metric] is None else row[metric] / reference[metric]
-    for metric in ("MAPE", "MAOE"):
-        row[f"{metric}_ratio"] = None if row[metric] is None else row[metric] / reference[metric]
     return row
 
 
@@ -349,6 +348,7 @@ def _robust_rows(study: dict) -> list[list[str]]:
                     what,
                     f"{r['update_count']} ({100 * r['update_ratio']:.2f}%)",
                     f"{r['MAPE_ratio_zd_same']:.2f}x ({r['MAPE_ratio_noise_free_zd']:.2f}x)",
+                    sci(r["zd_MAPE"]),
                     str(r["bytes_sent"]),
                 ]
             )
@@ -396,10 +396,12 @@ def render_pareto(summary: dict) -> str:
     lines += [
         "",
         "The noise-free best configurations re-run with the noisy sensor and over a channel with delay 2 and loss "
-        "0.1 (MAPE against ZD under the same sensor or channel; in brackets, against noise-free ZD):",
+        "0.1 (MAPE against ZD under the same sensor or channel; in brackets, against noise-free ZD). Under the "
+        "delay the legs get no command for the first two periods, so a path that starts moving (the ellipse) "
+        "starts with an error that dominates ZD's own MAPE:",
         "",
         table(
-            ["task, target", "condition", "updates", "MAPE / ZD", "bytes"],
+            ["task, target", "condition", "updates", "MAPE / ZD", "ZD's MAPE under it (m)", "bytes"],
             [r for s in summary["studies"] for r in _robust_rows(s)],
         ),
         "",
