@@ -560,7 +560,8 @@ def _target_boxes(ax: Axes, reference: Mapping[str, Any], targets: Sequence[tupl
     for (label, share, ratio), dash in zip(targets, ("--", ":", "-."), strict=False):
         x, y = ratio * reference["MAPE"], share * reference["update_count"]
         ax.plot([x0, x, x], [y, y, y0], ls=dash, color=_GREY, lw=1.0, zorder=2)
-        ax.annotate(label, (x, y), xytext=(3, 3), textcoords="offset points", fontsize=7.5, color=_GREY)
+        # At the corner's far (left) end, where the front has few points to hide.
+        ax.annotate(label, (x0, y), xytext=(4, 3), textcoords="offset points", fontsize=7.5, color=_GREY)
     ax.set_xlim(left=x0)
     ax.set_ylim(bottom=y0)
 
