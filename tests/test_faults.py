@@ -22,11 +22,12 @@ from etzd.batch.store import RunStore, StoredRunError
 from etzd.cli import main
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-#: 40 runs of 0.2 s (10^4 samples each), two local workers: about 1 s of runs after 1.3 s of start-up,
-#: then 1.3 s of plotting.
+#: 120 runs of 0.4 s (2 x 10^4 samples each), two local workers: about 3 s of runs after 1.3 s of
+#: start-up (warm numba cache), then about 1.3 s of plotting -- long enough that the pool is still
+#: computing when the kill comes (at most KILL_WINDOW_S after the first stored run).
 SWEEP = [
-    "sweep", "--task", "rhomboid", "--controller", "zd", "--param", "lambda", "--values", "10:400:10",
-    "--duration", "0.2", "--tau", "2e-5", "--workers", "2", "--quiet",
+    "sweep", "--task", "rhomboid", "--controller", "zd", "--param", "lambda", "--values", "10:1200:10",
+    "--duration", "0.4", "--tau", "2e-5", "--workers", "2", "--quiet",
 ]  # fmt: skip
 #: The kill comes this long at most after the first run is stored: while the pool computes.
 KILL_WINDOW_S = 0.5
