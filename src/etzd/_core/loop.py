@@ -43,7 +43,7 @@ def _command_into(model, law, sig, work, u):
     law_into(work[2], sig[L.SIG_TWIST_D : L.SIG_TWIST_D + 6], sig[L.SIG_E : L.SIG_E + 6], law[L.LAW_LAMBDA], u)
 
 
-@njit(inline=True)
+@njit()  # not inlined: only runs with leg-length noise, and keeps the loop's body small
 def _pose_from_legs(model, out, noise, k, sig, work):
     """The pose by forward kinematics of the noisy leg lengths into ``work[5, 0]``; an FK status.
 
