@@ -29,7 +29,10 @@ from .layout import (
 
 @njit()
 def rotation_into(phi, theta, psi, R):
-    """``R = Rz(psi) @ Ry(theta) @ Rx(phi)`` (paper Appendix), written into ``R`` (3, 3)."""
+    """``R = Rz(psi) @ Ry(theta) @ Rx(phi)`` (paper Appendix), written into ``R`` (3, 3).
+
+    Returns ``(cos theta, sin theta, cos psi, sin psi)``, which ``E(q)`` needs too.
+    """
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
@@ -42,6 +45,7 @@ def rotation_into(phi, theta, psi, R):
     R[2, 0] = -st
     R[2, 1] = ct * sf
     R[2, 2] = ct * cf
+    return ct, st, cp, sp
 
 
 @njit()
@@ -67,19 +71,7 @@ def legs_into(model, pose, R, lv, lens, A, kind):
     Rows of the ``paper`` Jacobian are ``[l_i^T / |l_i|, (T b'_i x l_i)^T / |l_i|]``
     (eq. 9); the ``exact`` one right-multiplies the angular block by ``E(q)``.
     """
-    # the rotation written out here (not rotation_into) so that the exact kind reuses its sines and cosines
-    cf, sf = math.cos(pose[3]), math.sin(pose[3])
-    ct, st = math.cos(pose[4]), math.sin(pose[4])
-    cp, sp = math.cos(pose[5]), math.sin(pose[5])
-    R[0, 0] = cp * ct
-    R[0, 1] = cp * st * sf - sp * cf
-    R[0, 2] = cp * st * cf + sp * sf
-    R[1, 0] = sp * ct
-    R[1, 1] = sp * st * sf + cp * cf
-    R[1, 2] = sp * st * cf - cp * sf
-    R[2, 0] = -st
-    R[2, 1] = ct * sf
-    R[2, 2] = ct * cf
+    ct, st, cp, sp = rotation_into(pose[3], pose[4], pose[5], R)
     cx = model[OFF_C] + pose[0]
     cy = model[OFF_C + 1] + pose[1]
     cz = model[OFF_C + 2] + pose[2]
