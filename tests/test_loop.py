@@ -311,3 +311,38 @@ def test_a_custom_kernel_leaves_the_disk_cache_usable(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-2000:]
     assert int(out.stdout) > 0
+
+
+# ----------------------------------------------------------------------------- a stage that raises
+
+
+class Raising(Trigger):
+    """Raises at sample 50 (a user's bug)."""
+
+    name = "raising"
+
+    @staticmethod
+    def kernel(params, state, k, sig):
+        if k == 50:
+            raise ZeroDivisionError("boom")
+        return 1.0
+
+
+def _raising_plant(params, state, k, u, tau, out):
+    if k == 30:
+        raise RuntimeError("the engine fell over\nsecond line")
+    return legs_plant.py_func(params, state, k, u, tau, out)
+
+
+def test_a_stage_that_raises_is_a_typed_error_with_the_samples_kept():
+    with pytest.raises(SimulationError, match=r"^simulation stopped at step 50 \(t = 0\.025 s\): a stage raised "
+                       r"ZeroDivisionError: boom; 50 samples kept in exc\.result$") as info:  # fmt: skip
+        simulate(PLATFORM, "rhomboid", Controller(50, Raising()), duration=0.1)
+    partial = info.value.result
+    assert len(partial) == 50 and info.value.step == 50
+    assert isinstance(info.value.__cause__, ZeroDivisionError)
+    np.testing.assert_array_equal(partial.updated, np.ones(50, bool))
+    plant = Plant("fragile", "raises at sample 30", _raising_plant, kinematic_init)
+    with pytest.raises(SimulationError, match=r"step 30 .* RuntimeError: the engine fell over; 30 samples") as info:
+        simulate(PLATFORM, "rhomboid", etzd.ZD(50), plant=plant, duration=0.1)
+    assert len(info.value.result) == 30 and "\n" not in str(info.value)

@@ -232,26 +232,39 @@ def simulate(
     else:
         stages = [trigger.kernel_function, actuator.kernel_function, plant.advance]
         loop = run_loop.py_func
-    rows = loop(
-        *stages,
-        np.ascontiguousarray(trigger.params, float),
-        controller.state,
-        np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float),
-        actuator.new_state(),
-        np.ascontiguousarray(plant_params, float),
-        np.ascontiguousarray(plant_state, float),
-        platform.model.copy(),
-        law,
-        pose_d,
-        twist_d,
-        noise,
-        options,
-        out0,
-        rec,
-        flags,
-        status,
-    )
+    actuator_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
     params = _run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
+    try:
+        rows = loop(
+            *stages,
+            np.ascontiguousarray(trigger.params, float),
+            controller.state,
+            actuator_params,
+            actuator.new_state(),
+            np.ascontiguousarray(plant_params, float),
+            np.ascontiguousarray(plant_state, float),
+            platform.model.copy(),
+            law,
+            pose_d,
+            twist_d,
+            noise,
+            options,
+            out0,
+            rec,
+            flags,
+            status,
+        )
+    except Exception as exc:  # raised by a stage (a user's trigger, actuator or plant): typed, samples kept
+        rows = int(status[1])
+        partial = SimulationResult.from_record(rec[:rows], flags[:rows], pose_d[:rows], twist_d[:rows], tau, params)
+        partial.platform = platform
+        message = str(exc).splitlines()[0] if str(exc) else ""
+        raise SimulationError(
+            f"simulation stopped at step {rows} (t = {rows * tau:.6g} s): a stage raised {type(exc).__name__}"
+            f"{': ' + message if message else ''}; {rows} samples kept in exc.result",
+            result=partial,
+            step=rows,
+        ) from exc
     result = SimulationResult.from_record(rec[:rows], flags[:rows], pose_d[:rows], twist_d[:rows], tau, params)
     result.platform = platform
     if int(status[0]) != L.STATUS_OK:

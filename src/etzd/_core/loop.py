@@ -143,6 +143,7 @@ def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pos
     applied = np.zeros(6)
     u_new = sig[L.SIG_U_NEW : L.SIG_U_NEW + 6]
     for k in range(n):
+        status[1] = k  # the sample in progress, should a stage raise
         code = _measure_into(out, noise, pose_d, twist_d, fd_twist, leg_noise, model, work, k, tau, sig, rec)
         if code != L.STATUS_OK:
             status[0] = code
