@@ -204,7 +204,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if args.list:
         for name in paper.names():
             exp = paper.get(name)
-            print(f"{name:<14} {exp.section:<9} {exp.description}")
+            print(f"{name:<14} {exp.section:<17} {exp.description}")
         return 0
     if args.out is None:
         raise EtzdError("--out is required (the folder to write the figures, CSVs and report.md into)")

@@ -316,6 +316,10 @@ class RunConfig:
             "noise_orientation": sensor.orientation_std,
             "twist": sensor.twist,
             "seed": None if self.sensor is None else sensor.seed,
+            "options": ";".join(f"{name}={value!r}" for name, value in self.options),
+            "noise_legs": sensor.leg_length_std,
+            "delay": self.delay,
+            "loss": self.loss,
         }
 
 
