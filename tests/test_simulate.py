@@ -10,8 +10,9 @@ from _reference import reference_simulate
 from etzd import ETZD, ZD, Sensor, simulate, tasks
 from etzd._core import layout as L
 from etzd._core.jit import TRIGGER_SIG, njit
-from etzd.controllers import Controller, Trigger
+from etzd.controllers import Controller
 from etzd.errors import EtzdError, SimulationError, SingularityError, UnreachablePoseError
+from etzd.triggers import Trigger
 
 PLATFORM = etzd.StewartPlatform.default()
 OFFSET = np.array([0.01, -0.008, 0.006, 0.02, -0.015, 0.025])

@@ -31,7 +31,6 @@ from ._validate import MAX_GAIN, positive_number
 from .errors import EtzdError
 from .registry import Registry
 from .triggers import (
-    TRIGGERS,
     AlwaysTrigger,
     DynamicTrigger,
     LyapunovFloorTrigger,
@@ -44,17 +43,7 @@ from .triggers import (
 )
 
 __all__ = [
-    "signals",
-    "TRIGGERS",
-    "Trigger",
-    "AlwaysTrigger",
-    "LyapunovTrigger",
     "Controller",
-    "LyapunovFloorTrigger",
-    "ThresholdTrigger",
-    "RelativeTrigger",
-    "MixedTrigger",
-    "DynamicTrigger",
     "ZD",
     "ETZD",
     "ETZDFloor",
