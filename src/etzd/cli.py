@@ -9,6 +9,7 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
+from dataclasses import astuple
 from pathlib import Path
 
 from . import __version__, defaults, paper, tasks
@@ -22,7 +23,8 @@ from .errors import ConfigError, EtzdError
 from .kinematics import JACOBIAN_KINDS
 from .paper.pareto import describe, pareto_study
 from .plants import PLANTS
-from .sensors import TWIST_MODES, Sensor
+from .sensors import TWIST_FILTER, TWIST_MODES, Sensor
+from .simulate import TRIGGER_INPUTS
 
 __all__ = ["main", "build_parser"]
 
@@ -45,9 +47,11 @@ def _floats(text: str, count: int, name: str) -> list[float]:
 
 
 def make_sensor(args: argparse.Namespace) -> Sensor | None:
-    if not (args.noise_position or args.noise_orientation or args.twist != "ideal"):
+    if not (args.noise_position or args.noise_orientation or args.noise_legs or args.twist != "ideal"):
         return None
-    return Sensor(args.noise_position, args.noise_orientation, args.twist, args.seed)
+    return Sensor(
+        args.noise_position, args.noise_orientation, args.twist, args.seed, args.noise_legs, args.twist_filter
+    )
 
 
 def _model_options(parser: argparse.ArgumentParser, model: dict) -> None:
@@ -67,7 +71,15 @@ def _model_options(parser: argparse.ArgumentParser, model: dict) -> None:
 def _sensor_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--noise-position", type=float, default=0.0, metavar="STD", help="pose noise std, m")
     parser.add_argument("--noise-orientation", type=float, default=0.0, metavar="STD", help="angle noise std, rad")
+    parser.add_argument("--noise-legs", type=float, default=0.0, metavar="STD", help="leg-length noise std, m")
     parser.add_argument("--twist", default="ideal", choices=list(TWIST_MODES), help="measured twist")
+    parser.add_argument(
+        "--twist-filter",
+        type=float,
+        default=TWIST_FILTER,
+        metavar="S",
+        help="time constant of the filtered twist, s (default: %(default)s)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
 
 
@@ -78,6 +90,12 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tau", type=float, default=defaults.TAU, help="control period, s (default: %(default)s)")
     parser.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the task's, 8)")
     _sensor_options(parser)
+    parser.add_argument(
+        "--trigger-input",
+        default="held",
+        choices=list(TRIGGER_INPUTS),
+        help="the trigger's e_dot from the held input or the command just computed (default: %(default)s)",
+    )
 
 
 def _config(args: argparse.Namespace, **fields) -> RunConfig:
@@ -92,6 +110,7 @@ def _config(args: argparse.Namespace, **fields) -> RunConfig:
         duration=args.duration,
         sensor=make_sensor(args),
         platform=args.platform,
+        trigger_input=args.trigger_input,
         **fields,
     )
 
@@ -147,7 +166,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _sensor_tuple(args: argparse.Namespace):
     sensor = make_sensor(args)
-    return None if sensor is None else (sensor.position_std, sensor.orientation_std, sensor.twist, sensor.seed)
+    return None if sensor is None else astuple(sensor)
 
 
 def _positive_int(text: str) -> int:

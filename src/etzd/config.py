@@ -37,7 +37,7 @@ from .kinematics import JACOBIAN_KINDS
 from .plants import PLANTS
 from .results import SimulationResult
 from .sensors import Sensor
-from .simulate import simulate
+from .simulate import TRIGGER_INPUTS, simulate
 
 __all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task"]
 
@@ -88,12 +88,13 @@ def _sensor(value: Any) -> Sensor | None:
         return value
     if isinstance(value, dict):
         return Sensor(**value)
-    if isinstance(value, (tuple, list)) and len(value) in (4, 5):
+    if isinstance(value, (tuple, list)) and 4 <= len(value) <= 6:
         return Sensor(*value)
     raise EtzdError(f"sensor: expected a Sensor, a dict of its fields or None, got {value!r}")
 
 
-_CHANNEL_DEFAULTS = {"delay": 0, "loss": 0.0, "loss_seed": 0}
+# fields left out of the identity at their defaults (added after stores had keyed runs without them)
+_OMITTED_DEFAULTS = {"delay": 0, "loss": 0.0, "loss_seed": 0, "trigger_input": "held"}
 
 
 @dataclass(frozen=True)
@@ -130,10 +131,14 @@ class RunConfig:
         Probability in [0, 1) that an update is lost on the way (the legs keep the last one received).
     loss_seed : int
         Seed of the loss draws.
+    trigger_input : {"held", "new"}
+        Which input the trigger's ``e_dot`` belongs to (:func:`etzd.simulate`): the held one
+        (DESIGN.md) or the command just computed.
 
     The channel fields are passed to the actuator's factory (every built-in hold takes
     ``delay``, ``loss``, ``seed``); at their defaults they are left out of :meth:`to_dict`, so the
-    identity (and store key) of a run without a channel is what it was before they existed.
+    identity (and store key) of a run without a channel is what it was before they existed; so are
+    ``trigger_input`` and ``discretisation``.
     """
 
     task: str
@@ -152,6 +157,7 @@ class RunConfig:
     delay: int = 0
     loss: float = 0.0
     loss_seed: int = 0
+    trigger_input: str = "held"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -191,6 +197,8 @@ class RunConfig:
         if not 0.0 <= self.loss < 1.0:
             raise EtzdError(f"loss: expected a probability in [0, 1), got {self.loss!r}")
         set_(self, "loss_seed", whole_number("loss_seed", self.loss_seed, 0, 2**32 - 1))
+        if self.trigger_input not in TRIGGER_INPUTS:
+            raise EtzdError(f"trigger_input: expected one of {', '.join(TRIGGER_INPUTS)}, got {self.trigger_input!r}")
         if self.channel and not all(_accepts(ACTUATORS.get(self.actuator), k) for k in self.channel):
             raise EtzdError(f"actuator {self.actuator!r} takes no delay, loss or seed")
         if self.tau * self.lam >= 2.0:
@@ -207,7 +215,7 @@ class RunConfig:
         data["sensor"] = None if self.sensor is None else self.sensor.as_dict()
         data["options"] = dict(self.options)
         data["initial_pose"] = None if self.initial_pose is None else list(self.initial_pose)
-        for name, default in _CHANNEL_DEFAULTS.items():
+        for name, default in _OMITTED_DEFAULTS.items():
             if data[name] == default:
                 del data[name]
         return data
@@ -285,6 +293,7 @@ class RunConfig:
             rng=rng,
             check_task=check_task,
             actuator=self.build_actuator(),
+            trigger_input=self.trigger_input,
         )
         result.config = self
         return result
@@ -320,6 +329,8 @@ class RunConfig:
             "noise_legs": sensor.leg_length_std,
             "delay": self.delay,
             "loss": self.loss,
+            "twist_filter": sensor.twist_filter if sensor.twist == "filtered" else None,
+            "trigger_input": self.trigger_input,
         }
 
 

@@ -8,12 +8,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._core.layout import NOISE_LEGS, NOISE_POSE, NOISE_SIZE
-from ._validate import MAX_ANGLE, MAX_POSITION, non_negative_number, whole_number
+from ._validate import MAX_ANGLE, MAX_POSITION, MAX_TIME, non_negative_number, positive_number, whole_number
 from .errors import EtzdError
 
-__all__ = ["Sensor", "TWIST_MODES"]
+__all__ = ["Sensor", "TWIST_MODES", "TWIST_FILTER"]
 
-TWIST_MODES = ("ideal", "difference")
+TWIST_MODES = ("ideal", "difference", "filtered")
+#: The twist filter's default time constant, s (ten of the paper's control periods).
+TWIST_FILTER = 5e-3
 _STD_LIMITS = (
     ("position_std", MAX_POSITION, "m"),
     ("orientation_std", MAX_ANGLE, "rad"),
@@ -31,11 +33,14 @@ class Sensor:
         Standard deviation of the noise on x, y, z, m.
     orientation_std : float
         Standard deviation of the noise on phi, theta, psi, rad.
-    twist : {"ideal", "difference"}
+    twist : {"ideal", "difference", "filtered"}
         ``"ideal"``: the true twist the held input produces (DESIGN.md, step 1).
         ``"difference"``: backward difference of the measured poses,
-        ``(r_m(t_k) - r_m(t_{k-1})) / tau`` (zero at ``k = 0``), which also
-        differentiates the noise.
+        ``d_k = (r_m(t_k) - r_m(t_{k-1})) / tau`` (zero at ``k = 0``), which also
+        differentiates the noise.  ``"filtered"``: that difference through a first-order
+        low-pass filter of time constant ``twist_filter``, discretised by backward Euler,
+        ``v_k = v_(k-1) + alpha (d_k - v_(k-1))``, ``alpha = tau / (twist_filter + tau)``
+        (``v_0 = 0``).
     seed : int or None
         Seed of the noise when :func:`etzd.simulate` is given no ``rng``.
     leg_length_std : float
@@ -43,6 +48,8 @@ class Sensor:
         measured pose is the forward kinematics of the noisy lengths (Newton, warm-started at the
         previous measured pose), to which the pose noise is then added; the ideal twist stays the
         plant's.
+    twist_filter : float
+        Time constant of the ``"filtered"`` twist, s (unused by the other twists).
     """
 
     position_std: float = 0.0
@@ -50,6 +57,7 @@ class Sensor:
     twist: str = "ideal"
     seed: int | None = 0
     leg_length_std: float = 0.0
+    twist_filter: float = TWIST_FILTER
 
     def __post_init__(self) -> None:
         # a deviation beyond the workspace bounds only measures noise (and squares overflow sooner)
@@ -62,6 +70,12 @@ class Sensor:
             object.__setattr__(self, "seed", whole_number("sensor seed", self.seed, 0, 2**63 - 1))
         if self.twist not in TWIST_MODES:
             raise EtzdError(f"sensor twist: expected one of {', '.join(TWIST_MODES)}, got {self.twist!r}")
+        time_constant = positive_number("sensor twist_filter", self.twist_filter, maximum=MAX_TIME, unit="s")
+        object.__setattr__(self, "twist_filter", time_constant)
+
+    def filter_gain(self, tau: float) -> float:
+        """``alpha = tau / (twist_filter + tau)`` of the ``"filtered"`` twist at control period ``tau``."""
+        return tau / (self.twist_filter + tau)
 
     def noise(self, n: int, rng: np.random.Generator | None = None) -> np.ndarray:
         """Measurement noise for ``n`` samples, shape (n, 12): on the pose (6), on the leg lengths (6).
@@ -93,4 +107,5 @@ class Sensor:
             "seed": self.seed,
             # left out at zero, so that the identity of a run from before leg-length noise is unchanged
             **({"leg_length_std": self.leg_length_std} if self.leg_length_std else {}),
+            **({"twist_filter": self.twist_filter} if self.twist == "filtered" else {}),
         }

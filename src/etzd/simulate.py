@@ -26,7 +26,11 @@ from .plants import Plant, get_plant
 from .results import SimulationResult
 from .sensors import Sensor
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "TRIGGER_INPUTS"]
+
+#: What the trigger's ``e_dot`` is computed with (:func:`simulate`'s ``trigger_input``).
+TRIGGER_INPUTS = ("held", "new")
+_TWIST_CODES = {"ideal": L.TWIST_IDEAL, "difference": L.TWIST_DIFFERENCE, "filtered": L.TWIST_FILTERED}
 
 
 def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -128,6 +132,7 @@ def simulate(
     check_task: bool = True,
     compiled: bool | None = None,
     actuator: str | Actuator | None = defaults.ACTUATOR,
+    trigger_input: str = "held",
 ) -> SimulationResult:
     """Simulate the sampled-data control loop of DESIGN.md.
 
@@ -164,6 +169,12 @@ def simulate(
         unlimited, ``"foh"`` extrapolates it, ``"feedforward"`` adds it (as a correction) to the
         path's preloaded leg velocities; a :class:`etzd.Hold` object sets the channel (delay, loss).
         Its ``params`` get the desired path.
+    trigger_input : {"held", "new"}
+        Which input the trigger's ``e_dot`` belongs to: ``"held"``, the one the legs are
+        following (DESIGN.md, step 1; the measured twist); ``"new"``, the command the law has
+        just computed at this sample, through the law's model (``A^-1 u_new = r_d_dot +
+        lambda e``, so ``e_dot = -lambda e`` and ETZD's ``J = (gamma / 2 - lambda) |e|^2``).
+        ``"new"`` computes the law at every sample.
 
     Returns
     -------
@@ -204,6 +215,8 @@ def simulate(
         raise EtzdError(f"delay: {delay} control periods is longer than the run's {n} samples")
     if sensor is not None and not isinstance(sensor, Sensor):
         raise EtzdError(f"sensor: expected an etzd Sensor or None, got {sensor!r}")
+    if trigger_input not in TRIGGER_INPUTS:
+        raise EtzdError(f"trigger_input: expected one of {', '.join(TRIGGER_INPUTS)}, got {trigger_input!r}")
     pose0 = _initial_pose(platform, initial_pose)
     pose_d, twist_d = _task_arrays(platform, task, tau, n, check_task)
 
@@ -211,13 +224,15 @@ def simulate(
     noise = _no_noise(n) if sensor is None else sensor.noise(n, rng)
     noise.setflags(write=False)
     options = np.zeros(L.OPT_SIZE, dtype=np.int64)
-    options[L.OPT_FD_TWIST] = sensor is not None and sensor.twist == "difference"
+    options[L.OPT_TWIST] = _TWIST_CODES["ideal" if sensor is None else sensor.twist]
     options[L.OPT_NEEDS_U_NEW] = bool(trigger.needs_command)
+    options[L.OPT_TRIGGER_NEW] = trigger_input == "new"
     options[L.OPT_MIN_INTERVAL] = trigger.min_interval
     options[L.OPT_MAX_INTERVAL] = trigger.max_interval
     options[L.OPT_LEG_NOISE] = sensor is not None and sensor.leg_noise
     law = np.empty(L.LAW_SIZE)
     law[L.LAW_LAMBDA], law[L.LAW_KIND], law[L.LAW_TAU] = controller.lam, kind, tau
+    law[L.LAW_TWIST_ALPHA] = 0.0 if sensor is None else sensor.filter_gain(tau)
     plant_params, plant_state, out0 = plant.init(platform, pose0, kind)
     controller.reset()
     rec = np.zeros((n, L.REC_SIZE))
@@ -234,6 +249,8 @@ def simulate(
         loop = run_loop.py_func
     actuator_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
     params = _run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
+    if trigger_input != "held":
+        params["trigger_input"] = trigger_input
     try:
         rows = loop(
             *stages,

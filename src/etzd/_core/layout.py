@@ -80,18 +80,27 @@ FLAG_SPEED = 2  # the actuator saturated a leg speed
 FLAG_STROKE = 4  # the actuator stopped a leg at its stroke limit
 
 # ``options`` of the loop (int64).
-OPT_FD_TWIST = 0  # measured twist by backward difference of the measured poses
+OPT_TWIST = 0  # how the twist is measured: one of TWIST_*
 OPT_NEEDS_U_NEW = 1  # compute the law's command at every sample, before the trigger
 OPT_MIN_INTERVAL = 2  # at least this many samples between updates (1: none)
 OPT_MAX_INTERVAL = 3  # an update at least every this many samples (0: none)
 OPT_LEG_NOISE = 4  # measured pose by forward kinematics of the noisy leg lengths
-OPT_SIZE = 5
+OPT_TRIGGER_NEW = 5  # the trigger sees the twist of the command just computed, not of the held one
+OPT_SIZE = 6
+
+# Measured twist (``options[OPT_TWIST]``): what the applied input produces at the plant's state; the
+# backward difference of the measured poses; that difference through a first-order low-pass filter
+# ``v_k = v_(k-1) + alpha (d_k - v_(k-1))`` with ``alpha = law[LAW_TWIST_ALPHA]``.
+TWIST_IDEAL = 0
+TWIST_DIFFERENCE = 1
+TWIST_FILTERED = 2
 
 # ``law``: the control law's parameters.
 LAW_LAMBDA = 0
 LAW_KIND = 1
 LAW_TAU = 2
-LAW_SIZE = 3
+LAW_TWIST_ALPHA = 3  # gain of the twist filter (TWIST_FILTERED), tau / (time constant + tau)
+LAW_SIZE = 4
 
 # Parameters of the built-in holds: speed limit, stroke limits, the channel (delay in samples, loss
 # probability, seed), then (feedforward only) the leg-space feed-forward l_dot_d, N rows of 6.

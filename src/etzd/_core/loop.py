@@ -4,8 +4,9 @@ At sample ``k`` (:func:`run_loop`):
 
 1. measure: the pose the plant reports, or the forward kinematics of its noisy leg lengths, plus
    noise; and the twist the applied input produces there (or the backward difference of the
-   measured poses);
-2. ``e = r_d - r_m``, ``e_dot = r_d_dot - twist_m``, into ``sig`` with the held command;
+   measured poses, or that difference low-pass filtered);
+2. ``e = r_d - r_m``, ``e_dot = r_d_dot - twist_m``, into ``sig`` with the held command (with the
+   option ``OPT_TRIGGER_NEW``, the twist of the command just computed instead: ``e_dot = -lambda e``);
 3. the trigger's value ``J``; the command is recomputed and transmitted when ``k == 0``, or
    ``J > 0`` and at least ``min_interval`` samples passed, or ``max_interval`` samples passed;
 4. the actuator turns the transmitted command into what the legs do over ``[t_k, t_k + tau)``.
@@ -60,11 +61,14 @@ def _pose_from_legs(model, out, noise, k, sig, work):
 
 
 @njit(inline=True)
-def _measure_into(out, noise, pose_d, twist_d, fd_twist, leg_noise, model, work, k, tau, sig, rec):
+def _measure_into(out, noise, pose_d, twist_d, twist_mode, alpha, leg_noise, model, work, k, tau, sig, rec):
     """Steps 1-2: the measured pose and twist, ``e``, ``e_dot`` into ``sig``; row ``k`` of ``rec``.
 
     The measured pose is the plant's pose, or with ``leg_noise`` the forward kinematics of the
-    noisy leg lengths (:func:`_pose_from_legs`), plus the pose noise.  Returns a status.
+    noisy leg lengths (:func:`_pose_from_legs`), plus the pose noise.  The twist is the plant's
+    (``TWIST_IDEAL``), or the backward difference ``d_k`` of the measured poses, or that
+    difference filtered, ``v_k = v_(k-1) + alpha (d_k - v_(k-1))`` (both zero at ``k = 0``).
+    Returns a status.
     """
     row = rec[k]
     source = out[L.OUT_POSE : L.OUT_POSE + 6]
@@ -74,10 +78,14 @@ def _measure_into(out, noise, pose_d, twist_d, fd_twist, leg_noise, model, work,
         source = work[5, 0]
     for i in range(6):
         measured = source[i] + noise[k, L.NOISE_POSE + i]
-        if fd_twist:
-            twist = (measured - sig[L.SIG_POSE + i]) / tau if k > 0 else 0.0
-        else:
+        if twist_mode == L.TWIST_IDEAL:
             twist = out[L.OUT_TWIST + i]
+        elif k == 0:
+            twist = 0.0
+        else:
+            twist = (measured - sig[L.SIG_POSE + i]) / tau
+            if twist_mode == L.TWIST_FILTERED:
+                twist = sig[L.SIG_TWIST + i] + alpha * (twist - sig[L.SIG_TWIST + i])
         sig[L.SIG_POSE + i] = measured
         sig[L.SIG_TWIST + i] = twist
         sig[L.SIG_POSE_D + i] = pose_d[k, i]
@@ -90,6 +98,15 @@ def _measure_into(out, noise, pose_d, twist_d, fd_twist, leg_noise, model, work,
         row[L.REC_LENGTHS + i] = out[L.OUT_LENGTHS + i]
     sig[L.SIG_T] = k * tau
     return L.STATUS_OK
+
+
+@njit(inline=True)
+def _e_dot_of_new_command(lam, sig):
+    """``e_dot`` with the twist the command just computed produces through the law's model,
+    ``A^-1 u_new = r_d_dot + lambda e`` (exactly): ``e_dot = -lambda e`` (``OPT_TRIGGER_NEW``).
+    The measured twist in ``sig`` is left as measured."""
+    for i in range(6):
+        sig[L.SIG_E_DOT + i] = -lam * sig[L.SIG_E + i]
 
 
 @njit(inline=True)
@@ -130,8 +147,10 @@ def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pos
     """
     n = pose_d.shape[0]
     tau = law[L.LAW_TAU]
-    fd_twist = options[L.OPT_FD_TWIST] != 0
-    needs_u_new = options[L.OPT_NEEDS_U_NEW] != 0
+    twist_mode = options[L.OPT_TWIST]
+    alpha = law[L.LAW_TWIST_ALPHA]
+    trigger_new = options[L.OPT_TRIGGER_NEW] != 0
+    needs_u_new = options[L.OPT_NEEDS_U_NEW] != 0 or trigger_new
     min_interval = options[L.OPT_MIN_INTERVAL]
     max_interval = options[L.OPT_MAX_INTERVAL]
     leg_noise = options[L.OPT_LEG_NOISE] != 0
@@ -144,13 +163,15 @@ def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pos
     u_new = sig[L.SIG_U_NEW : L.SIG_U_NEW + 6]
     for k in range(n):
         status[1] = k  # the sample in progress, should a stage raise
-        code = _measure_into(out, noise, pose_d, twist_d, fd_twist, leg_noise, model, work, k, tau, sig, rec)
+        code = _measure_into(out, noise, pose_d, twist_d, twist_mode, alpha, leg_noise, model, work, k, tau, sig, rec)
         if code != L.STATUS_OK:
             status[0] = code
             status[1] = k
             return k
         if needs_u_new:
             _command_into(model, law, sig, work, u_new)
+            if trigger_new:
+                _e_dot_of_new_command(law[L.LAW_LAMBDA], sig)
         J = trigger(tp, ts, k, sig)
         rec[k, L.REC_J] = J
         if not math.isfinite(J):

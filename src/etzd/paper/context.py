@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import astuple, dataclass, field
 from pathlib import Path
 
 from .. import defaults
@@ -55,7 +55,8 @@ class Context:
     plant, jacobian, actuator : str
         Model of the figures (default the paper's: ``"pose"``, ``"paper"``, the ideal hold ``"ideal"``).
     sensor : tuple or None
-        ``(position_std, orientation_std, twist, seed)`` or None (ideal).
+        The fields of a :class:`etzd.Sensor` in order (``(position_std, orientation_std, twist,
+        seed, ...)``), or None (ideal).
     tau : float
         Control period, s.
     formats : sequence of str
@@ -116,9 +117,8 @@ class Context:
 
 
 def sensor_dict(sensor: tuple | None) -> dict | None:
-    if sensor is None:
-        return None
-    return dict(zip(("position_std", "orientation_std", "twist", "seed"), sensor, strict=True))
+    """The fields of the sensor ``Sensor(*sensor)`` (:meth:`etzd.Sensor.as_dict`), or None."""
+    return None if sensor is None else Sensor(*sensor).as_dict()
 
 
 def make_context(out: str | os.PathLike, runner: Runner, options: dict) -> Context:
@@ -134,7 +134,7 @@ def make_context(out: str | os.PathLike, runner: Runner, options: dict) -> Conte
             raise EtzdError(f"points: {points} is above the limit of {MAX_VALUES} points per sweep grid")
     sensor = options.get("sensor")
     if sensor is not None and not isinstance(sensor, tuple):
-        sensor = (sensor.position_std, sensor.orientation_std, sensor.twist, sensor.seed)
+        sensor = astuple(sensor)
     ctx = Context(Path(out), runner, **{**options, "sensor": sensor})
     if sensor is not None:
         Sensor(*sensor)  # validates

@@ -35,10 +35,15 @@ def table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 def sensor_text(sensor: dict | None) -> str:
     if sensor is None:
         return "ideal (exact pose, twist of the held input)"
-    twist = "backward difference of the measured poses" if sensor["twist"] == "difference" else "the ideal model"
+    twist = {
+        "difference": "backward difference of the measured poses",
+        "filtered": f"filtered backward difference (time constant {sensor.get('twist_filter', 0.0):g} s)",
+    }.get(sensor["twist"], "the ideal model")
+    legs = sensor.get("leg_length_std", 0.0)
+    legs_text = f", σ = {legs:g} m on the leg lengths (pose by forward kinematics)" if legs else ""
     return (
         f"Gaussian noise σ = {sensor['position_std']:g} m on x, y, z and {sensor['orientation_std']:g} rad on "
-        f"φ, θ, ψ, twist by {twist}, seed {sensor['seed']}"
+        f"φ, θ, ψ{legs_text}, twist by {twist}, seed {sensor['seed']}"
     )
 
 

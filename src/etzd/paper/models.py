@@ -5,10 +5,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import astuple
 from typing import Any
 
 from ..batch.table import CSV_COLUMNS, rows_to_csv
 from ..plotting import plot_sweep
+from ..sensors import Sensor
 from .comparison import comparison, render_models
 from .context import Context, sensor_dict
 from .published import PAPER
@@ -133,7 +135,7 @@ def _models_figures(ctx: Context, variants: Sequence[dict]) -> None:
         rows = []
         for variant in variants:
             sensor = variant["sensor"]
-            sensor = None if sensor is None else tuple(sensor.values())
+            sensor = None if sensor is None else astuple(Sensor(**sensor))
             fine = (variant["plant"], variant["jacobian"], sensor) == ("pose", "paper", None)
             specs = [
                 ctx.spec(task, "ETZD", lam, gamma, plant=variant["plant"], jacobian=variant["jacobian"], sensor=sensor)
