@@ -6,6 +6,7 @@ from . import defaults, tasks
 from .actuators import ACTUATORS, Actuator, FeedForwardHold, FirstOrderHold, Hold
 from .batch import Study
 from .config import RunConfig
+from .continuous import simulate_continuous
 from .controllers import (
     CONTROLLERS,
     ETZD,
@@ -53,6 +54,7 @@ __all__ = [
     "__version__",
     "StewartPlatform",
     "simulate",
+    "simulate_continuous",
     "RunConfig",
     "Study",
     "defaults",

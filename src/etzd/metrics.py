@@ -20,6 +20,7 @@ def compute_metrics(
     flags: np.ndarray | None = None,
     bytes_per_update: int = 48,
     upload_bytes: int = 0,
+    update_count: int | None = None,
 ) -> dict:
     """Metrics of one run.
 
@@ -39,6 +40,10 @@ def compute_metrics(
         The loop's per-sample bits (``etzd._core.layout.FLAG_*``).
     bytes_per_update, upload_bytes : int
         The actuator's byte model: bytes sent per update and once before the run.
+    update_count : int, optional
+        The number of updates when it is not the number of samples flagged in ``updated``: a
+        continuous-time run (:func:`etzd.simulate_continuous`), where several can fall in one
+        period.  The inter-event times stay those of the flagged samples.
 
     Returns
     -------
@@ -58,10 +63,11 @@ def compute_metrics(
     abs_e = np.abs(error)
     events = np.flatnonzero(updated)
     gaps = np.diff(events) * tau
+    count = int(events.size) if update_count is None else int(update_count)
     out: dict = {
-        "update_count": int(events.size),
+        "update_count": count,
         "samples": int(error.shape[0]),
-        "update_ratio": float(events.size / error.shape[0]) if error.shape[0] else 0.0,
+        "update_ratio": float(count / error.shape[0]) if error.shape[0] else 0.0,
         "MAPE": float(abs_e[:, :3].max()),
         "AAPE": float(abs_e[:, :3].mean()),
         "MAOE": float(abs_e[:, 3:].max()),
@@ -80,5 +86,5 @@ def compute_metrics(
     out["stroke_limited_samples"] = int(np.count_nonzero(bits & FLAG_STROKE))
     out["bytes_per_update"] = int(bytes_per_update)
     out["upload_bytes"] = int(upload_bytes)
-    out["bytes_sent"] = int(events.size) * int(bytes_per_update) + int(upload_bytes)
+    out["bytes_sent"] = count * int(bytes_per_update) + int(upload_bytes)
     return out

@@ -21,6 +21,11 @@ Built-in plants (DESIGN.md, "Plants"):
 ``"legs"``
     physically consistent: ``lbar_{k+1} = lbar_k + tau u_k``, then ``r_{k+1} = FK(lbar_{k+1})``
     by Newton iteration warm-started at ``r_k``; its twist is the exact ``A_exact^-1(r) u``.
+``"pose-rk45"``
+    the paper's model integrated as MATLAB's ``ode45`` would: ``r_dot = A^-1(r) u`` with ``u``
+    held over ``[t_k, t_k + tau]``, by Dormand-Prince 5(4) exactly as ``scipy.integrate.RK45``
+    (adaptive steps, restarted at every sample), at ode45's default tolerances ``rtol = 1e-3``,
+    ``atol = 1e-6``; :func:`rk45_plant` makes one with other tolerances.
 """
 
 from __future__ import annotations
@@ -31,12 +36,14 @@ from typing import Any
 
 import numpy as np
 
+from ._core import ivp
 from ._core import layout as L
 from ._core import plants as kernels
+from ._validate import positive_number
 from .errors import EtzdError
 from .registry import Registry
 
-__all__ = ["Plant", "PLANTS", "get_plant", "kinematic_init"]
+__all__ = ["Plant", "PLANTS", "get_plant", "kinematic_init", "rk45_plant"]
 
 
 def kinematic_init(platform, pose0: np.ndarray, jacobian: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -78,6 +85,33 @@ PLANTS.add(
     "legs",
     Plant("legs", "legs integrated exactly, pose by warm-started Newton forward kinematics", kernels.legs_plant),
 )
+
+
+def rk45_plant(rtol: float = 1e-3, atol: float = 1e-6) -> Plant:
+    """The plant ``"pose-rk45"`` with other tolerances (scipy's RK45, restarted every period).
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Relative and absolute tolerances of the integrator (> 0; MATLAB's and scipy's defaults
+        1e-3 and 1e-6).  ``atol`` is in the pose's units (m and rad).
+    """
+    rtol = positive_number("rtol", rtol, maximum=1.0)
+    atol = positive_number("atol", atol, maximum=1.0)
+
+    def init(platform, pose0: np.ndarray, jacobian: int):
+        params, state, out = kinematic_init(platform, pose0, jacobian)
+        params = np.concatenate([params, [rtol, atol]])
+        state = np.concatenate([state, np.zeros(L.IVP_STATE_SIZE - L.PST_SIZE)])
+        return params, state, out
+
+    name = "pose-rk45" if (rtol, atol) == (1e-3, 1e-6) else f"pose-rk45(rtol={rtol:g}, atol={atol:g})"
+    return Plant(
+        name, f"the paper's model by scipy's RK45 per period, rtol {rtol:g}, atol {atol:g}", ivp.rk45_plant, init
+    )
+
+
+PLANTS.add("pose-rk45", rk45_plant())
 
 
 def get_plant(plant: str | Plant) -> Plant:

@@ -148,12 +148,15 @@ class SimulationResult:
         if self.t.size == 0:
             raise EtzdError("this result holds no samples")
         bytes_model = {k: int(self.params[k]) for k in ("bytes_per_update", "upload_bytes") if k in self.params}
+        bytes_model["update_count"] = self.params.get("events")  # a continuous-time run's count
         return compute_metrics(self.error, self.updated, self.u_applied, self.tau, self.u, self.flags, **bytes_model)
 
     @property
     def update_count(self) -> int:
-        """Number of samples at which the input was computed (ZD: every sample)."""
-        return int(np.count_nonzero(self.updated))
+        """Number of times the input was computed: the samples flagged in ``updated`` (ZD: every sample),
+        or a continuous-time run's ``params["events"]`` (several can fall in one period)."""
+        events = self.params.get("events")
+        return int(np.count_nonzero(self.updated)) if events is None else int(events)
 
     @property
     def label(self) -> str:

@@ -129,6 +129,44 @@ PST_LENGTHS = 6
 PST_WORK = 12
 PST_SIZE = 12 + 216
 
+# The adaptive plant "pose-rk45" (``_core/ivp.py``): params ``[model..., kind, rtol, atol]``; state
+# the kinematic plants' ``PST_*``, then the Dormand-Prince stages K (7 rows of 6), the trial state
+# (6), the stage state (6) and, since the run began, the accepted steps, the rejected steps and the
+# right-hand-side evaluations (what a report counts, not what the integrator reads).
+IVP_RTOL = PLANT_PARAMS_SIZE
+IVP_ATOL = PLANT_PARAMS_SIZE + 1
+IVP_PARAMS_SIZE = PLANT_PARAMS_SIZE + 2
+IVP_K = PST_SIZE
+IVP_Y_NEW = IVP_K + 42
+IVP_Y_STAGE = IVP_Y_NEW + 6
+IVP_STEPS = IVP_Y_STAGE + 6
+IVP_REJECTED = IVP_STEPS + 1
+IVP_NFEV = IVP_STEPS + 2
+IVP_STATE_SIZE = IVP_STEPS + 3
+
+# ``ctx`` of the continuous-time simulation (``etzd.continuous``, kernels in ``_core/ivp.py``): the
+# model, the plant (CT_PLANT_*), the law's Jacobian kind, the kind of the twist A^-1 u (the pose
+# plant's: the run's; the legs': exact), lambda, gamma, whether the law runs inside the right-hand
+# side (continuous ZD), the held input, the forward-kinematics warm start (legs), and the status
+# of the last kernel call (a ``STATUS_*`` code, which the Python side turns into an error).
+CT_PLANT_POSE = 0
+CT_PLANT_LEGS = 1
+CT_PLANT = MODEL_SIZE
+CT_KIND = MODEL_SIZE + 1
+CT_TWIST_KIND = MODEL_SIZE + 2
+CT_LAMBDA = MODEL_SIZE + 3
+CT_GAMMA = MODEL_SIZE + 4
+CT_LAW = MODEL_SIZE + 5
+CT_U = MODEL_SIZE + 6
+CT_GUESS = CT_U + 6
+CT_STATUS = CT_GUESS + 6
+CT_SIZE = CT_STATUS + 1
+# The desired path between samples (``ivp.desired_into``): rows ``[t_j, r_d(t_j) (6), r_d_dot(t_j) (6)]``.
+GRID_T = 0
+GRID_POSE = 1
+GRID_TWIST = 7
+GRID_SIZE = 13
+
 # Status codes: 0 is success; the loop stops at the first other code and reports it.
 STATUS_OK = 0
 STATUS_SINGULAR = 1

@@ -1,0 +1,463 @@
+"""Continuous-time simulation: the plant by scipy's RK45, ETZD's trigger as an event function.
+
+The sampled loop (:func:`etzd.simulate`) evaluates the trigger at the samples ``t_k = k tau``.
+:func:`simulate_continuous` integrates the plant with ``scipy.integrate.solve_ivp`` (method RK45,
+adaptive) and recomputes the held input ``u = A(r) (r_d_dot + lambda e)`` (eq. 2, the run's
+Jacobian kind) at ``t = 0`` and then
+
+* ``check="event"``: whenever ``J(t) = e.e_dot + gamma e.e / 2`` (eq. 4; ``e_dot = r_d_dot -
+  A^-1(r) u_held``, the ideal twist) crosses zero upward, located by a terminal event function
+  (direction +1; scipy brackets a sign change at the steps' ends and solves it with brentq on the
+  dense output); integration restarts at each event.  For ZD: the continuous law, ``u`` recomputed
+  inside the right-hand side at every ``t`` (each evaluation counts as a recomputation).
+* ``check="sample"``: at the samples, exactly as the sampled loop decides (DESIGN.md steps 1-3,
+  ideal sensor), with ``u`` held over each period and integrated by one ``solve_ivp`` call per
+  period (the slow reference of the compiled plant ``"pose-rk45"``).
+
+Plants: ``"pose"``, the paper's model ``r_dot = A^-1(r) u`` (state r, the run's Jacobian);
+``"legs"``, ``l_dot = u`` (state the leg lengths), the pose by forward kinematics (Newton, exact
+Jacobian, warm-started), its twist ``A_exact^-1(r) u``.  The sensor is ideal and the hold ideal
+(no speed or stroke limits; a leg leaving its stroke at a sample stops the run).
+
+Between samples the desired path is the cubic Hermite interpolant of the task's poses and twists
+on a grid of ``SUBSAMPLES`` points per period (exact at the samples; off them within
+``(tau / SUBSAMPLES)^4 max|r_d''''| / 384``, 2e-17 m on the rhomboid): the task's own functions
+cost 60 us a call, which the event search would pay hundreds of thousands of times.
+
+Zeno guard.  Just after an update, ``J = (gamma / 2 - lambda) |e|^2 < 0`` on the pose plant; an
+event is looked for only from a start where ``J < 0``.  When ``J >= 0`` right after an update (the
+update could not make it negative: ``e = 0``, as at ``t = 0`` on the path's start, where ``J`` then
+grows as ``t^3``; or ``gamma >= 2 lambda``), the event is disarmed up to the next sample, where the
+trigger is evaluated as the sampled loop does (update when ``J > 0``), so such updates are at least
+one period apart.  A run with more than ``MAX_EVENTS_PER_SAMPLE`` events per sample stops with a
+:class:`~etzd.errors.SimulationError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import defaults
+from ._core import ivp as kernels
+from ._core import layout as L
+from ._validate import MAX_TIME, non_negative_number, positive_number, sample_count
+from .actuators import get_actuator
+from .controllers import ETZD, ZD, Controller
+from .errors import EtzdError, SimulationError
+from .geometry import StewartPlatform
+from .kinematics import JACOBIAN_KINDS
+from .plants import get_plant
+from .results import SimulationResult
+from .simulate import _initial_pose, _resolve_task, _run_params, _task_arrays
+from .triggers import LyapunovTrigger
+
+__all__ = ["simulate_continuous", "CHECKS", "CONTINUOUS_PLANTS", "SUBSAMPLES", "MAX_EVENTS_PER_SAMPLE"]
+
+#: ``check``: the trigger as an event function of continuous time, or evaluated at the samples.
+CHECKS = ("event", "sample")
+#: The plants the continuous simulation integrates.
+CONTINUOUS_PLANTS = {"pose": L.CT_PLANT_POSE, "legs": L.CT_PLANT_LEGS}
+#: Grid points per control period of the desired path's interpolant.
+SUBSAMPLES = 4
+#: Zeno guard: a run with more events than this per sample stops.
+MAX_EVENTS_PER_SAMPLE = 64
+
+
+class _Stop(Exception):
+    """A kernel or the integrator failed at time ``t``: ``why`` is the one-line reason."""
+
+    def __init__(self, why: str, t: float):
+        super().__init__(why)
+        self.why = why
+        self.t = t
+
+
+class _Event:
+    """The trigger as solve_ivp's event function: terminal, on an upward zero crossing of ``J``."""
+
+    terminal = True
+    direction = 1.0
+
+    def __init__(self, system: _System):
+        self.system = system
+
+    def __call__(self, t: float, y: np.ndarray) -> float:
+        return self.system.trigger(t, y)
+
+
+@dataclass
+class _System:
+    """The compiled kernels' arguments (``ctx``, the path's grid, scratch) and the callbacks."""
+
+    ctx: np.ndarray
+    grid: np.ndarray
+    work: np.ndarray = field(default_factory=lambda: np.zeros((6, 6, 6)))
+
+    def _check(self, t: float) -> None:
+        code = int(self.ctx[L.CT_STATUS])
+        if code != L.STATUS_OK:
+            raise _Stop(L.STATUS_MESSAGES[code], t)
+
+    def rate(self, t: float, y: np.ndarray) -> np.ndarray:
+        f = kernels.rhs(t, y, self.ctx, self.grid, self.work)
+        if self.ctx[L.CT_STATUS] != 0.0:
+            self._check(t)
+        return f
+
+    def trigger(self, t: float, y: np.ndarray) -> float:
+        J = kernels.trigger_value(t, y, self.ctx, self.grid, self.work)
+        if self.ctx[L.CT_STATUS] != 0.0:
+            self._check(t)
+        return J
+
+    def command(self, t: float, y: np.ndarray) -> None:
+        kernels.command_into(t, y, self.ctx, self.grid, self.work)
+        self._check(t)
+
+    @property
+    def u(self) -> np.ndarray:
+        return self.ctx[L.CT_U : L.CT_U + 6]
+
+
+@dataclass
+class _Record:
+    """What the run keeps per sample: the state, the input before and after ``t_k``'s decision."""
+
+    times: np.ndarray
+    states: np.ndarray = field(init=False)
+    u_before: np.ndarray = field(init=False)
+    u_after: np.ndarray = field(init=False)
+    rows: int = 0
+    event_times: list = field(default_factory=list)  # when u was recomputed (continuous ZD: none kept)
+    events: int = 0  # how many times u was recomputed
+
+    def __post_init__(self) -> None:
+        n = self.times.size
+        self.states, self.u_before, self.u_after = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6))
+
+    def add(self, y: np.ndarray, before: np.ndarray, after: np.ndarray) -> None:
+        k = self.rows
+        self.states[k], self.u_before[k], self.u_after[k] = y, before, after
+        self.rows = k + 1
+
+    def add_many(self, ys: np.ndarray, u: np.ndarray) -> None:
+        k, m = self.rows, ys.shape[1]
+        self.states[k : k + m] = ys.T
+        self.u_before[k : k + m] = u
+        self.u_after[k : k + m] = u
+        self.rows = k + m
+
+
+def _solve(system: _System, t0: float, t1: float, y0: np.ndarray, opts: dict, t_eval=None, event=None):
+    """One ``solve_ivp`` call (RK45); a failed integration raises :class:`_Stop`."""
+    sol = solve_ivp(system.rate, (t0, t1), y0, method="RK45", t_eval=t_eval, events=event, **opts)
+    if sol.status < 0:
+        raise _Stop(f"the integrator failed ({sol.message})", float(sol.t[-1]) if sol.t.size else t0)
+    return sol
+
+
+def _run_events(system: _System, y0: np.ndarray, record: _Record, opts: dict, min_dwell: float) -> None:
+    """ETZD with the trigger as an event function of continuous time (the module's Zeno guard).
+
+    Each segment starts at an update or at a sample: armed (a terminal event on ``J`` crossing
+    zero upward) when ``J < 0`` there and no dwell is pending, else disarmed up to the dwell's end
+    (or, with no dwell, the next sample), where ``J > 0`` is an update.
+    """
+    times = record.times
+    n, t_last = times.size, times[-1]
+    event = _Event(system)
+    t, y, k, update = 0.0, y0, 0, True
+    while True:
+        before = system.u.copy()
+        if update:
+            system.command(t, y)
+            record.event_times.append(t)
+            if len(record.event_times) > MAX_EVENTS_PER_SAMPLE * (k + 1):
+                raise _Stop(f"more than {MAX_EVENTS_PER_SAMPLE} events per period (Zeno behaviour)", t)
+        if k < n and times[k] == t:  # a sample at the segment's start: its state is exact
+            record.add(y, before, system.u)
+            k += 1
+        if t >= t_last:
+            return
+        until = t + min_dwell if update else t
+        armed = until <= t and system.trigger(t, y) < 0.0
+        stop = t_last if armed else min(until if until > t else times[k], t_last)
+        t_eval = times[k : np.searchsorted(times, stop, side="right")]
+        if not (t_eval.size and t_eval[-1] == stop):
+            t_eval = np.append(t_eval, stop)  # the segment's end state
+        sol = _solve(system, t, stop, y, opts, t_eval, [event] if armed else None)
+        fired = sol.status == 1
+        t_end = float(sol.t_events[0][-1]) if fired else stop
+        ts, ys = np.asarray(sol.t), np.asarray(sol.y).reshape(6, -1)  # solve_ivp gives lists for no t_eval point
+        inside = np.count_nonzero(ts < t_end)
+        record.add_many(ys[:, :inside], system.u)
+        k += inside
+        y = sol.y_events[0][-1] if fired else ys[:, -1]
+        update = fired or (not armed and system.trigger(t_end, y) > 0.0)
+        t = t_end
+
+
+def _run_law(system: _System, y0: np.ndarray, record: _Record, opts: dict) -> None:
+    """Continuous ZD: the law inside the right-hand side; every evaluation is a recomputation."""
+    times = record.times
+    system.ctx[L.CT_LAW] = 1.0
+    sol = _solve(system, 0.0, float(times[-1]), y0, opts, times) if times.size > 1 else None
+    states = y0[:, None] if sol is None else sol.y
+    system.ctx[L.CT_LAW] = 0.0
+    for k in range(times.size):
+        system.command(times[k], states[:, k])
+        record.add(states[:, k], system.u, system.u)
+    record.events = 1 if sol is None else sol.nfev
+
+
+def _run_samples(system: _System, y0: np.ndarray, record: _Record, opts: dict, tau: float, trigger) -> None:
+    """The sampled loop's decisions (DESIGN.md steps 1-3), each period by one ``solve_ivp`` call.
+
+    ``trigger``: the controller's (ETZD: eq. 4 with ``ctx``'s gamma; ZD: ``J = 1``), for its
+    ``min_interval`` and ``max_interval``.
+    """
+    times = record.times
+    lyapunov = isinstance(trigger, LyapunovTrigger)
+    y, since = y0, 0
+    for k in range(times.size):
+        t = times[k]
+        before = system.u.copy()
+        J = system.trigger(t, y) if lyapunov else 1.0
+        fire = k == 0 or (J > 0.0 and since >= trigger.min_interval)
+        fire = fire or (trigger.max_interval > 0 and since >= trigger.max_interval)
+        if fire:
+            system.command(t, y)
+            record.event_times.append(t)
+        since = 1 if fire else since + 1
+        record.add(y, before, system.u)
+        if k + 1 < times.size:
+            y = _solve(system, k * tau, k * tau + tau, y, opts).y[:, -1]
+
+
+def _grid(task, tau: float, n: int, pose_d: np.ndarray, twist_d: np.ndarray) -> np.ndarray:
+    """The desired path at ``SUBSAMPLES`` points per period up to ``t_(N-1)`` (layout ``GRID_*``).
+
+    Every ``SUBSAMPLES``-th row is a sample ``t_k = k tau`` with the sampled loop's very numbers.
+    """
+    offsets = np.arange(SUBSAMPLES) * (tau / SUBSAMPLES)
+    t = (np.arange(n)[:, None] * tau + offsets[None, :]).ravel()[: (n - 1) * SUBSAMPLES + 1]
+    grid = np.empty((t.size, L.GRID_SIZE))
+    grid[:, L.GRID_T] = t
+    on = slice(None, None, SUBSAMPLES)
+    grid[on, L.GRID_POSE : L.GRID_POSE + 6] = pose_d
+    grid[on, L.GRID_TWIST : L.GRID_TWIST + 6] = twist_d
+    inner = np.ones(t.size, dtype=bool)
+    inner[on] = False
+    if inner.any():
+        grid[inner, L.GRID_POSE : L.GRID_POSE + 6], grid[inner, L.GRID_TWIST : L.GRID_TWIST + 6] = task.sample(t[inner])
+    return grid
+
+
+def _context(platform: StewartPlatform, plant: int, kind: int, controller: Controller, pose0: np.ndarray):
+    ctx = np.zeros(L.CT_SIZE)
+    ctx[: L.MODEL_SIZE] = platform.model
+    ctx[L.CT_PLANT] = plant
+    ctx[L.CT_KIND] = kind
+    ctx[L.CT_TWIST_KIND] = kind if plant == L.CT_PLANT_POSE else L.KIND_EXACT
+    ctx[L.CT_LAMBDA] = controller.lam
+    ctx[L.CT_GAMMA] = controller.gamma if isinstance(controller, ETZD) else 0.0
+    ctx[L.CT_GUESS : L.CT_GUESS + 6] = pose0
+    return ctx
+
+
+def _options(rtol, atol, max_step, tau: float, check: str) -> dict:
+    """solve_ivp's options, validated: ``max_step`` by default ``tau`` (events) or none (samples)."""
+    rtol = positive_number("rtol", rtol, maximum=1.0)
+    atol = positive_number("atol", atol, maximum=1.0)
+    if max_step is None:
+        max_step = tau if check == "event" else np.inf
+    elif not (isinstance(max_step, (int, float, np.floating)) and max_step == np.inf):
+        max_step = positive_number("max_step", max_step, maximum=MAX_TIME, unit="s")
+    return {"rtol": rtol, "atol": atol, "max_step": float(max_step)}
+
+
+def _checked(platform, task, controller, plant: str, jacobian: str, check: str, tau, duration):
+    """Validate the arguments of :func:`simulate_continuous` (one-line :class:`EtzdError`)."""
+    if not isinstance(platform, StewartPlatform):
+        raise EtzdError(f"platform: expected a StewartPlatform, got {type(platform).__name__}")
+    if not isinstance(controller, (ZD, ETZD)):
+        raise EtzdError(f"controller: the continuous simulation runs ZD or ETZD, got {controller!r}")
+    if check not in CHECKS:
+        raise EtzdError(f"check: expected one of {list(CHECKS)}, got {check!r}")
+    if not isinstance(plant, str) or plant not in CONTINUOUS_PLANTS:
+        raise EtzdError(f"plant: the continuous simulation integrates {sorted(CONTINUOUS_PLANTS)}, got {plant!r}")
+    if jacobian not in JACOBIAN_KINDS:
+        raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {jacobian!r}")
+    trigger = controller.trigger
+    if check == "event" and (trigger.min_interval != 1 or trigger.max_interval != 0):
+        raise EtzdError("min_interval / max_interval: check='event' has no samples to count; use check='sample'")
+    task = _resolve_task(task)
+    tau = positive_number("tau", tau)
+    duration = positive_number("duration", task.duration if duration is None else duration, maximum=MAX_TIME, unit="s")
+    if check == "sample" and tau * controller.lam >= 2.0:
+        raise EtzdError(f"tau * lambda = {tau * controller.lam:g} >= 2: the sampled ZD loop is unstable")
+    n = sample_count(duration, tau)
+    if n < 1:
+        raise EtzdError(f"duration {duration:g} s is shorter than one control period {tau:g} s")
+    return task, tau, duration, n
+
+
+def simulate_continuous(
+    platform: StewartPlatform,
+    task,
+    controller: Controller,
+    *,
+    plant: str = "pose",
+    jacobian: str = "paper",
+    check: str = "event",
+    rtol: float = 1e-3,
+    atol: float = 1e-6,
+    tau: float = defaults.TAU,
+    duration: float | None = None,
+    initial_pose=None,
+    max_step: float | None = None,
+    min_dwell: float = 0.0,
+) -> SimulationResult:
+    """Simulate ZD or ETZD in continuous time: the plant by ``solve_ivp`` (RK45), the trigger as an event.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    task : Task or str
+    controller : ZD or ETZD
+        ``lam`` (and ``gamma``); ``min_interval`` / ``max_interval`` only with ``check="sample"``.
+    plant : {"pose", "legs"}
+        ``"pose"``: ``r_dot = A^-1(r) u`` with the run's Jacobian; ``"legs"``: ``l_dot = u``, the
+        pose by forward kinematics.
+    jacobian : {"paper", "exact"}
+        The law's Jacobian (and the ``"pose"`` plant's).
+    check : {"event", "sample"}
+        ``"event"``: ETZD's ``J`` crossing zero upward is an event of continuous time (ZD: the
+        continuous law); ``"sample"``: the trigger evaluated at ``t_k`` as in the sampled loop.
+    rtol, atol : float
+        The integrator's tolerances (> 0; ode45's defaults).  ``atol`` in m and rad (plant
+        ``"pose"``) or m (``"legs"``).
+    tau : float
+        Control period, s: the samples at which rows are recorded (and, for ``check="sample"``,
+        the trigger is evaluated).
+    duration : float, optional
+        Simulated time, s (the task's by default); ``N = round(duration / tau)`` rows.
+    initial_pose : array_like (6,), optional
+        True pose at ``t = 0`` (home by default).
+    max_step : float, optional
+        Largest integrator step, s.  Default: ``tau`` with ``check="event"`` -- scipy looks for a
+        sign change of ``J`` only at the ends of steps, so an excursion of ``J`` above zero shorter
+        than a step could be stepped over; none (``inf``) with ``check="sample"``, as ode45 per period.
+    min_dwell : float
+        ``check="event"`` only: after an update the trigger is not checked for this long, s (time
+        regularisation); at its end ``J > 0`` is an update at once.  0 (the default): the plain
+        continuous-time trigger, which on the paper's model fires ever faster (see the module).
+
+    Returns
+    -------
+    SimulationResult
+        One row per sample ``t_k``: error, pose, the input held at ``t_k`` (after a recomputation
+        at ``t_k``), leg lengths, ``J`` at ``t_k`` with the input held before it (ZD: 1);
+        ``updated[k]``: ``u`` recomputed in ``[t_k, t_(k+1))``.  ``params`` as :func:`etzd.simulate`'s
+        plus ``discretisation`` (``"continuous-event"`` / ``"continuous-sample"``), ``rtol``,
+        ``atol``, ``max_step`` and ``events``: how many times ``u`` was recomputed (continuous ZD:
+        the right-hand side's evaluations), which ``metrics["update_count"]`` reports.
+
+    Raises
+    ------
+    EtzdError
+        Bad arguments (one line).
+    SimulationError
+        The run failed at some time (singular Jacobian, forward kinematics, a leg leaving its
+        stroke, the integrator, Zeno behaviour); ``exc.result`` holds the rows before it.
+    """
+    task, tau, duration, n = _checked(platform, task, controller, plant, jacobian, check, tau, duration)
+    opts = _options(rtol, atol, max_step, tau, check)
+    min_dwell = non_negative_number("min_dwell", min_dwell, maximum=MAX_TIME, unit="s")
+    kind = JACOBIAN_KINDS[jacobian]
+    pose0 = _initial_pose(platform, initial_pose)
+    pose_d, twist_d = _task_arrays(platform, task, tau, n, True)
+    code = CONTINUOUS_PLANTS[plant]
+    system = _System(_context(platform, code, kind, controller, pose0), _grid(task, tau, n, pose_d, twist_d))
+    y0 = pose0.copy() if code == L.CT_PLANT_POSE else platform.leg_lengths(pose0)
+    record = _Record(np.arange(n) * tau)
+    params = _run_params(task, controller, get_plant(plant), get_actuator("ideal"), jacobian, tau, duration, n,
+                         pose0, None, platform)  # fmt: skip
+    params.update({"discretisation": f"continuous-{check}", "rtol": opts["rtol"], "atol": opts["atol"]})
+    params["max_step"] = opts["max_step"] if np.isfinite(opts["max_step"]) else None
+    failure = None
+    try:  # a failure keeps the rows before it
+        if check == "sample":
+            _run_samples(system, y0, record, dict(opts), tau, controller.trigger)
+        elif isinstance(controller, ETZD):
+            _run_events(system, y0, record, opts, min_dwell)
+        else:
+            _run_law(system, y0, record, opts)
+    except _Stop as stop:
+        failure = stop
+    record.events = record.events or len(record.event_times)
+    params["events"] = int(record.events)
+    return _result(platform, system, record, pose_d, twist_d, params, failure, isinstance(controller, ETZD))
+
+
+def _rows(system: _System, record: _Record, pose0: np.ndarray, lyapunov: bool):
+    """Pose, leg lengths and ``J`` of the recorded rows; a :class:`_Stop` for the first bad one, or None."""
+    m = record.rows
+    poses, lengths, J = np.zeros((m, 6)), np.zeros((m, 6)), np.zeros(m)
+    system.ctx[L.CT_GUESS : L.CT_GUESS + 6] = pose0  # forward kinematics warm-started row to row
+    done = kernels.rows_into(record.times[:m], record.states[:m], record.u_before[:m], system.ctx, system.grid,
+                             system.work, poses, lengths, J)  # fmt: skip
+    failure = None if done == m else _Stop(L.STATUS_MESSAGES[int(system.ctx[L.CT_STATUS])], record.times[done])
+    if not lyapunov:
+        J[:] = 1.0  # ZD's trigger, which always fires
+    return poses[:done], lengths[:done], J[:done], failure
+
+
+def _stroke(platform: StewartPlatform, times: np.ndarray, lengths: np.ndarray):
+    """The first row whose leg lengths leave the stroke, and a :class:`_Stop` for it (or ``(rows, None)``)."""
+    low, high = platform.min_leg_length, platform.max_leg_length
+    out = (lengths < low) | (lengths > high)
+    if not out.any():
+        return lengths.shape[0], None
+    k, i = np.argwhere(out)[0]
+    why = f"leg {i + 1} reaches {lengths[k, i]:.6f} m, stroke [{low[i]:.6f}, {high[i]:.6f}] m"
+    return int(k), _Stop(why, float(times[k]))
+
+
+def _result(platform, system, record, pose_d, twist_d, params, failure, lyapunov) -> SimulationResult:
+    """The run's :class:`SimulationResult`; a :class:`SimulationError` (with the rows before it) on a failure."""
+    poses, lengths, J, bad = _rows(system, record, np.asarray(params["initial_pose"]), lyapunov)
+    rows, out_of_stroke = _stroke(platform, record.times, lengths)
+    failure = min((f for f in (failure, bad, out_of_stroke) if f is not None), key=lambda f: f.t, default=None)
+    rows = min(rows, poses.shape[0], record.rows)
+    updated = np.zeros(rows, dtype=bool)
+    if record.event_times:
+        at = np.searchsorted(record.times, np.asarray(record.event_times), side="right") - 1
+        updated[at[at < rows]] = True
+    else:
+        updated[:] = True
+    tau = params["tau"]
+    result = SimulationResult(
+        t=record.times[:rows],
+        pose_desired=pose_d[:rows],
+        twist_desired=twist_d[:rows],
+        pose_actual=poses[:rows],
+        pose_measured=poses[:rows],
+        u=record.u_after[:rows],
+        updated=updated,
+        J=J[:rows],
+        leg_lengths=lengths[:rows],
+        tau=tau,
+        params=params,
+    )
+    result.platform = platform
+    if failure is not None:
+        raise SimulationError(
+            f"continuous simulation stopped at t = {failure.t:.6g} s: {failure.why}; {rows} samples kept in exc.result",
+            result=result,
+            step=rows,
+        )
+    return result
