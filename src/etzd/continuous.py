@@ -454,6 +454,7 @@ def _result(platform, system, record, pose_d, twist_d, params, failure, lyapunov
         params=params,
     )
     result.platform = platform
+    result.event_times = np.asarray(record.event_times) if record.event_times else None
     if failure is not None:
         raise SimulationError(
             f"continuous simulation stopped at t = {failure.t:.6g} s: {failure.why}; {rows} samples kept in exc.result",

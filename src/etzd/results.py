@@ -87,6 +87,7 @@ class SimulationResult:
     flags: np.ndarray | None = None
     config: Any = None  # the RunConfig that produced this result, when it was run from one
     platform: StewartPlatform | None = None  # the platform it ran on (not serialised; None: unknown)
+    event_times: np.ndarray | None = None  # a continuous-time run's update times, s (not serialised)
 
     def __post_init__(self) -> None:
         if self.u_applied is None:

@@ -332,8 +332,9 @@ def _measure(ctx, t, y, u, grid, work, pose, lengths):
     status = _rate(ctx[: L.MODEL_SIZE], pose, u, work, int(ctx[L.CT_TWIST_KIND]), twist)
     if status != L.STATUS_OK:
         return math.nan, status
-    for i in range(6):
-        lengths[i] = work[4, 0, i]
+    legs = int(ctx[L.CT_PLANT]) == L.CT_PLANT_LEGS
+    for i in range(6):  # the legs plant's state is its leg lengths
+        lengths[i] = y[i] if legs else work[4, 0, i]
     pose_d = work[5, 2]
     twist_d = work[5, 3]
     desired_into(grid, t, pose_d, twist_d)
