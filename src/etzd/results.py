@@ -70,6 +70,9 @@ class SimulationResult:
         Everything that defines the run (task, controller, plant, ...).
     flags : ndarray of int (N,)
         Bits per sample (``etzd._core.layout.FLAG_*``): updated, speed saturated, stroke limited.
+    event_times : ndarray (M,) or None
+        A continuous-time run's update times, s (:func:`etzd.simulate_continuous`; not serialised);
+        its count ``params["events"]`` is the run's ``update_count``.
     """
 
     t: np.ndarray
