@@ -70,6 +70,9 @@ class SimulationResult:
         Everything that defines the run (task, controller, plant, ...).
     flags : ndarray of int (N,)
         Bits per sample (``etzd._core.layout.FLAG_*``): updated, speed saturated, stroke limited.
+    event_times : ndarray (M,) or None
+        A continuous-time run's update times, s (:func:`etzd.simulate_continuous`; not serialised);
+        its count ``params["events"]`` is the run's ``update_count``.
     """
 
     t: np.ndarray
@@ -87,6 +90,7 @@ class SimulationResult:
     flags: np.ndarray | None = None
     config: Any = None  # the RunConfig that produced this result, when it was run from one
     platform: StewartPlatform | None = None  # the platform it ran on (not serialised; None: unknown)
+    event_times: np.ndarray | None = None  # a continuous-time run's update times, s (not serialised)
 
     def __post_init__(self) -> None:
         if self.u_applied is None:
@@ -148,12 +152,15 @@ class SimulationResult:
         if self.t.size == 0:
             raise EtzdError("this result holds no samples")
         bytes_model = {k: int(self.params[k]) for k in ("bytes_per_update", "upload_bytes") if k in self.params}
+        bytes_model["update_count"] = self.params.get("events")  # a continuous-time run's count
         return compute_metrics(self.error, self.updated, self.u_applied, self.tau, self.u, self.flags, **bytes_model)
 
     @property
     def update_count(self) -> int:
-        """Number of samples at which the input was computed (ZD: every sample)."""
-        return int(np.count_nonzero(self.updated))
+        """Number of times the input was computed: the samples flagged in ``updated`` (ZD: every sample),
+        or a continuous-time run's ``params["events"]`` (several can fall in one period)."""
+        events = self.params.get("events")
+        return int(np.count_nonzero(self.updated)) if events is None else int(events)
 
     @property
     def label(self) -> str:
