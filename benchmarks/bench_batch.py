@@ -1,7 +1,8 @@
 """Runs per second of a 2000-run sweep on the local process pool and on a local Dask cluster, and the
 overhead of each against the sum of the single runs' times.
 
-Run as ``PYTHONPATH=src python benchmarks/bench_batch.py [--runs 2000] [--duration 1] [--workers 2]``.
+Run as ``PYTHONPATH=src python benchmarks/bench_batch.py [--runs 2000] [--duration 1] [--workers 2]
+[--repeat 5]``.
 A script, not a test: it prints and asserts nothing.  The runs are short (1 s of simulated time,
 2000 samples, plant "pose"), the hardest case for scheduling overhead.  Overhead is
 ``wall * workers / sum(single-run times) - 1``: the share of the workers' time not spent simulating
@@ -9,12 +10,18 @@ A script, not a test: it prints and asserts nothing.  The runs are short (1 s of
 machine's two logical cores each run ~1.6x slower than one alone, which this measure counts as
 overhead).  "vs worker time" divides by the runs' times as the workers measured them instead, which
 leaves contention out.  Target: Dask within 10% of the local pool.
-Both executors are warmed up first (worker processes started, numba's cache loaded).
+Both executors are warmed up first (worker processes started, numba's cache loaded).  With
+``--repeat N`` the two are measured N times in turn (pool, Dask, pool, Dask, ...: a machine whose load
+drifts weighs on both alike) and the medians compared; each Dask sweep has a fresh, warmed-up cluster,
+closed before the pool's next sweep.  "CPU" is the processor time this process and its worker processes
+spent during the sweep (Linux; the Dask scheduler runs in this process): on a machine that other jobs
+load, it varies much less than the wall time, and on an idle one wall ~ CPU / cores.
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import statistics
 import sys
 import time
@@ -38,19 +45,34 @@ def single_times(specs: list) -> list[float]:
     return times
 
 
-def timed(specs: list, **run) -> tuple[float, Runner]:
+def cpu_seconds() -> float:
+    """Processor seconds of this process, its finished children and its live descendants (psutil)."""
+    import psutil  # a dependency of distributed
+
+    used = sum(sum(resource.getrusage(who)[:2]) for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    for child in psutil.Process().children(recursive=True):
+        try:
+            times = child.cpu_times()
+        except psutil.Error:
+            continue
+        used += times.user + times.system
+    return used
+
+
+def timed(specs: list, **run) -> tuple[float, float, Runner]:
+    """Wall and CPU seconds of one sweep, and its runner."""
     runner = Runner(progress=False, **run)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), cpu_seconds()
     Study(specs).run_on(runner)
-    return time.perf_counter() - start, runner
+    return time.perf_counter() - start, cpu_seconds() - cpu, runner
 
 
-def report(name: str, wall: float, runner: Runner, total: float, workers: int, count: int) -> None:
+def report(name: str, wall: float, cpu: float, runner: Runner, total: float, workers: int, count: int) -> None:
     sizes = runner.chunks.sizes
     overhead = wall * workers / total - 1.0
     own = wall * workers / runner.chunks.run_seconds - 1.0
     print(
-        f"{name:<22} {wall:7.2f} s  {count / wall:8.1f} runs/s  overhead {100 * overhead:6.1f}% "
+        f"{name:<22} {wall:7.2f} s  {count / wall:8.1f} runs/s  CPU {cpu:6.2f} s  overhead {100 * overhead:6.1f}% "
         f"(vs worker time {100 * own:5.1f}%)  "
         f"chunks {len(sizes)} (median {statistics.median(sizes):.0f} runs, max {max(sizes)}), "
         f"retries {runner.chunks.retries}"
@@ -62,6 +84,7 @@ def main() -> int:
     parser.add_argument("--runs", type=int, default=2000)
     parser.add_argument("--duration", type=float, default=1.0, help="simulated time per run, s")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--repeat", type=int, default=1, help="sweeps per executor, taken in turn")
     args = parser.parse_args()
     specs = configs(args.runs, args.duration)
     times = single_times(specs)
@@ -70,15 +93,29 @@ def main() -> int:
         f"{len(specs)} runs of {args.duration:g} s: single runs sum {total:.2f} s "
         f"(median {1e3 * statistics.median(times):.2f} ms), serial {len(specs) / total:.1f} runs/s"
     )
+    walls: dict[str, list[float]] = {"pool": [], "dask": []}
+    cpus: dict[str, list[float]] = {"pool": [], "dask": []}
     timed(specs[:40], workers=args.workers)  # warm-up: fork, kernels
-    wall, runner = timed(specs, workers=args.workers)
-    report(f"local pool ({args.workers})", wall, runner, total, args.workers, len(specs))
-    pool_wall = wall
-    with dask_executor(cluster=f"local:{args.workers}") as executor:
-        timed(specs[:40], executor=executor)  # warm-up: worker imports, numba's cache
-        wall, runner = timed(specs, executor=executor)
-        report(f"Dask local:{args.workers}", wall, runner, total, args.workers, len(specs))
-    print(f"Dask / local pool wall time: {wall / pool_wall:.3f}")
+    for _ in range(args.repeat):
+        wall, cpu, runner = timed(specs, workers=args.workers)
+        report(f"local pool ({args.workers})", wall, cpu, runner, total, args.workers, len(specs))
+        walls["pool"].append(wall)
+        cpus["pool"].append(cpu)
+        # A fresh cluster each time, closed before the pool's next sweep (an idle cluster costs CPU).
+        with dask_executor(cluster=f"local:{args.workers}") as executor:
+            timed(specs[:40], executor=executor)  # warm-up: worker imports, numba's cache
+            wall, cpu, runner = timed(specs, executor=executor)
+        report(f"Dask local:{args.workers}", wall, cpu, runner, total, args.workers, len(specs))
+        walls["dask"].append(wall)
+        cpus["dask"].append(cpu)
+    wall = {k: statistics.median(v) for k, v in walls.items()}
+    cpu = {k: statistics.median(v) for k, v in cpus.items()}
+    print(
+        f"medians of {args.repeat}: local pool {wall['pool']:.2f} s ({len(specs) / wall['pool']:.1f} runs/s, "
+        f"CPU {cpu['pool']:.2f} s), Dask {wall['dask']:.2f} s ({len(specs) / wall['dask']:.1f} runs/s, "
+        f"CPU {cpu['dask']:.2f} s)"
+    )
+    print(f"Dask / local pool: wall time {wall['dask'] / wall['pool']:.3f}, CPU time {cpu['dask'] / cpu['pool']:.3f}")
     return 0
 
 
