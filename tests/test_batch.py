@@ -288,6 +288,45 @@ def test_cli_batch_options_bad_input(tmp_path, capsys, extra, message):
     assert len(err.strip().splitlines()) == 1 and message in err
 
 
+def test_local_cluster_workers_keep_glibc_malloc_and_no_profiler(monkeypatch):
+    """``--cluster local:N`` nannies spawn workers without Dask's MALLOC_TRIM_THRESHOLD_ (page faults
+    on every large array) and with the profiler off, also when one restarts a worker later: the
+    configuration holds while the cluster lives, and is restored after."""
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    closed = []
+
+    class Cluster:
+        def __init__(self, **options):
+            self.options = options
+
+        def close(self):
+            closed.append("cluster")
+
+    class Client:
+        def __init__(self, cluster, timeout):
+            self.cluster = cluster
+
+        def get_executor(self, pure):
+            return self
+
+        def close(self):
+            closed.append("client")
+
+    monkeypatch.setattr(distributed, "LocalCluster", Cluster)
+    monkeypatch.setattr(distributed, "Client", Client)
+    before = distributed.Nanny("tcp://127.0.0.1:1")
+    profile = before.config["distributed"]["worker"]["profile"]["enabled"]
+    with batch_executor(cluster="local:2") as executor:
+        assert executor.cluster.options["n_workers"] == 2 and executor.cluster.options["processes"] is True
+        nanny = distributed.Nanny("tcp://127.0.0.1:1")  # as a restarting nanny reads it
+        assert "MALLOC_TRIM_THRESHOLD_" not in nanny.pre_spawn_env
+        assert nanny.config["distributed"]["worker"]["profile"]["enabled"] is False
+    assert closed == ["client", "cluster"]
+    after = distributed.Nanny("tcp://127.0.0.1:1")
+    assert after.pre_spawn_env == before.pre_spawn_env
+    assert after.config["distributed"]["worker"]["profile"]["enabled"] == profile
+
+
 def test_chunk_sizer_targets_half_a_second():
     sizer = ChunkSizer(total=2000, workers=2)
     assert sizer.size() == 1  # nothing measured yet

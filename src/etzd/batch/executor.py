@@ -113,12 +113,27 @@ def _parse_cluster(text: str) -> int:
     return int(count)
 
 
+#: Dask configuration of a ``--cluster local:N`` cluster; the nanny hands it to its worker processes.
+#: * Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which returns freed memory to
+#:   the system at once and (setting it turns off glibc's adaptive mmap threshold) maps and faults in
+#:   afresh every array of 128 KiB or more: about 260 page faults per 1 s run, 5-10% more CPU per run
+#:   than in a pool worker.  Runs keep little memory: glibc's default is kept (a value the user set in
+#:   the environment still reaches the workers).
+#: * The statistical profiler samples every worker 100 times a second, for a dashboard this cluster
+#:   does not advertise: about 2% of a 2-core machine.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+}
+
+
 def _dask():
     try:
+        import dask
         from dask import distributed
     except ImportError:
         raise EtzdError("a Dask scheduler or cluster needs Dask: pip install 'etzd[dask]'") from None
-    return distributed
+    return dask, distributed
 
 
 @contextlib.contextmanager
@@ -131,28 +146,26 @@ def dask_executor(scheduler: str | None = None, cluster: str | None = None) -> I
     """
     if (scheduler is None) == (cluster is None):
         raise EtzdError("give a Dask scheduler address or a local cluster, not both")
-    distributed = _dask()
-    local = None
-    if cluster is not None:
-        local = distributed.LocalCluster(
-            n_workers=_parse_cluster(cluster),
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address="127.0.0.1:0",
-        )
-    try:
+    dask, distributed = _dask()
+    with contextlib.ExitStack() as stack:  # closes the client, then the cluster, then the config
+        local = None
+        if cluster is not None:
+            # Held while the cluster lives: a nanny reads it again when it restarts a lost worker.
+            stack.enter_context(dask.config.set(LOCAL_CLUSTER_CONFIG))
+            local = distributed.LocalCluster(
+                n_workers=_parse_cluster(cluster),
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address="127.0.0.1:0",
+            )
+            stack.callback(local.close)
         try:
             client = distributed.Client(local if local is not None else scheduler, timeout=30)
         except (OSError, TimeoutError, ValueError) as exc:
             raise EtzdError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
-        try:
-            yield client.get_executor(pure=False)
-        finally:
-            client.close()
-    finally:
-        if local is not None:
-            local.close()
+        stack.callback(client.close)
+        yield client.get_executor(pure=False)
 
 
 @contextlib.contextmanager
