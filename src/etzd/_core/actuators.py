@@ -99,7 +99,7 @@ def _limits_into(params, sig, applied):
     return flags
 
 
-@njit(ACTUATOR_SIG, lazy=True)
+@njit(ACTUATOR_SIG, lazy=True, nrt=False)
 def hold(params, state, k, sig, command, fresh, applied):
     """Zero-order hold: the last command received, held; 6 floats per update."""
     if fresh:
@@ -111,7 +111,7 @@ def hold(params, state, k, sig, command, fresh, applied):
     return _limits_into(params, sig, applied)
 
 
-@njit(ACTUATOR_SIG, lazy=True)
+@njit(ACTUATOR_SIG, lazy=True, nrt=False)
 def first_order_hold(params, state, k, sig, command, fresh, applied):
     """First-order hold: ``u`` and its rate over the last two updates, extrapolated; 12 floats per update.
 
@@ -138,7 +138,7 @@ def first_order_hold(params, state, k, sig, command, fresh, applied):
     return _limits_into(params, sig, applied)
 
 
-@njit(ACTUATOR_SIG, lazy=True)
+@njit(ACTUATOR_SIG, lazy=True, nrt=False)
 def feedforward(params, state, k, sig, command, fresh, applied):
     """Feed-forward plus a held correction: ``applied = l_dot_d(t_k) + c``; 6 floats per update.
 

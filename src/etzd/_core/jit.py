@@ -28,7 +28,9 @@ except ImportError:  # pragma: no cover
 __all__ = ["HAVE_NUMBA", "njit", "ensure_compiled", "TRIGGER_SIG", "ACTUATOR_SIG", "PLANT_SIG", "LOOP_SIG"]
 
 
-def njit(signature: Any = None, inline: bool = False, lazy: bool = False) -> Callable[[Callable], Callable]:
+def njit(
+    signature: Any = None, inline: bool = False, lazy: bool = False, nrt: bool = True
+) -> Callable[[Callable], Callable]:
     """Compile with ``numba.njit(cache=True)`` when numba is present.
 
     ``inline=True`` inlines the function into its compiled callers (numba IR
@@ -38,6 +40,12 @@ def njit(signature: Any = None, inline: bool = False, lazy: bool = False) -> Cal
     nothing, and a run compiles only the stages it uses.  Division by zero
     gives inf or nan (numpy's error model; the kernels check finiteness)
     rather than raising.
+
+    ``nrt=False`` compiles without numba's reference counting: every array view
+    (``a[i]``, ``a[i:j]``, ``reshape``) then costs nothing, where it otherwise costs two
+    atomic operations -- most of the loop's time before.  Only for a kernel that allocates
+    no array and returns none (its views live no longer than the caller's arrays); an
+    ``inline=True`` kernel takes its caller's setting.
     """
 
     def wrap(func: Callable) -> Callable:
@@ -45,6 +53,8 @@ def njit(signature: Any = None, inline: bool = False, lazy: bool = False) -> Cal
             func.py_func = func  # type: ignore[attr-defined]
             return func
         options = {"cache": True, "inline": "always" if inline else "never", "error_model": "numpy"}
+        if not nrt:
+            options["_nrt"] = False
         eager = signature is not None and not lazy
         compiled = numba.njit(signature, **options)(func) if eager else numba.njit(**options)(func)
         if not hasattr(compiled, "py_func"):  # NUMBA_DISABLE_JIT=1 returns the function itself

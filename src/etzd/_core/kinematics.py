@@ -27,7 +27,7 @@ from .layout import (
 )
 
 
-@njit()
+@njit(nrt=False)
 def rotation_into(phi, theta, psi, R):
     """``R = Rz(psi) @ Ry(theta) @ Rx(phi)`` (paper Appendix), written into ``R`` (3, 3).
 
@@ -48,7 +48,7 @@ def rotation_into(phi, theta, psi, R):
     return ct, st, cp, sp
 
 
-@njit()
+@njit(nrt=False)
 def euler_rate_into(theta, psi, E):
     """``E(q)`` with ``omega = E(q) q_dot`` for ZYX Euler angles, written into ``E`` (3, 3)."""
     ct, st = math.cos(theta), math.sin(theta)
@@ -64,7 +64,7 @@ def euler_rate_into(theta, psi, E):
     E[2, 2] = 1.0
 
 
-@njit()
+@njit(nrt=False)
 def legs_into(model, pose, R, lv, lens, A, kind):
     """Leg vectors ``l_i`` (6, 3), lengths (6,) and, if ``kind >= 0``, the Jacobian (6, 6).
 
@@ -166,7 +166,7 @@ def lu6_solve(LU, piv, b, x):
         x[i] = s / LU[i, i]
 
 
-@njit()
+@njit(nrt=False)
 def solve6_into(A, b, x, M, piv):
     """Solve ``A x = b`` for a 6x6 ``A``; ``M`` (6, 6) and ``piv`` (6,) are scratch.
 
@@ -178,7 +178,7 @@ def solve6_into(A, b, x, M, piv):
     return 0
 
 
-@njit()
+@njit(nrt=False)
 def fk_into(model, target, pose, R, lv, lens, A, M, piv, f, dr):
     """Newton iteration ``pose <- pose - J^-1 (lbar(pose) - target)`` with the exact Jacobian.
 

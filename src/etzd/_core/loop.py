@@ -36,7 +36,7 @@ def law_into(A, twist_d, e, lam, u):
         u[i] = s
 
 
-@njit(inline=True)
+@njit(nrt=False)  # not inlined: its array views then cost no reference counting
 def _command_into(model, law, sig, work, u):
     """The law's command at the measured pose in ``sig``, with the run's Jacobian kind."""
     pose = sig[L.SIG_POSE : L.SIG_POSE + 6]
@@ -60,7 +60,7 @@ def _pose_from_legs(model, out, noise, k, sig, work):
     return L.STATUS_OK if it > 0 else L.STATUS_FK
 
 
-@njit(inline=True)
+@njit(nrt=False)  # not inlined: its array views then cost no reference counting
 def _measure_into(out, noise, pose_d, twist_d, twist_mode, alpha, leg_noise, model, work, k, tau, sig, rec):
     """Steps 1-2: the measured pose and twist, ``e``, ``e_dot`` into ``sig``; row ``k`` of ``rec``.
 
@@ -123,11 +123,10 @@ def _transmit(sig, command, fire):
 @njit(inline=True)
 def _record_input(command, applied, k, rec):
     """The transmitted and the applied input of sample ``k``; False when either is not finite."""
-    row = rec[k]
     finite = True
     for i in range(6):
-        row[L.REC_U + i] = command[i]
-        row[L.REC_U_APPLIED + i] = applied[i]
+        rec[k, L.REC_U + i] = command[i]
+        rec[k, L.REC_U_APPLIED + i] = applied[i]
         if not (math.isfinite(command[i]) and math.isfinite(applied[i])):
             finite = False
     return finite

@@ -65,7 +65,7 @@ def _write_out(pose, lengths, twist, out):
         out[L.OUT_TWIST + i] = twist[i]
 
 
-@njit(PLANT_SIG, lazy=True)
+@njit(PLANT_SIG, lazy=True, nrt=False)
 def pose_plant(params, state, k, u, tau, out):
     """Forward Euler of ``r_dot = A^-1(r) u`` with the run's Jacobian kind (the paper's model)."""
     model = params[: L.MODEL_SIZE]
@@ -94,7 +94,7 @@ def pose_plant(params, state, k, u, tau, out):
     return L.STATUS_OK
 
 
-@njit()
+@njit(nrt=False)
 def _chord_fk(model, target, pose, work):
     """Forward kinematics by chord iterations with the LU factors in ``work`` (of a nearby pose).
 
@@ -121,7 +121,7 @@ def _chord_fk(model, target, pose, work):
     return -1
 
 
-@njit(PLANT_SIG, lazy=True)
+@njit(PLANT_SIG, lazy=True, nrt=False)
 def legs_plant(params, state, k, u, tau, out):
     """Integrate the legs exactly, pose by forward kinematics; twist ``A_exact^-1(r) u``.
 

@@ -45,19 +45,19 @@ def _lyapunov(gamma, sig):
     return v_dot + gamma * 0.5 * v
 
 
-@njit(TRIGGER_SIG, lazy=True)
+@njit(TRIGGER_SIG, lazy=True, nrt=False)
 def always(params, state, k, sig):
     """``J = 1``: every sample is an event (ZD)."""
     return 1.0
 
 
-@njit(TRIGGER_SIG, lazy=True)
+@njit(TRIGGER_SIG, lazy=True, nrt=False)
 def lyapunov(params, state, k, sig):
     """``J = V_dot + gamma V``, ``V = e.e / 2``, ``V_dot = e.e_dot`` (eq. 4); ``params = [gamma]``."""
     return _lyapunov(params[0], sig)
 
 
-@njit(TRIGGER_SIG, lazy=True)
+@njit(TRIGGER_SIG, lazy=True, nrt=False)
 def lyapunov_floor(params, state, k, sig):
     """``J = min(V_dot + gamma V, |e|_inf - epsilon)``; ``params = [gamma, epsilon]``.
 
@@ -66,13 +66,13 @@ def lyapunov_floor(params, state, k, sig):
     return min(_lyapunov(params[0], sig), _error_inf(sig) - params[1])
 
 
-@njit(TRIGGER_SIG, lazy=True)
+@njit(TRIGGER_SIG, lazy=True, nrt=False)
 def threshold(params, state, k, sig):
     """Send-on-delta: ``J = |e|_inf - epsilon``; ``params = [epsilon]``."""
     return _error_inf(sig) - params[0]
 
 
-@njit(TRIGGER_SIG, lazy=True)
+@njit(TRIGGER_SIG, lazy=True, nrt=False)
 def mixed(params, state, k, sig):
     """``J = |u_held - u_new|_inf - sigma |u_new|_inf - delta``; ``params = [sigma, delta]``.
 
@@ -82,7 +82,7 @@ def mixed(params, state, k, sig):
     return gap - params[0] * size - params[1]
 
 
-@njit(TRIGGER_SIG, lazy=True)
+@njit(TRIGGER_SIG, lazy=True, nrt=False)
 def dynamic(params, state, k, sig):
     """Dynamic (Girard 2015) mixed rule with the filter state ``eta = state[0]``.
 
