@@ -109,7 +109,7 @@ def legs_into(model, pose, R, lv, lens, A, kind):
             A[i, 4] = -w0 * sp + w1 * cp
 
 
-@njit(inline=True)
+@njit(nrt=False)  # not inlined: one compiled copy (inlined, every caller compiled its own)
 def lu6_into(A, LU, piv):
     """LU factorisation with partial pivoting of a 6x6 ``A`` into ``LU``; row swaps in ``piv`` (6,).
 
@@ -147,7 +147,7 @@ def lu6_into(A, LU, piv):
     return 0
 
 
-@njit(inline=True)
+@njit(nrt=False)  # not inlined: one compiled copy (inlined, every caller compiled its own)
 def lu6_solve(LU, piv, b, x):
     """Solve ``A x = b`` from the factors of :func:`lu6_into`; ``b`` is not modified."""
     for i in range(6):

@@ -11,7 +11,7 @@ from . import layout as L
 from .jit import PLANT_SIG, njit
 
 
-@njit(inline=True)
+@njit(nrt=False)  # not inlined: compiled once, not in each of its four call sites
 def _factor(model, pose, work, kind):
     """LU factors of ``A(pose)`` in ``work[3]``, reused while ``pose`` and ``kind`` are unchanged.
 
