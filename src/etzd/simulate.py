@@ -25,6 +25,7 @@ from .kinematics import JACOBIAN_KINDS, as_batch, check_path
 from .plants import Plant, get_plant
 from .results import SimulationResult
 from .sensors import Sensor
+from .tasks import Task
 
 __all__ = ["simulate", "TRIGGER_INPUTS"]
 
@@ -33,20 +34,48 @@ TRIGGER_INPUTS = ("held", "new")
 _TWIST_CODES = {"ideal": L.TWIST_IDEAL, "difference": L.TWIST_DIFFERENCE, "filtered": L.TWIST_FILTERED}
 
 
+# The samples of the last few paths of built-in analytic tasks, read-only, by the parameters their
+# functions are pure in (``samples_key``, set by etzd.tasks), the period and the count: a fresh task
+# object of the same path (a user's loop, a sweep) is not sampled again.  Other tasks are sampled at
+# every call (their functions may read changing state).
+_samples: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+_SAMPLES_KEPT = 8
+_SAMPLES_MAX_ROWS = 200_000  # rows of one kept path (19 MB for pose and twist)
+
+
+def _samples_key(task, tau: float, n: int) -> tuple | None:
+    if type(task) is not Task or n > _SAMPLES_MAX_ROWS or task.t_end is not None:
+        return None
+    pose_key = getattr(task.pose_fn, "samples_key", None)
+    twist_key = getattr(task.twist_fn, "samples_key", None)
+    if pose_key is None or twist_key is None:
+        return None
+    return (pose_key, twist_key, tau.hex(), n)
+
+
 def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    key = _samples_key(task, tau, n)
+    if key is not None and key in _samples:
+        _samples[key] = _samples.pop(key)  # most recently used last
+        return _samples[key]
     t = np.arange(n) * tau
     pose_d, twist_d = task.sample(t)
     pose_d = np.ascontiguousarray(pose_d, dtype=float)
     twist_d = np.ascontiguousarray(twist_d, dtype=float)
     pose_d.setflags(write=False)
     twist_d.setflags(write=False)
+    if key is not None:
+        if len(_samples) >= _SAMPLES_KEPT:
+            _samples.pop(next(iter(_samples)))
+        _samples[key] = (pose_d, twist_d)
     return pose_d, twist_d
 
 
 # The workspace check of a path is a pure function of its samples and the platform: the samples of
 # the last few checked paths are kept, and a path equal to one of them (a sweep, or a fresh task
-# object of the same path) is not checked again.  The samples are taken anew at every call, so a
-# task whose functions read changing state is never run on a stale path, nor left unchecked.
+# object of the same path) is not checked again.  The samples are taken anew at every call (or kept,
+# for the pure built-in tasks, above), so a task whose functions read changing state is never run on
+# a stale path, nor left unchecked.
 _checked: list[tuple] = []
 
 
@@ -54,12 +83,13 @@ def _already_checked(platform: StewartPlatform, pose_d: np.ndarray, twist_d: np.
     probe = slice(None, None, 997)
     for entry in _checked:
         model, limit, step, poses, twists = entry
+        if step != tau or limit != platform.max_condition or not np.array_equal(model, platform.model):
+            continue
+        if poses is pose_d and twists is twist_d:  # kept samples (_sample_task): the same path
+            return True
         if (
-            step == tau
-            and limit == platform.max_condition
-            and poses.shape == pose_d.shape
+            poses.shape == pose_d.shape
             and np.array_equal(poses[probe], pose_d[probe])
-            and np.array_equal(model, platform.model)
             and np.array_equal(poses, pose_d)
             and np.array_equal(twists, twist_d)
         ):

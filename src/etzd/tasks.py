@@ -258,6 +258,16 @@ def _amplitudes(task: str, lengths: dict, angles: dict) -> dict[str, float]:
 # --- analytic tasks -------------------------------------------------------------------------------------------------
 
 
+def _pure(fn: _FlatFunction, *key) -> _FlatFunction:
+    """Mark ``fn`` as a pure function of the parameters ``key`` (floats): ``fn.samples_key``.
+
+    Two functions with the same key give the same samples at the same times, so the simulator
+    may keep them (:func:`etzd.simulate`).  The floats enter by their bits (``-0.0`` is not ``0.0``).
+    """
+    fn.samples_key = tuple(v.hex() if isinstance(v, float) else v for v in key)  # type: ignore[attr-defined]
+    return fn
+
+
 def _phase(t: np.ndarray, period: float) -> np.ndarray:
     """``2 pi t / period`` reduced to ``[0, 2 pi)``: numpy's sin and cos run twice as fast on it."""
     cycles = t * (1.0 / period)
@@ -331,11 +341,12 @@ def ellipse(
         out[:, 5] = psi_amp * cos_s
         return out
 
+    key = (period, a, b, c, phi_amp, theta_amp, psi_amp)
     return Task(
         name="ellipse",
         description=f"ellipse {2 * a:g} x {2 * b:g} m in XY, period {period:g} s",
-        pose_fn=pose,
-        twist_fn=twist,
+        pose_fn=_pure(pose, "ellipse pose", *key),
+        twist_fn=_pure(twist, "ellipse twist", *key),
         duration=2.0 * period if duration is None else duration,
     )
 
@@ -435,11 +446,12 @@ def rhomboid(
         out[:, 5] = psi_amp * omega * cos_w
         return out
 
+    key = (period, p["d1"], p["d2"], z_amp, phi_amp, theta_amp, psi_amp)
     return Task(
         name="rhomboid",
         description=f"rhombus with diagonals {p['d1']:g} x {p['d2']:g} m in XY, period {period:g} s",
-        pose_fn=pose,
-        twist_fn=twist,
+        pose_fn=_pure(pose, "rhomboid pose", *key),
+        twist_fn=_pure(twist, "rhomboid twist", *key),
         duration=2.0 * period if duration is None else duration,
     )
 
