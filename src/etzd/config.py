@@ -30,6 +30,7 @@ from ._validate import (
     whole_number,
 )
 from .actuators import ACTUATORS
+from .continuous import CONTINUOUS_PLANTS, DISCRETISATIONS, simulate_continuous
 from .controllers import CONTROLLERS
 from .errors import ConfigError, EtzdError
 from .geometry import StewartPlatform
@@ -94,7 +95,7 @@ def _sensor(value: Any) -> Sensor | None:
 
 
 # fields left out of the identity at their defaults (added after stores had keyed runs without them)
-_OMITTED_DEFAULTS = {"delay": 0, "loss": 0.0, "loss_seed": 0, "trigger_input": "held"}
+_OMITTED_DEFAULTS = {"delay": 0, "loss": 0.0, "loss_seed": 0, "trigger_input": "held", "discretisation": "sampled"}
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,10 @@ class RunConfig:
     trigger_input : {"held", "new"}
         Which input the trigger's ``e_dot`` belongs to (:func:`etzd.simulate`): the held one
         (DESIGN.md) or the command just computed.
+    discretisation : str
+        ``"sampled"``: the sampled loop (:func:`etzd.simulate`); or a continuous-time run of
+        :data:`etzd.continuous.DISCRETISATIONS` (:func:`etzd.simulate_continuous`: ZD or ETZD,
+        plant ``"pose"`` or ``"legs"``, the ideal actuator and sensor).
 
     The channel fields are passed to the actuator's factory (every built-in hold takes
     ``delay``, ``loss``, ``seed``); at their defaults they are left out of :meth:`to_dict`, so the
@@ -158,6 +163,7 @@ class RunConfig:
     loss: float = 0.0
     loss_seed: int = 0
     trigger_input: str = "held"
+    discretisation: str = "sampled"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -199,12 +205,30 @@ class RunConfig:
         set_(self, "loss_seed", whole_number("loss_seed", self.loss_seed, 0, 2**32 - 1))
         if self.trigger_input not in TRIGGER_INPUTS:
             raise EtzdError(f"trigger_input: expected one of {', '.join(TRIGGER_INPUTS)}, got {self.trigger_input!r}")
+        self._check_discretisation()
         if self.channel and not all(_accepts(ACTUATORS.get(self.actuator), k) for k in self.channel):
             raise EtzdError(f"actuator {self.actuator!r} takes no delay, loss or seed")
         if self.tau * self.lam >= 2.0:
             raise EtzdError(
                 f"lambda {self.lam:g} with tau {self.tau:g}: tau * lambda >= 2 makes the sampled ZD loop "
                 f"unstable; keep lambda below {2.0 / self.tau:g}"
+            )
+
+    def _check_discretisation(self) -> None:
+        if self.discretisation not in DISCRETISATIONS:
+            raise EtzdError(
+                f"discretisation: expected one of {', '.join(DISCRETISATIONS)}, got {self.discretisation!r}"
+            )
+        if self.discretisation == "sampled":
+            return
+        what = f"discretisation {self.discretisation!r}"
+        if self.controller not in ("zd", "etzd") or self.options:
+            raise EtzdError(f"{what} runs the zd or etzd controller without options, not {self.controller!r}")
+        if self.plant not in CONTINUOUS_PLANTS:
+            raise EtzdError(f"{what} integrates plant {' or '.join(map(repr, CONTINUOUS_PLANTS))}, not {self.plant!r}")
+        if self.actuator != "ideal" or self.channel or self.sensor is not None or self.trigger_input != "held":
+            raise EtzdError(
+                f"{what} holds the input ideally and measures exactly: actuator 'ideal', no sensor or channel"
             )
 
     # -------------------------------------------------------------------- identity
@@ -280,6 +304,10 @@ class RunConfig:
 
     def run(self, rng=None, check_task: bool = True) -> SimulationResult:
         """Build the platform, task, controller and actuator, and simulate; ``result.config`` is this."""
+        if self.discretisation != "sampled":
+            result = self._run_continuous()
+            result.config = self
+            return result
         result = simulate(
             load_platform(self.platform),
             load_task(self.task),
@@ -297,6 +325,21 @@ class RunConfig:
         )
         result.config = self
         return result
+
+    def _run_continuous(self) -> SimulationResult:
+        options = dict(DISCRETISATIONS[self.discretisation][1])
+        options["min_dwell"] = options.pop("min_dwell_periods", 0.0) * self.tau
+        return simulate_continuous(
+            load_platform(self.platform),
+            load_task(self.task),
+            self.build_controller(),
+            plant=self.plant,
+            jacobian=self.jacobian,
+            tau=self.tau,
+            duration=self.duration,
+            initial_pose=self.initial_pose,
+            **options,
+        )
 
     @property
     def controller_label(self) -> str:
@@ -331,6 +374,7 @@ class RunConfig:
             "loss": self.loss,
             "twist_filter": sensor.twist_filter if sensor.twist == "filtered" else None,
             "trigger_input": self.trigger_input,
+            "discretisation": self.discretisation,
         }
 
 

@@ -54,7 +54,14 @@ from .results import SimulationResult
 from .simulate import _initial_pose, _resolve_task, _run_params, _task_arrays
 from .triggers import LyapunovTrigger
 
-__all__ = ["simulate_continuous", "CHECKS", "CONTINUOUS_PLANTS", "SUBSAMPLES", "MAX_EVENTS_PER_SAMPLE"]
+__all__ = [
+    "simulate_continuous",
+    "CHECKS",
+    "CONTINUOUS_PLANTS",
+    "DISCRETISATIONS",
+    "SUBSAMPLES",
+    "MAX_EVENTS_PER_SAMPLE",
+]
 
 #: ``check``: the trigger as an event function of continuous time, or evaluated at the samples.
 CHECKS = ("event", "sample")
@@ -64,6 +71,20 @@ CONTINUOUS_PLANTS = {"pose": L.CT_PLANT_POSE, "legs": L.CT_PLANT_LEGS}
 SUBSAMPLES = 4
 #: Zeno guard: a run with more events than this per sample stops.
 MAX_EVENTS_PER_SAMPLE = 64
+#: The discretisations a :class:`etzd.RunConfig` names (``discretisation``): a description and the
+#: keywords of :func:`simulate_continuous` (``min_dwell_periods`` is ``min_dwell`` in control periods).
+#: ``"sampled"`` is the sampled loop, :func:`etzd.simulate`.
+DISCRETISATIONS: dict[str, tuple[str, dict]] = {
+    "sampled": ("the sampled-data loop (DESIGN.md)", {}),
+    "continuous": (
+        "continuous time, the trigger an event function (solve_ivp RK45, ode45's default tolerances)",
+        {"check": "event", "rtol": 1e-3, "atol": 1e-6},
+    ),
+    "continuous-dwell": (
+        "continuous time, the trigger an event function silenced for one period after each update",
+        {"check": "event", "rtol": 1e-3, "atol": 1e-6, "min_dwell_periods": 1.0},
+    ),
+}
 
 
 class _Stop(Exception):

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["plot_run", "plot_sweep", "plot_pareto", "save_figure"]
+__all__ = ["plot_run", "plot_sweep", "plot_pareto", "plot_mechanism", "save_figure"]
 
 # Okabe & Ito (2008), "Color universal design".
 _BLUE, _VERMILLION, _ORANGE, _SKY_BLUE = "#0072B2", "#D55E00", "#E69F00", "#56B4E9"
@@ -606,6 +606,73 @@ def plot_pareto(
         axes[1].legend(handles=hold_handles, title="hold", loc="upper right")
         if title:
             fig.suptitle(title)
+        _finish(fig)
+        if out_path is None:
+            return fig
+        return save_figure(fig, out_path, formats)
+
+
+# --------------------------------------------------------------------------------------------
+# The paper-mechanism search (issue 12)
+# --------------------------------------------------------------------------------------------
+
+_TWIST_COLORS = {"ideal": _BLUE, "difference": _VERMILLION, "filtered": _GREEN}
+_MODEL_DASHES = ("-", "--", ":", "-.")
+
+
+def plot_mechanism(
+    entries: Sequence[Mapping[str, Any]],
+    paper_shares: Mapping[str, float],
+    models: Sequence[str],
+    twists: Sequence[str],
+    out_path: str | os.PathLike[str] | None = None,
+    formats: Sequence[str] = ("png",),
+):
+    """ETZD's updates (% of the samples) against the noise deviation: rows = task, columns = where the
+    noise is (pose, leg lengths); one colour per twist, one dash per model; the paper's share dashed
+    black, each twist's noise-free share a dotted line of its colour.
+
+    ``entries`` hold ``model``, ``measurement`` (``"exact"``, ``"pose"``, ``"legs"``), ``sigma``,
+    ``twist`` and ``shares`` (``{task: update count / samples, or None}``).  Returns the figure when
+    ``out_path`` is None.
+    """
+    tasks = list(paper_shares)
+    with _style():
+        fig = _new_figure((10.5, 7.0))
+        axes = fig.subplots(len(tasks), 2, sharex=True, squeeze=False)
+        for row, task in enumerate(tasks):
+            for col, (where, name) in enumerate((("pose", "noise on the pose"), ("legs", "noise on the leg lengths"))):
+                ax = axes[row, col]
+                for twist in twists:
+                    for dash, model in zip(_MODEL_DASHES, models, strict=False):
+                        line = sorted(
+                            (e["sigma"], 100.0 * e["shares"][task])
+                            for e in entries
+                            if e["model"] == model
+                            and e["twist"] == twist
+                            and e["measurement"] == where
+                            and e["shares"][task] is not None
+                        )
+                        if line:
+                            color = _TWIST_COLORS.get(twist, _GREY)
+                            sigmas, shares = zip(*line, strict=True)
+                            ax.plot(sigmas, shares, ls=dash, marker="o", color=color, label=f"{model}, twist {twist}")
+                    exact = [
+                        e["shares"][task]
+                        for e in entries
+                        if e["model"] == models[0] and e["twist"] == twist and e["measurement"] == "exact"
+                    ]
+                    if exact and exact[0] is not None:
+                        ax.axhline(100.0 * exact[0], ls=":", lw=1.0, color=_TWIST_COLORS.get(twist, _GREY))
+                share = 100.0 * paper_shares[task]
+                ax.axhline(share, ls="--", lw=1.2, color=_BLACK, label=f"paper ({share:.2f}%)")
+                ax.set_xscale("log")
+                ax.set_title(f"{task}: {name}")
+                ax.set_ylabel("ETZD updates (% of samples)")
+                if row == len(tasks) - 1:
+                    ax.set_xlabel(r"noise deviation $\sigma$ (m, rad)")
+        axes[0, 0].legend(loc="lower left", fontsize=7.5)
+        fig.suptitle("ETZD's updates under measurement noise (dotted: noise-free, per twist)")
         _finish(fig)
         if out_path is None:
             return fig

@@ -184,7 +184,7 @@ def integrate_period(model, u, work, kind, rtol, atol, t0, t_bound, y, stages, y
     return L.STATUS_PLANT
 
 
-@njit(PLANT_SIG, lazy=True)
+@njit(PLANT_SIG, lazy=True, nrt=False)
 def rk45_plant(params, state, k, u, tau, out):
     """``r_dot = A^-1(r) u`` over ``[t_k, t_k + tau]`` by scipy's RK45, restarted every period."""
     model = params[: L.MODEL_SIZE]

@@ -34,6 +34,10 @@ GRIDS = {
     "fig11": (2500.0, 250),
     "models-rhomboid": (2000.0, 40),
     "models-ellipse": (2500.0, 50),
+    "mechanism-rhomboid": (2000.0, 10),
+    "mechanism-ellipse": (2500.0, 10),
+    "mechanism-coarse-rhomboid": (2000.0, 4),
+    "mechanism-coarse-ellipse": (2500.0, 4),
 }
 FORMATS = ("png", "svg")
 

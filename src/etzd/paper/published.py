@@ -52,4 +52,6 @@ CLAIMS = {
     "fig11": "as Figure 6: MAPE and MAOE fall exponentially with λ, ETZD's a little above ZD's.",
     "fig12": "ETZD's update count is lowest near λ = 2000; λ = 1960 balances errors and updates.",
     "models": "(not in the paper: the paper's numbers recomputed under the models of the table above).",
+    "paper-mechanism": "ETZD updates 13080 times on the rhomboid and 12440 on the ellipse, fewest near λ = 1000 and "
+    "λ = 2000; the paper does not say how the pose was measured or how the plant was integrated.",
 }
