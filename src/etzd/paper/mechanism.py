@@ -574,8 +574,8 @@ def render_mechanism(summary: dict) -> str:
     lines = [
         _grid_text(summary["grid"]),
         "",
-        "Distance to the paper: D = |s_r/81.75% − 1| + |s_e/77.75% − 1| (s: ETZD's update count as a share of the "
-        "samples; the paper: 13080 and 12440 of 16000) + the decades by which "
+        "Distance to the paper, each part 1 for a plain miss: D = (|s_r/81.75% − 1| + |s_e/77.75% − 1|) / 10% (s: "
+        "ETZD's update count as a share of the samples; the paper: 13080 and 12440 of 16000) + the decades by which "
         "each of the four stated error bounds is exceeded + per task |λ* − λ_paper| / (grid end) when the update "
         "count has an interior minimum at λ* over the λ sweep, else 1 (the paper: λ = 1000 rhomboid, 2000 ellipse). "
         "D = 0 reproduces everything.",
