@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import etzd
-from etzd import ETZD, ZD, RunConfig, Sensor, simulate
+from etzd import ETZD, ZD, RunConfig, Sensor, simulate, simulate_continuous
 from etzd.errors import EtzdError
 
 PLATFORM = etzd.StewartPlatform.default()
@@ -118,3 +118,38 @@ def test_trigger_input_is_validated_and_keyed():
     assert held.key() != new.key()
     assert RunConfig.from_dict(new.to_dict()) == new
     assert replace(new, duration=0.5).run().update_count == 1
+
+
+# ----------------------------------------------------------------------------- the discretisation
+
+
+def test_a_continuous_run_configuration_is_simulate_continuous():
+    fields = dict(plant="pose", jacobian="paper", actuator="ideal", duration=0.05)
+    config = RunConfig("rhomboid", "etzd", 50, 15, discretisation="continuous-dwell", **fields)
+    res = config.run()
+    direct = simulate_continuous(PLATFORM, "rhomboid", ETZD(50, 15), plant="pose", jacobian="paper", duration=0.05,
+                                 min_dwell=5e-4)  # fmt: skip
+    np.testing.assert_array_equal(res.pose_actual, direct.pose_actual)
+    assert res.metrics["update_count"] == direct.metrics["update_count"] == res.params["events"]
+    assert res.config is config and RunConfig.from_dict(config.to_dict()) == config
+    assert "discretisation" not in RunConfig("rhomboid", "etzd", 50, 15, **fields).to_dict()
+    assert config.key() != RunConfig("rhomboid", "etzd", 50, 15, **fields).key()
+    assert config.columns()["discretisation"] == "continuous-dwell"
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        ({"discretisation": "smooth"}, "discretisation: expected one of"),
+        ({"plant": "mujoco"}, "integrates plant"),
+        ({"actuator": "zoh"}, "actuator 'ideal'"),
+        ({"sensor": Sensor(1e-6)}, "no sensor"),
+        ({"trigger_input": "new"}, "no sensor or channel"),
+    ],
+)
+def test_a_continuous_run_configuration_refuses_what_it_cannot_run(change, match):
+    fields = {"plant": "pose", "jacobian": "paper", "actuator": "ideal", "discretisation": "continuous", **change}
+    with pytest.raises(EtzdError, match=match):
+        RunConfig("rhomboid", "etzd", 50, 15, **fields)
+    with pytest.raises(EtzdError, match="zd or etzd"):
+        RunConfig("rhomboid", "threshold", 50, discretisation="continuous", actuator="ideal", options={"epsilon": 1e-6})

@@ -18,6 +18,7 @@ from ._validate import read_bounded
 from .actuators import ACTUATORS
 from .batch import SCHEDULER_ENV, Runner, batch_executor, parse_seeds, parse_values, run_sweep, sweep_configs
 from .config import RunConfig, load_platform, load_task
+from .continuous import DISCRETISATIONS
 from .controllers import CONTROLLERS
 from .errors import ConfigError, EtzdError
 from .kinematics import JACOBIAN_KINDS
@@ -96,6 +97,12 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         choices=list(TRIGGER_INPUTS),
         help="the trigger's e_dot from the held input or the command just computed (default: %(default)s)",
     )
+    parser.add_argument(
+        "--discretisation",
+        default="sampled",
+        choices=list(DISCRETISATIONS),
+        help="the sampled loop, or continuous time with the trigger an event function (default: %(default)s)",
+    )
 
 
 def _config(args: argparse.Namespace, **fields) -> RunConfig:
@@ -111,6 +118,7 @@ def _config(args: argparse.Namespace, **fields) -> RunConfig:
         sensor=make_sensor(args),
         platform=args.platform,
         trigger_input=args.trigger_input,
+        discretisation=args.discretisation,
         **fields,
     )
 
