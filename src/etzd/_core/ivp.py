@@ -24,7 +24,7 @@ from . import kinematics as K
 from . import layout as L
 from .jit import PLANT_SIG, njit
 from .loop import law_into
-from .plants import _factor, _stroke_status, _write_out
+from .plants import _lengths_at, _twist, _write_out
 
 # scipy.integrate.RK45's tableau: nodes C, stage coefficients A (row s uses A[s, :s]),
 # weights B of the fifth-order solution and E = B - B_hat of the error estimate (7 stages, FSAL).
@@ -51,15 +51,6 @@ _RMS = 6.0**0.5  # scipy's norm(x) = |x|_2 / sqrt(x.size)
 
 
 @njit(inline=True)
-def _rate(model, y, u, work, kind, f):
-    """``f = A(y)^-1 u`` (the LU factors of ``A`` cached in ``work`` while ``y`` is unchanged); a status."""
-    status = _factor(model, y, work, kind)
-    if status == L.STATUS_OK:
-        K.lu6_solve(work[3], work[4, 4], u, f)
-    return status
-
-
-@njit(inline=True)
 def _initial_step(model, u, work, kind, y0, f0, interval, rtol, atol, y1, f1):
     """scipy's ``select_initial_step`` (Hairer, Norsett & Wanner, II.4) with no maximum step.
 
@@ -77,7 +68,7 @@ def _initial_step(model, u, work, kind, y0, f0, interval, rtol, atol, y1, f1):
     h0 = min(h0, interval)
     for i in range(6):
         y1[i] = y0[i] + h0 * f0[i]
-    status = _rate(model, y1, u, work, kind, f1)
+    status = _twist(model, y1, u, f1, work, kind)
     if status != L.STATUS_OK:
         return 0.0, status
     d2 = 0.0
@@ -104,7 +95,7 @@ def _rk_step(model, u, work, kind, rtol, atol, y, h, stages, y_new, y_stage):
             for j in range(s):
                 dy += stages[j, i] * RK45_A[s, j]
             y_stage[i] = y[i] + dy * h
-        status = _rate(model, y_stage, u, work, kind, stages[s])
+        status = _twist(model, y_stage, u, stages[s], work, kind)
         if status != L.STATUS_OK:
             return 0.0, status
     for i in range(6):
@@ -112,7 +103,7 @@ def _rk_step(model, u, work, kind, rtol, atol, y, h, stages, y_new, y_stage):
         for j in range(6):
             dy += stages[j, i] * RK45_B[j]
         y_new[i] = y[i] + h * dy
-    status = _rate(model, y_new, u, work, kind, stages[6])
+    status = _twist(model, y_new, u, stages[6], work, kind)
     if status != L.STATUS_OK:
         return 0.0, status
     total = 0.0
@@ -198,7 +189,7 @@ def rk45_plant(params, state, k, u, tau, out):
     y_new = state[L.IVP_Y_NEW : L.IVP_Y_NEW + 6]
     y_stage = state[L.IVP_Y_STAGE : L.IVP_Y_STAGE + 6]
     counts = state[L.IVP_STEPS : L.IVP_STEPS + 3]
-    status = _rate(model, pose, u, work, kind, stages[0])  # the factors at r_k, kept from the last period
+    status = _twist(model, pose, u, stages[0], work, kind)  # the factors at r_k, kept from the last period
     counts[2] += 1.0
     if status != L.STATUS_OK:
         return status
@@ -206,12 +197,7 @@ def rk45_plant(params, state, k, u, tau, out):
     status = integrate_period(model, u, work, kind, rtol, atol, t0, t0 + tau, pose, stages, y_new, y_stage, counts)
     if status != L.STATUS_OK:
         return status
-    status = _factor(model, pose, work, kind)  # cached: the last stage was evaluated at r_(k+1)
-    if status != L.STATUS_OK:
-        return status
-    for i in range(6):
-        lengths[i] = work[4, 0, i]
-    status = _stroke_status(model, lengths)
+    status = _lengths_at(model, pose, lengths, work, kind)  # factors cached: the last stage was at r_(k+1)
     if status != L.STATUS_OK:
         return status
     _write_out(pose, lengths, stages[6], out)
@@ -314,7 +300,7 @@ def rhs(t, y, ctx, grid, work):
             status = _law(ctx, t, pose, grid, work, u)
     if status == L.STATUS_OK:
         if int(ctx[L.CT_PLANT]) == L.CT_PLANT_POSE:
-            status = _rate(ctx[: L.MODEL_SIZE], y, u, work, int(ctx[L.CT_KIND]), f)
+            status = _twist(ctx[: L.MODEL_SIZE], y, u, f, work, int(ctx[L.CT_KIND]))
         else:
             for i in range(6):
                 f[i] = u[i]
@@ -329,7 +315,7 @@ def _measure(ctx, t, y, u, grid, work, pose, lengths):
     if status != L.STATUS_OK:
         return math.nan, status
     twist = work[5, 1]
-    status = _rate(ctx[: L.MODEL_SIZE], pose, u, work, int(ctx[L.CT_TWIST_KIND]), twist)
+    status = _twist(ctx[: L.MODEL_SIZE], pose, u, twist, work, int(ctx[L.CT_TWIST_KIND]))
     if status != L.STATUS_OK:
         return math.nan, status
     legs = int(ctx[L.CT_PLANT]) == L.CT_PLANT_LEGS

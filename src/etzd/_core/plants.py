@@ -58,6 +58,18 @@ def _stroke_status(model, lengths):
 
 
 @njit(inline=True)
+def _lengths_at(model, pose, lengths, work, kind):
+    """Leg lengths at ``pose`` (with ``A(pose)`` and its factors into ``work``, or the cached ones),
+    checked against the stroke; a status."""
+    status = _factor(model, pose, work, kind)
+    if status != L.STATUS_OK:
+        return status
+    for i in range(6):
+        lengths[i] = work[4, 0, i]
+    return _stroke_status(model, lengths)
+
+
+@njit(inline=True)
 def _write_out(pose, lengths, twist, out):
     for i in range(6):
         out[L.OUT_POSE + i] = pose[i]
@@ -81,12 +93,7 @@ def pose_plant(params, state, k, u, tau, out):
         pose[i] += tau * rate[i]
         if not abs(pose[i]) < 1e3:
             return L.STATUS_NONFINITE
-    status = _factor(model, pose, work, kind)  # legs, Jacobian and its factors at r_(k+1)
-    if status != L.STATUS_OK:
-        return status
-    for i in range(6):
-        lengths[i] = work[4, 0, i]
-    status = _stroke_status(model, lengths)
+    status = _lengths_at(model, pose, lengths, work, kind)  # legs, Jacobian and its factors at r_(k+1)
     if status != L.STATUS_OK:
         return status
     K.lu6_solve(work[3], work[4, 4], u, rate)
