@@ -1,21 +1,17 @@
 """Runs per second of a 2000-run sweep on the local process pool and on a local Dask cluster, and the
 overhead of each against the sum of the single runs' times.
 
-Run as ``PYTHONPATH=src python benchmarks/bench_batch.py [--runs 2000] [--duration 1] [--workers 2]
-[--repeat 5]``.
-A script, not a test: it prints and asserts nothing.  The runs are short (1 s of simulated time,
-2000 samples, plant "pose"), the hardest case for scheduling overhead.  Overhead is
+Run as ``PYTHONPATH=src python benchmarks/bench_batch.py [--runs 2000] [--duration 8,1] [--workers 2]
+[--repeat 3]``.  A script, not a test: it prints and asserts nothing.  Two cases by default: the
+paper's 8 s runs (16 000 samples, ~10 ms each on plant "pose"), and 1 s runs (~1.3 ms each), the
+hardest case for scheduling overhead, where a fixed cost per sweep weighs most.  Overhead is
 ``wall * workers / sum(single-run times) - 1``: the share of the workers' time not spent simulating
 (process start, scheduling, transfer, imbalance at the end, and CPU contention: two processes on this
-machine's two logical cores each run ~1.6x slower than one alone, which this measure counts as
+machine's two logical cores each run slower than one alone, which this measure counts as
 overhead).  "vs worker time" divides by the runs' times as the workers measured them instead, which
 leaves contention out.  Target: Dask within 10% of the local pool.
-Both executors are warmed up first (worker processes started, numba's cache loaded).  With
-``--repeat N`` the two are measured N times in turn (pool, Dask, pool, Dask, ...: a machine whose load
-drifts weighs on both alike) and the medians compared; each Dask sweep has a fresh, warmed-up cluster,
-closed before the pool's next sweep.  "CPU" is the processor time this process and its worker processes
-spent during the sweep (Linux; the Dask scheduler runs in this process): on a machine that other jobs
-load, it varies much less than the wall time, and on an idle one wall ~ CPU / cores.
+Both executors are warmed up first (worker processes started, numba's cache loaded); the pool and
+Dask alternate, ``--repeat`` sweeps each, and the medians are compared.
 """
 
 from __future__ import annotations
@@ -79,18 +75,13 @@ def report(name: str, wall: float, cpu: float, runner: Runner, total: float, wor
     )
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=2000)
-    parser.add_argument("--duration", type=float, default=1.0, help="simulated time per run, s")
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--repeat", type=int, default=1, help="sweeps per executor, taken in turn")
-    args = parser.parse_args()
-    specs = configs(args.runs, args.duration)
+def measure(duration: float, args: argparse.Namespace) -> None:
+    """The pool and Dask in turn, ``args.repeat`` sweeps each, of ``args.runs`` runs of ``duration``."""
+    specs = configs(args.runs, duration)
     times = single_times(specs)
     total = sum(times)
     print(
-        f"{len(specs)} runs of {args.duration:g} s: single runs sum {total:.2f} s "
+        f"{len(specs)} runs of {duration:g} s: single runs sum {total:.2f} s "
         f"(median {1e3 * statistics.median(times):.2f} ms), serial {len(specs) / total:.1f} runs/s"
     )
     walls: dict[str, list[float]] = {"pool": [], "dask": []}
@@ -115,7 +106,30 @@ def main() -> int:
         f"CPU {cpu['pool']:.2f} s), Dask {wall['dask']:.2f} s ({len(specs) / wall['dask']:.1f} runs/s, "
         f"CPU {cpu['dask']:.2f} s)"
     )
-    print(f"Dask / local pool: wall time {wall['dask'] / wall['pool']:.3f}, CPU time {cpu['dask'] / cpu['pool']:.3f}")
+    print(
+        f"{duration:g} s runs, Dask / local pool: wall time {wall['dask'] / wall['pool']:.3f}, "
+        f"CPU time {cpu['dask'] / cpu['pool']:.3f}\n"
+    )
+
+
+def _durations(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a comma list of seconds, got {text!r}") from None
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=2000)
+    parser.add_argument(
+        "--duration", type=_durations, default=[8.0, 1.0], help="simulated time per run, s; a comma list (8,1)"
+    )
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--repeat", type=int, default=3, help="sweeps per executor, taken in turn")
+    args = parser.parse_args()
+    for duration in args.duration:
+        measure(duration, args)
     return 0
 
 
