@@ -194,3 +194,32 @@ def test_pose_noise_stream_is_unchanged_by_leg_noise():
     std = np.array([1e-6] * 3 + [2e-6] * 3)
     np.testing.assert_array_equal(pose_only[:, :6], np.random.default_rng(7).standard_normal((50, 6)) * std)
     np.testing.assert_array_equal(pose_only[:, 6:], 0.0)
+
+
+def test_feedforward_leg_rates_are_kept_only_for_frozen_paths():
+    hold = etzd.actuators.get_actuator("feedforward")
+    t = np.arange(200) * 5e-4
+    pose, twist = etzd.tasks.ellipse().sample(t)
+    pose, twist = np.array(pose), np.array(twist)
+    expected = np.einsum("nij,nj->ni", etzd.kinematics.jacobian(PLATFORM, pose, "exact"), twist).ravel()
+    writable = hold.params(PLATFORM, 5e-4, pose, twist)
+    np.testing.assert_array_equal(writable[L.ACT_FF :], expected)
+    twist *= 2.0  # a writable path that changes is recomputed
+    np.testing.assert_array_equal(hold.params(PLATFORM, 5e-4, pose, twist)[L.ACT_FF :], 2.0 * expected)
+    pose.setflags(write=False)
+    twist.setflags(write=False)
+    first = hold.params(PLATFORM, 5e-4, pose, twist)
+    again = hold.params(PLATFORM, 5e-4, pose, twist)
+    np.testing.assert_array_equal(first, again)
+    np.testing.assert_array_equal(again[L.ACT_FF :], 2.0 * expected)
+    other = etzd.StewartPlatform.symmetric(base_radius=0.55)
+    moved = hold.params(other, 5e-4, pose, twist)[L.ACT_FF :]
+    assert not np.array_equal(moved, first[L.ACT_FF :])  # another platform: its own rates
+    # a run with the kept rates equals one computed afresh
+    kw = dict(duration=0.3, actuator="feedforward")
+    a = simulate(PLATFORM, "rhomboid", etzd.ThresholdZD(50, 2.5e-6), **kw)
+    b = simulate(PLATFORM, "rhomboid", etzd.ThresholdZD(50, 2.5e-6), **kw)
+    c = simulate(PLATFORM, etzd.tasks.from_function(etzd.tasks.rhomboid().pose_fn, etzd.tasks.rhomboid().twist_fn),
+                 etzd.ThresholdZD(50, 2.5e-6), **kw)  # fmt: skip
+    np.testing.assert_array_equal(a.u_applied, b.u_applied)
+    np.testing.assert_array_equal(a.u_applied, c.u_applied)

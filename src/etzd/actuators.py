@@ -27,6 +27,7 @@ and the legs (``delay`` control periods, loss with probability ``loss`` per upda
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Any
 
 import numpy as np
@@ -175,11 +176,33 @@ class FeedForwardHold(Hold):
     def params(self, platform, tau: float, pose_desired=None, twist_desired=None) -> np.ndarray:
         if pose_desired is None or twist_desired is None:
             raise EtzdError("the feedforward hold needs the desired path (pose_desired, twist_desired)")
-        rate = np.einsum("nij,nj->ni", jacobian(platform, pose_desired, "exact"), np.asarray(twist_desired))
-        return np.concatenate([super().params(platform, tau), rate.ravel()])
+        return np.concatenate([super().params(platform, tau), _path_leg_rates(platform, pose_desired, twist_desired)])
 
     def upload_bytes(self, samples: int) -> int:
         return 6 * FLOAT_BYTES * int(samples)
+
+
+# The path's leg rates of the last few read-only paths (the samples simulate keeps for a built-in
+# task are the same read-only arrays from one run to the next): (pose ref, twist ref, model, rates).
+_LEG_RATES: list[tuple] = []
+
+
+def _path_leg_rates(platform, pose_desired, twist_desired) -> np.ndarray:
+    """``A_exact(r_d(t_k)) r_d_dot(t_k)`` of every sample, flattened (N * 6,); computed once per
+    read-only path array and platform (arrays that can change are computed every time)."""
+    frozen = all(isinstance(a, np.ndarray) and not a.flags.writeable and a.base is None
+                 for a in (pose_desired, twist_desired))  # fmt: skip
+    if frozen:
+        for pose_ref, twist_ref, model, rates in _LEG_RATES:
+            if pose_ref() is pose_desired and twist_ref() is twist_desired and np.array_equal(model, platform.model):
+                return rates
+    rates = np.einsum("nij,nj->ni", jacobian(platform, pose_desired, "exact"), np.asarray(twist_desired)).ravel()
+    if frozen:
+        rates.setflags(write=False)
+        if len(_LEG_RATES) >= 4:
+            _LEG_RATES.pop(0)
+        _LEG_RATES.append((weakref.ref(pose_desired), weakref.ref(twist_desired), platform.model.copy(), rates))
+    return rates
 
 
 ACTUATORS: Registry = Registry("actuator")

@@ -65,6 +65,11 @@ def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     pose_d.setflags(write=False)
     twist_d.setflags(write=False)
     if key is not None:
+        # kept arrays own their data: read-only, nothing else can change them (what the
+        # feedforward hold's cache of the path's leg rates relies on)
+        pose_d, twist_d = (a if a.base is None else a.copy() for a in (pose_d, twist_d))
+        pose_d.setflags(write=False)
+        twist_d.setflags(write=False)
         if len(_samples) >= _SAMPLES_KEPT:
             _samples.pop(next(iter(_samples)))
         _samples[key] = (pose_d, twist_d)

@@ -629,7 +629,7 @@ def _verdict(summary: dict) -> list[str]:
     outcomes = []
     for e in (e for e in variants if e["trigger_input"] == "new"):
         outcomes.append(
-            f"{e['model']}: the first input, held, drives the platform off its path ({e['failed']})"
+            f"{e['model']}: the first input, held, drives the platform off its path ({e['failed'].split(';')[0]})"
             if e["failed"]
             else f"{e['model']}: {e['counts']['rhomboid']} and {e['counts']['ellipse']} updates"
         )
