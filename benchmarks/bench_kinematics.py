@@ -61,22 +61,16 @@ def bench_fk_tracking(platform: etzd.StewartPlatform, steps: int, repeats: int) 
 
 
 def bench_task_check(platform: etzd.StewartPlatform, task, repeats: int) -> list[tuple[str, str, str, bool | None]]:
-    """``check_path`` (poses and twists), ``check_pose`` and the old eigvalsh check over one 8 s task."""
+    """``check_path`` (poses and twists) and ``check_pose`` over one 8 s task."""
     t = np.arange(16_000) * TAU
     pose, twist = task.sample(t)
     platform.check_path(pose, twist, t)  # compile / load
     full = median_per_call(lambda: platform.check_path(pose, twist, t), number=5, repeats=repeats)
     bare = median_per_call(lambda: platform.check_pose(pose), number=5, repeats=repeats)
-    rows = [
+    return [
         (f"check_path {task.name}, 16 000", f"{full * 1e3:8.3f} ms (poses and twists)", "<= 3 ms", full <= 3e-3),
         (f"check_pose {task.name}, 16 000", f"{bare * 1e3:8.3f} ms", "(no target)", None),
     ]
-    try:  # the check check_path replaces, timed for comparison while it exists
-        from etzd.simulate import _check_task_poses
-    except ImportError:
-        return rows
-    old = median_per_call(lambda: _check_task_poses(platform, task, pose, TAU), number=1, repeats=max(3, repeats // 4))
-    return rows + [(f"  old eigvalsh check, {task.name}", f"{old * 1e3:8.3f} ms", "(for comparison)", None)]
 
 
 def bench_workspace(platform: etzd.StewartPlatform, repeats: int) -> list[tuple[str, str, str, bool | None]]:

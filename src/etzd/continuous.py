@@ -43,6 +43,7 @@ from scipy.integrate import solve_ivp
 from . import defaults
 from ._core import ivp as kernels
 from ._core import layout as L
+from ._setup import initial_pose_of, resolve_task, run_params, task_arrays
 from ._validate import MAX_TIME, non_negative_number, positive_number, sample_count
 from .actuators import get_actuator
 from .controllers import ETZD, ZD, Controller
@@ -51,7 +52,6 @@ from .geometry import StewartPlatform
 from .kinematics import JACOBIAN_KINDS
 from .plants import get_plant
 from .results import SimulationResult
-from .simulate import _initial_pose, _resolve_task, _run_params, _task_arrays
 from .triggers import LyapunovTrigger
 
 __all__ = [
@@ -315,7 +315,7 @@ def _checked(platform, task, controller, plant: str, jacobian: str, check: str, 
     trigger = controller.trigger
     if check == "event" and (trigger.min_interval != 1 or trigger.max_interval != 0):
         raise EtzdError("min_interval / max_interval: check='event' has no samples to count; use check='sample'")
-    task = _resolve_task(task)
+    task = resolve_task(task)
     tau = positive_number("tau", tau)
     duration = positive_number("duration", task.duration if duration is None else duration, maximum=MAX_TIME, unit="s")
     if check == "sample" and tau * controller.lam >= 2.0:
@@ -399,13 +399,13 @@ def simulate_continuous(
     opts = _options(rtol, atol, max_step, tau, check)
     min_dwell = non_negative_number("min_dwell", min_dwell, maximum=MAX_TIME, unit="s")
     kind = JACOBIAN_KINDS[jacobian]
-    pose0 = _initial_pose(platform, initial_pose)
-    pose_d, twist_d = _task_arrays(platform, task, tau, n, True)
+    pose0 = initial_pose_of(platform, initial_pose)
+    pose_d, twist_d = task_arrays(platform, task, tau, n, True)
     code = CONTINUOUS_PLANTS[plant]
     system = _System(_context(platform, code, kind, controller, pose0), _grid(task, tau, n, pose_d, twist_d))
     y0 = pose0.copy() if code == L.CT_PLANT_POSE else platform.leg_lengths(pose0)
     record = _Record(np.arange(n) * tau)
-    params = _run_params(task, controller, get_plant(plant), get_actuator("ideal"), jacobian, tau, duration, n,
+    params = run_params(task, controller, get_plant(plant), get_actuator("ideal"), jacobian, tau, duration, n,
                          pose0, None, platform)  # fmt: skip
     params.update({"discretisation": f"continuous-{check}", "rtol": opts["rtol"], "atol": opts["atol"]})
     params["max_step"] = opts["max_step"] if np.isfinite(opts["max_step"]) else None

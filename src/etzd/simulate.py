@@ -16,135 +16,22 @@ from . import defaults
 from ._core import layout as L
 from ._core.jit import HAVE_NUMBA, ensure_compiled
 from ._core.loop import run_loop
+from ._setup import initial_pose_of, no_noise, resolve_task, run_params, task_arrays
 from ._validate import MAX_TIME, positive_number, sample_count
 from .actuators import Actuator, get_actuator
 from .controllers import Controller
-from .errors import EtzdError, SimulationError, SingularityError, TaskError, UnreachablePoseError
+from .errors import EtzdError, SimulationError
 from .geometry import StewartPlatform
-from .kinematics import JACOBIAN_KINDS, as_batch, check_path
+from .kinematics import JACOBIAN_KINDS
 from .plants import Plant, get_plant
 from .results import SimulationResult
 from .sensors import Sensor
-from .tasks import Task
 
 __all__ = ["simulate", "TRIGGER_INPUTS"]
 
 #: What the trigger's ``e_dot`` is computed with (:func:`simulate`'s ``trigger_input``).
 TRIGGER_INPUTS = ("held", "new")
 _TWIST_CODES = {"ideal": L.TWIST_IDEAL, "difference": L.TWIST_DIFFERENCE, "filtered": L.TWIST_FILTERED}
-
-
-# The samples of the last few paths of built-in analytic tasks, read-only, by the parameters their
-# functions are pure in (``samples_key``, set by etzd.tasks), the period and the count: a fresh task
-# object of the same path (a user's loop, a sweep) is not sampled again.  Other tasks are sampled at
-# every call (their functions may read changing state).
-_samples: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
-_SAMPLES_KEPT = 8
-_SAMPLES_MAX_ROWS = 200_000  # rows of one kept path (19 MB for pose and twist)
-
-
-def _samples_key(task, tau: float, n: int) -> tuple | None:
-    if type(task) is not Task or n > _SAMPLES_MAX_ROWS or task.t_end is not None:
-        return None
-    pose_key = getattr(task.pose_fn, "samples_key", None)
-    twist_key = getattr(task.twist_fn, "samples_key", None)
-    if pose_key is None or twist_key is None:
-        return None
-    return (pose_key, twist_key, tau.hex(), n)
-
-
-def _sample_task(task, tau: float, n: int) -> tuple[np.ndarray, np.ndarray]:
-    key = _samples_key(task, tau, n)
-    if key is not None and key in _samples:
-        _samples[key] = _samples.pop(key)  # most recently used last
-        return _samples[key]
-    t = np.arange(n) * tau
-    pose_d, twist_d = task.sample(t)
-    pose_d = np.ascontiguousarray(pose_d, dtype=float)
-    twist_d = np.ascontiguousarray(twist_d, dtype=float)
-    pose_d.setflags(write=False)
-    twist_d.setflags(write=False)
-    if key is not None:
-        # kept arrays own their data: read-only, nothing else can change them (what the
-        # feedforward hold's cache of the path's leg rates relies on)
-        pose_d, twist_d = (a if a.base is None else a.copy() for a in (pose_d, twist_d))
-        pose_d.setflags(write=False)
-        twist_d.setflags(write=False)
-        if len(_samples) >= _SAMPLES_KEPT:
-            _samples.pop(next(iter(_samples)))
-        _samples[key] = (pose_d, twist_d)
-    return pose_d, twist_d
-
-
-# The workspace check of a path is a pure function of its samples and the platform: the samples of
-# the last few checked paths are kept, and a path equal to one of them (a sweep, or a fresh task
-# object of the same path) is not checked again.  The samples are taken anew at every call (or kept,
-# for the pure built-in tasks, above), so a task whose functions read changing state is never run on
-# a stale path, nor left unchecked.
-_checked: list[tuple] = []
-
-
-def _already_checked(platform: StewartPlatform, pose_d: np.ndarray, twist_d: np.ndarray, tau: float) -> bool:
-    probe = slice(None, None, 997)
-    for entry in _checked:
-        model, limit, step, poses, twists = entry
-        if step != tau or limit != platform.max_condition or not np.array_equal(model, platform.model):
-            continue
-        if poses is pose_d and twists is twist_d:  # kept samples (_sample_task): the same path
-            return True
-        if (
-            poses.shape == pose_d.shape
-            and np.array_equal(poses[probe], pose_d[probe])
-            and np.array_equal(poses, pose_d)
-            and np.array_equal(twists, twist_d)
-        ):
-            return True
-    return False
-
-
-def _task_arrays(platform: StewartPlatform, task, tau: float, n: int, check: bool):
-    """Sample the task at ``t_k``; check it against the platform unless this very path was checked."""
-    pose_d, twist_d = _sample_task(task, tau, n)
-    if check and not _already_checked(platform, pose_d, twist_d, tau):
-        check_path(platform, pose_d, twist_d, np.arange(n) * tau, what=f"task {task.name!r}")
-        if len(_checked) >= 8:
-            _checked.pop(0)
-        _checked.append((platform.model, platform.max_condition, tau, pose_d, twist_d))
-    return pose_d, twist_d
-
-
-def _no_noise(n: int, _cache: dict = {}) -> np.ndarray:  # noqa: B006 - a deliberate per-process cache
-    """A read-only (n, NOISE_SIZE) array of zeros, shared by the noise-free runs of one length."""
-    zeros = _cache.get(n)
-    if zeros is None:
-        _cache.clear()
-        zeros = _cache[n] = np.zeros((n, L.NOISE_SIZE))
-        zeros.setflags(write=False)
-    return zeros
-
-
-def _initial_pose(platform: StewartPlatform, initial_pose) -> np.ndarray:
-    if initial_pose is None:
-        return np.zeros(6)
-    flat, batch = as_batch(initial_pose, 6, "initial_pose")
-    if batch != ():
-        raise EtzdError(f"initial_pose: expected shape (6,), got {batch + (6,)}")
-    pose0 = flat[0].copy()
-    try:
-        platform.check_pose(pose0)
-    except (UnreachablePoseError, SingularityError) as exc:
-        raise type(exc)(f"initial_pose: {exc}") from None
-    return pose0
-
-
-def _resolve_task(task):
-    if isinstance(task, str):
-        from . import tasks
-
-        return tasks.get(task)
-    if not hasattr(task, "sample") or not hasattr(task, "name"):
-        raise TaskError(f"task: expected an etzd task or a task name, got {task!r}")
-    return task
 
 
 def _stage(compiled_ok: bool, compiled: bool | None) -> bool:
@@ -229,7 +116,7 @@ def simulate(
         raise EtzdError(f"platform: expected a StewartPlatform, got {type(platform).__name__}")
     if not isinstance(controller, Controller):
         raise EtzdError(f"controller: expected an etzd controller (ZD, ETZD, ...), got {controller!r}")
-    task = _resolve_task(task)
+    task = resolve_task(task)
     tau = positive_number("tau", tau)
     duration = positive_number("duration", task.duration if duration is None else duration, maximum=MAX_TIME, unit="s")
     if tau * controller.lam >= 2.0:
@@ -252,11 +139,11 @@ def simulate(
         raise EtzdError(f"sensor: expected an etzd Sensor or None, got {sensor!r}")
     if trigger_input not in TRIGGER_INPUTS:
         raise EtzdError(f"trigger_input: expected one of {', '.join(TRIGGER_INPUTS)}, got {trigger_input!r}")
-    pose0 = _initial_pose(platform, initial_pose)
-    pose_d, twist_d = _task_arrays(platform, task, tau, n, check_task)
+    pose0 = initial_pose_of(platform, initial_pose)
+    pose_d, twist_d = task_arrays(platform, task, tau, n, check_task)
 
     trigger = controller.trigger
-    noise = _no_noise(n) if sensor is None else sensor.noise(n, rng)
+    noise = no_noise(n) if sensor is None else sensor.noise(n, rng)
     noise.setflags(write=False)
     options = np.zeros(L.OPT_SIZE, dtype=np.int64)
     options[L.OPT_TWIST] = _TWIST_CODES["ideal" if sensor is None else sensor.twist]
@@ -283,7 +170,7 @@ def simulate(
         stages = [trigger.kernel_function, actuator.kernel_function, plant.advance]
         loop = run_loop.py_func
     actuator_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
-    params = _run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
+    params = run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
     if trigger_input != "held":
         params["trigger_input"] = trigger_input
     try:
@@ -329,28 +216,6 @@ def simulate(
             step=step_k,
         )
     return result
-
-
-def _run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform) -> dict:
-    """Everything that defines a run, JSON-able (``SimulationResult.params``)."""
-    return {
-        "task": task.name,
-        "controller": controller.name,
-        **{k: v for k, v in controller.as_dict().items() if k != "controller"},
-        "label": controller.label,
-        "actuator": actuator.name,
-        **{k: v for k, v in actuator.as_dict().items() if k != "actuator"},
-        "bytes_per_update": int(actuator.bytes_per_update),
-        "upload_bytes": int(actuator.upload_bytes(n)),
-        "plant": plant.name,
-        "jacobian": jacobian,
-        "tau": tau,
-        "duration": duration,
-        "samples": n,
-        "initial_pose": pose0.tolist(),
-        "sensor": None if sensor is None else sensor.as_dict(),
-        "platform": platform.name,
-    }
 
 
 def _leg_detail(platform: StewartPlatform, result: SimulationResult, code: int) -> str:
