@@ -17,6 +17,7 @@ __all__ = [
     "ForwardKinematicsError",
     "TaskError",
     "SimulationError",
+    "OutputError",
 ]
 
 
@@ -59,3 +60,7 @@ class SimulationError(EtzdError):
         super().__init__(message)
         self.result = result
         self.step = step
+
+
+class OutputError(EtzdError):
+    """An output path holds something etzd does not replace (a folder, FIFO, device), or cannot be made."""
