@@ -127,7 +127,7 @@ class Runner:
         if not (self.resume and self.store is not None):
             return False
         try:
-            stored = self.store.load(key, arrays=trace)
+            stored = self.store.load(key, arrays=trace, config=spec)
         except StoredRunError as exc:
             self._reject(str(exc))
             return False
