@@ -150,12 +150,24 @@ def positive_number(
 
 
 def whole_number(name: str, value: Any, minimum: int = 0, maximum: int | None = None) -> int:
-    """``value`` as an int in ``[minimum, maximum]``; a float is accepted when it is integral (options)."""
-    number = real_number(name, value)
-    if number != int(number) or number < minimum or (maximum is not None and number > maximum):
-        bound = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
-        raise EtzdError(f"{name}: expected a whole number {bound}, got {value!r}")
-    return int(number)
+    """``value`` as an int in ``[minimum, maximum]``.
+
+    Integers are taken exactly (never through a float, so ``2**53 + 1`` stays itself); a float is
+    accepted when it is integral and at most ``2**53`` in size (where every whole number is exact).
+    """
+    bound = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+    if isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, _BOOLS):
+        number = int(value)
+    else:
+        real = real_number(name, value)
+        if real != math.floor(real) or real < minimum or (maximum is not None and real > maximum):
+            raise EtzdError(f"{name}: expected a whole number {bound}, got {describe(value)}")
+        if abs(real) > 2.0**53:
+            raise EtzdError(f"{name}: {describe(value)} is a float too large to be exact; give it as an integer")
+        number = int(real)
+    if number < minimum or (maximum is not None and number > maximum):
+        raise EtzdError(f"{name}: expected a whole number {bound}, got {number}")
+    return number
 
 
 def non_negative_number(
@@ -371,9 +383,32 @@ def file_limit(default: int = MAX_FILE_BYTES) -> int:
     return int(min(env_limit(FILE_LIMIT_ENV, default / 2**20, "MiB"), 2.0**40) * 2**20)
 
 
+#: Bytes one sample of a run holds (its arrays and the loop's rows), for the memory bound of the sample limit.
+SAMPLE_BYTES = 450
+
+
+def _memory_bytes() -> int:
+    """The machine's physical memory, bytes (2**40 where the platform does not say)."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return 2**40
+
+
 def sample_limit() -> int:
-    """The samples-per-run bound: :data:`MAX_SAMPLES`, or the number in :data:`SAMPLES_LIMIT_ENV`."""
-    return int(min(env_limit(SAMPLES_LIMIT_ENV, MAX_SAMPLES, "samples"), 2.0**62))
+    """The samples-per-run bound: :data:`MAX_SAMPLES`, or the number in :data:`SAMPLES_LIMIT_ENV`.
+
+    A limit whose run could not fit in this machine's memory (about :data:`SAMPLE_BYTES` a sample)
+    is refused, naming the variable, before any run allocates it.
+    """
+    limit = env_limit(SAMPLES_LIMIT_ENV, MAX_SAMPLES, "samples")
+    fits = _memory_bytes() // SAMPLE_BYTES
+    if limit > fits:
+        raise EtzdError(
+            f"{SAMPLES_LIMIT_ENV}: {limit:g} samples per run is more than this machine's memory holds "
+            f"({fits:.3g} samples of about {SAMPLE_BYTES} bytes); set at most {fits}"
+        )
+    return int(limit)
 
 
 def sample_count(duration: float, tau: float, error: type[EtzdError] = EtzdError) -> int:

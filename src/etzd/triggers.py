@@ -37,7 +37,7 @@ import numpy as np
 from . import defaults
 from ._core import layout as L
 from ._core import triggers as kernels
-from ._validate import MAX_GAIN, non_negative_number, positive_number, whole_number
+from ._validate import MAX_GAIN, MAX_SAMPLES, integer, non_negative_number, positive_number, whole_number
 from .errors import EtzdError
 from .registry import Registry
 
@@ -53,6 +53,9 @@ __all__ = [
     "DynamicTrigger",
     "TRIGGERS",
 ]
+
+#: Largest state vector a trigger may ask for, floats (8 MB): far above any rule's memory.
+MAX_STATE_SIZE = 10**6
 
 _SIGNAL_SLOTS = {
     "e": L.SIG_E,
@@ -117,8 +120,13 @@ class Trigger:
 
     def set_intervals(self, min_interval: int = 1, max_interval: int = 0) -> None:
         """The Zeno guard (``min_interval >= 1`` samples) and the heartbeat (``max_interval``, 0: none)."""
-        self.min_interval = whole_number("min_interval", min_interval, 1)
-        self.max_interval = whole_number("max_interval", max_interval, 0)
+        self.min_interval = whole_number("min_interval", min_interval, 1, MAX_SAMPLES)
+        self.max_interval = whole_number("max_interval", max_interval, 0, MAX_SAMPLES)
+        if self.max_interval and self.min_interval > self.max_interval:
+            raise EtzdError(
+                f"min_interval {self.min_interval} is above max_interval {self.max_interval}: no run can keep "
+                f"at least {self.min_interval} samples between updates and update every {self.max_interval}"
+            )
 
     @property
     def kernel_function(self) -> Callable:
@@ -132,8 +140,9 @@ class Trigger:
         return hasattr(kernel, "signatures") and hasattr(kernel, "py_func")
 
     def new_state(self) -> np.ndarray:
-        """A zeroed state vector for one run."""
-        return np.zeros(max(int(self.state_size), 1))
+        """A zeroed state vector for one run (``state_size`` checked first: at most :data:`MAX_STATE_SIZE`)."""
+        size = integer(f"{type(self).__name__}.state_size", self.state_size, minimum=0, maximum=MAX_STATE_SIZE)
+        return np.zeros(max(size, 1))
 
     def value(self, state: np.ndarray, k: int, sig: np.ndarray) -> float:
         """Evaluate the event function once (outside the simulation loop) on a ``sig`` vector."""

@@ -1,0 +1,76 @@
+"""Integers never pass through float; contradictory or unbounded sizes are refused before anything is
+allocated, with one line naming the field."""
+
+from __future__ import annotations
+
+import pytest
+
+import etzd
+from _fuzz_kinds import covered
+from etzd._validate import sample_limit, whole_number
+from etzd.batch import Runner
+from etzd.errors import EtzdError
+from etzd.triggers import MAX_STATE_SIZE, Trigger
+
+
+@pytest.mark.parametrize("value", [2**53, 2**53 + 1, 2**63 - 2, 2**63 - 1, 0])
+def test_integers_are_exact(value):
+    assert whole_number("seed", value, 0, 2**63 - 1) == value
+    assert etzd.Sensor(position_std=1e-6, seed=value).seed == value
+
+
+def test_two_seeds_beyond_float_precision_are_two_runs():
+    specs = [
+        etzd.RunConfig("rhomboid", "zd", lam=50.0, duration=0.05, sensor=etzd.Sensor(position_std=1e-6, seed=seed))
+        for seed in (2**53, 2**53 + 1)
+    ]
+    assert len({s.resolved().key() for s in specs}) == 2
+    rows = Runner(None, workers=1, progress=False).metrics(specs)
+    assert rows[0]["metrics"]["MAPE"] != rows[1]["metrics"]["MAPE"]
+    covered("seeds 2^53 and 2^53+1")
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        (2.0**60, "a float too large to be exact; give it as an integer"),
+        (2.5, "expected a whole number in [0, 100]"),
+        (1e300, "expected a whole number in [0, 100]"),
+        (-1, "expected a whole number in [0, 100], got -1"),
+        (101, "expected a whole number in [0, 100], got 101"),
+        (True, "expected a finite number"),
+    ],
+)
+def test_inexact_or_out_of_range_whole_numbers_are_refused(value, message):
+    with pytest.raises(EtzdError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        whole_number("field", value, 0, 100 if value != 2.0**60 else None)
+    covered(f"whole number {value!r}")
+
+
+def test_min_interval_above_max_interval_is_refused():
+    trigger = Trigger()
+    with pytest.raises(EtzdError, match="min_interval 50 is above max_interval 10"):
+        trigger.set_intervals(50, 10)
+    trigger.set_intervals(10, 10)  # equal: every 10th sample exactly, both hold
+    trigger.set_intervals(50, 0)  # no heartbeat: no contradiction
+    with pytest.raises(EtzdError, match=r"min_interval: expected a whole number in \[1, 10000000\], got 1e\+300"):
+        trigger.set_intervals(1e300, 0)
+    covered("min_interval above max_interval")
+    covered("min_interval 1e300")
+
+
+def test_a_huge_trigger_state_is_refused_before_allocation():
+    trigger = Trigger()
+    trigger.state_size = 10**12
+    with pytest.raises(EtzdError, match=f"Trigger.state_size: 1000000000000 is above the limit {MAX_STATE_SIZE}"):
+        trigger.new_state()
+    covered("trigger state_size 10^12")
+
+
+def test_a_sample_limit_beyond_memory_is_refused(monkeypatch):
+    monkeypatch.setenv("ETZD_MAX_SAMPLES", "1e30")
+    with pytest.raises(EtzdError, match=r"ETZD_MAX_SAMPLES: 1e\+30 samples per run is more than this machine's memory"):
+        sample_limit()
+    monkeypatch.setenv("ETZD_MAX_SAMPLES", "20000000")
+    assert sample_limit() == 20_000_000
+    covered("ETZD_MAX_SAMPLES 1e30")
