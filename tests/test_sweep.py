@@ -32,6 +32,12 @@ def test_parse_values(text, expected):
     assert parse_values(text) == expected
 
 
+def test_listed_values_are_taken_exactly():
+    """Two distinct listed values stay distinct (never rounded into one reported "given twice")."""
+    assert parse_values("1.0000000000001,1") == [1.0000000000001, 1.0]
+    assert parse_values("0.1,0.2,0.3") == [0.1, 0.2, 0.3]
+
+
 def test_parse_values_paper_grids():
     assert len(parse_values("1:100:1")) == 100
     values = parse_values("10:2500:10")
@@ -52,6 +58,8 @@ def test_parse_values_paper_grids():
         ("1,inf", "not finite"),
         ("1,2,1", "given twice"),
         ("0:1e9:1", "more than"),
+        ("1:2:5e-324", "'1:2:5e-324' gives infinitely many values, more than 100000"),
+        ("1:1.000000000001:1e-13", "step 1e-13 is finer than the 12 significant digits"),
     ],
 )
 def test_parse_values_errors(text, message):

@@ -33,19 +33,22 @@ def _number(text: str, what: str) -> float:
 def _no_duplicates(values: list, name: str) -> None:
     duplicates = sorted(v for v, n in Counter(values).items() if n > 1)
     if duplicates:
-        raise EtzdError(f"{name}: value {duplicates[0]:g} is given twice")
+        raise EtzdError(f"{name}: value {duplicates[0]!r} is given twice")
 
 
 def parse_values(text: str, name: str = "--values") -> list[float]:
     """Parse ``start:stop:step`` (stop included when it lands on the grid) or ``a,b,c``.
 
-    Returns the values in the given order (ranges ascending), rounded to 12 significant digits.
+    Returns the values in the given order (ranges ascending).  A listed value is taken exactly as
+    given; a range's values ``start + i * step`` are rounded to 12 significant digits (which drops
+    the binary noise of the sum), and a step too fine for that rounding is refused, never merged.
 
     Raises
     ------
     EtzdError
         Empty, non-numeric or non-finite entries, ``step <= 0``, ``stop < start``, duplicates,
-        or more than 100000 values (one line, naming ``name``).
+        a step below 12 significant digits of the range, or more than 100000 values (one line,
+        naming ``name``).
     """
     if not isinstance(text, str) or not text.strip():
         raise EtzdError(f"{name}: expected start:stop:step or a comma list, got {text!r}")
@@ -58,12 +61,16 @@ def parse_values(text: str, name: str = "--values") -> list[float]:
             raise EtzdError(f"{name}: step must be positive, got {step:g}")
         if stop < start:
             raise EtzdError(f"{name}: stop {stop:g} is below start {start:g}")
-        count = math.floor((stop - start) / step + 1e-9) + 1
-        if count > MAX_VALUES:
-            raise EtzdError(f"{name}: {count} values is more than {MAX_VALUES}")
+        steps = (stop - start) / step
+        if not steps < MAX_VALUES:
+            many = f"{steps + 1:.3g}" if math.isfinite(steps) else "infinitely many"
+            raise EtzdError(f"{name}: {text.strip()!r} gives {many} values, more than {MAX_VALUES}")
+        count = math.floor(steps + 1e-9) + 1
         values = [_clean(start + i * step) for i in range(count)]
+        if any(b <= a for a, b in zip(values, values[1:], strict=False)):
+            raise EtzdError(f"{name}: step {step!r} is finer than the 12 significant digits a range's values keep")
     else:
-        values = [_clean(_number(p, name)) for p in text.split(",")]
+        values = [_number(p, name) for p in text.split(",")]
         if len(values) > MAX_VALUES:
             raise EtzdError(f"{name}: {len(values)} values is more than {MAX_VALUES}")
     _no_duplicates(values, name)
