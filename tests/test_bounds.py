@@ -3,6 +3,7 @@ allocated, with one line naming the field."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import etzd
@@ -74,3 +75,40 @@ def test_a_sample_limit_beyond_memory_is_refused(monkeypatch):
     monkeypatch.setenv("ETZD_MAX_SAMPLES", "20000000")
     assert sample_limit() == 20_000_000
     covered("ETZD_MAX_SAMPLES 1e30")
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    return etzd.simulate(etzd.StewartPlatform.default(), etzd.tasks.rhomboid(), etzd.ZD(50), duration=0.05)
+
+
+@pytest.mark.parametrize(
+    ("name", "kwargs", "message"),
+    [
+        ("a.gif", {"speed": 1e-12}, r"5e\+12 frames \(fps 30, speed 1e-12\) is more than 4369"),
+        ("a.mp4", {"speed": 1e-12}, r"5e\+12 frames \(fps 30, speed 1e-12\) is more than 1000000"),
+        ("a.gif", {"dpi": 1e6}, r"dpi: 1e\+06 is above the limit 600"),
+    ],
+)
+def test_animation_sizes_are_checked_before_drawing(short_run, tmp_path, name, kwargs, message):
+    from etzd.animation import animate
+
+    with pytest.raises(EtzdError, match=message):
+        animate(short_run, tmp_path / name, etzd.StewartPlatform.default(), **kwargs)
+    assert list(tmp_path.iterdir()) == []
+    covered(f"animation {name} {kwargs}")
+
+
+def test_a_long_gif_is_refused_by_its_memory(short_run, tmp_path):
+    """1000 s at 5 fps is 5000 frames of 240 kB: above the GIF bound, refused before the first frame."""
+    from etzd.animation import animate
+
+    class Long:
+        t = np.arange(2000) * 0.5
+        pose_desired = pose_actual = np.zeros((2000, 6))
+        leg_lengths = np.tile(etzd.StewartPlatform.default().home_leg_lengths, (2000, 1))
+        updated = np.ones(2000, dtype=bool)
+
+    with pytest.raises(EtzdError, match=r"5e\+03 frames .* is more than 4369 \(a GIF's frames are held in memory"):
+        animate(Long(), tmp_path / "long.gif", etzd.StewartPlatform.default(), fps=5)
+    covered("animation: a GIF beyond its memory bound")

@@ -33,6 +33,13 @@ __all__ = ["animate", "plot_platform", "frame_count", "PLATFORM_COLOR"]
 PLATFORM_COLOR = "#CC79A7"
 _DESIRED, _ACTUAL, _BASE, _EVENT = "#0072B2", "#D55E00", "#555555", "#009E73"
 _SUFFIXES = (".gif", ".mp4")
+#: Largest resolution, dots per inch (a 6.4 x 6.0 inch frame of 3840 x 3600 pixels).
+MAX_DPI = 600.0
+#: Memory a GIF's frames may take: pillow holds every frame of a GIF until it writes the file
+#: (one byte a pixel), so a GIF's frame count times its pixels is bounded by this, bytes.
+MAX_GIF_BYTES = 2**30
+#: Most frames of an MP4 (streamed to ffmpeg one at a time; bounds the time it takes).
+MAX_MP4_FRAMES = 10**6
 _EVENT_BINS = 800  # update events are drawn at most once per 1/800 of the time bar
 
 
@@ -223,6 +230,10 @@ def animate(
     if path.suffix.lower() not in _SUFFIXES:
         raise EtzdError(f"{path}: unknown animation format {path.suffix or '(none)'!r}; use .gif or .mp4")
     fps, speed, dpi = _check_positive("fps", fps), _check_positive("speed", speed), _check_positive("dpi", dpi)
+    if dpi > MAX_DPI:
+        raise EtzdError(f"dpi: {dpi:g} is above the limit {MAX_DPI:g}")
+    t = _check_result(result)[0]
+    _check_frames(path, float(fps * (t[-1] + (t[1] - t[0])) / speed), fps, speed, dpi)
     writer = _writer(path, fps) if path.suffix.lower() == ".mp4" else None
     fig, scene = _figure(result, platform, dpi)
     times = np.arange(frame_count(scene.t, fps, speed)) * speed / fps
@@ -236,6 +247,20 @@ def animate(
                     scene.show(k)
                     writer.grab_frame()
     return path
+
+
+def _check_frames(path: Path, frames: float, fps: float, speed: float, dpi: float) -> None:
+    """Refuse an animation whose frames exceed the format's bound, before any frame is drawn."""
+    if path.suffix.lower() == ".gif":
+        pixels = round(6.4 * dpi) * round(6.0 * dpi)
+        limit, why = MAX_GIF_BYTES // pixels, f"a GIF's frames are held in memory, {pixels / 2**20:.2g} MiB each"
+    else:
+        limit, why = MAX_MP4_FRAMES, "the bound of an MP4"
+    if not frames <= limit:
+        raise EtzdError(
+            f"{path}: {frames:.3g} frames (fps {fps:g}, speed {speed:g}) is more than {limit} ({why}); "
+            "raise --speed, lower --fps or --dpi"
+        )
 
 
 def _write_gif(fig: Figure, scene: _Scene, samples: list[int], path: Path, fps: float) -> None:
