@@ -115,3 +115,53 @@ def test_mujoco_model_refuses_a_device_at_out(tmp_path, capsys):
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1 and str(target) in err and "character device" in err
     assert stat.S_ISCHR(os.lstat(target).st_mode)
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("../../escaped", "holds a path separator"),
+        ("/an/absolute/stem", "holds a path separator"),
+        ("sub/name", "holds a path separator"),
+        ("..", "starts with a dot"),
+        (".hidden", "starts with a dot"),
+        ("runs", "the name of a folder etzd keeps in --out"),
+        ("x" * 10_000, "is 10000 characters, more than 120"),
+        ("a\nb", "holds a control character"),
+        ("", "expected a file name"),
+    ],
+)
+def test_sweep_names_stay_inside_out(name, message, tmp_path, capsys):
+    out = tmp_path / "deep" / "o"
+    args = ["sweep", "--task", "rhomboid", "--controller", "zd", "--param", "lambda", "--values", "10,20"]
+    assert main([*args, "--duration", "0.05", "--quiet", "--out", str(out), "--name", name]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and message in err and len(err) < 300
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")) in ([], ["deep"], ["deep", "deep/o"])
+    covered(f"sweep --name {name[:20]!r}")
+
+
+def test_a_task_name_with_separators_makes_a_safe_stem(tmp_path):
+    from etzd import tasks
+    from etzd.batch import run_sweep, sweep_configs
+
+    tasks.TASKS.add("a,b/c", tasks.rhomboid, "a rhomboid under an awkward name", replace=True)
+    try:
+        specs = sweep_configs("a,b/c", ["zd"], "lambda", [10.0, 20.0], None, None, duration=0.05)
+        output = run_sweep(specs, "lambda", tmp_path, progress=False, workers=1)
+    finally:
+        tasks.TASKS._entries.pop("a,b/c")
+        tasks.TASKS._descriptions.pop("a,b/c")
+    assert output.csv.parent == tmp_path and output.csv.name == "sweep_a,b_c_lambda.csv"
+
+
+def test_a_file_named_like_a_builtin_task_does_not_replace_it(tmp_path, monkeypatch):
+    from etzd import RunConfig
+
+    monkeypatch.chdir(tmp_path)
+    rows = "".join(f"{0.1 * k:g},{0.001 * k:g},0,0,0,0,0\n" for k in range(6))
+    (tmp_path / "rhomboid").write_text("t,x,y,z,phi,theta,psi\n" + rows)
+    config = RunConfig("rhomboid", "zd", lam=50.0, duration=0.05)
+    assert config.resolved().task == "rhomboid" and config.resolved().duration == 0.05
+    assert RunConfig("./rhomboid", "zd", lam=50.0).resolved().task == str(tmp_path / "rhomboid")
+    covered("a file named like a built-in task")

@@ -27,7 +27,21 @@ import numpy as np
 
 from .errors import OutputError
 
-__all__ = ["atomic_path", "atomic_write_text", "check_output_path", "check_output_folder", "write_csv", "write_rows"]
+__all__ = [
+    "atomic_path",
+    "atomic_write_text",
+    "check_output_path",
+    "check_output_folder",
+    "file_stem",
+    "safe_stem",
+    "write_csv",
+    "write_rows",
+]
+
+#: Longest file stem etzd makes from a name (leaves room for suffixes under the usual 255-byte limit).
+MAX_STEM = 120
+#: Folder names inside an output folder that etzd itself uses; no output file takes them as a stem.
+RESERVED_STEMS = ("runs",)
 
 _KINDS = {
     stat.S_IFREG: "a regular file",
@@ -47,6 +61,36 @@ def _umask() -> int:
 
 def _kind(mode: int) -> str:
     return _KINDS.get(stat.S_IFMT(mode), "an unknown kind of file")
+
+
+def file_stem(name: str, what: str) -> str:
+    """``name`` if it can name a file inside an output folder, else :class:`OutputError` naming ``what``.
+
+    A stem has no path separator, is not ``.`` or ``..`` and does not start with a dot, holds no
+    control character, is at most :data:`MAX_STEM` characters and is not a folder etzd uses there
+    (:data:`RESERVED_STEMS`): every file a command writes lands inside its ``--out``.
+    """
+    shown = repr(name[:40] + "...") if isinstance(name, str) and len(name) > 40 else repr(name)
+    if not isinstance(name, str) or not name:
+        raise OutputError(f"{what}: expected a file name, got {shown}")
+    if "/" in name or "\\" in name or os.sep in name or (os.altsep and os.altsep in name):
+        raise OutputError(f"{what}: {shown} holds a path separator; give a plain file name (the folder is --out)")
+    if name.startswith("."):
+        raise OutputError(f"{what}: {shown} starts with a dot; give a plain, visible file name")
+    if any(ord(c) < 32 or c == "\x7f" for c in name):
+        raise OutputError(f"{what}: {shown} holds a control character")
+    if len(name) > MAX_STEM:
+        raise OutputError(f"{what}: {shown} is {len(name)} characters, more than {MAX_STEM}")
+    if name in RESERVED_STEMS:
+        raise OutputError(f"{what}: {shown} is the name of a folder etzd keeps in --out")
+    return name
+
+
+def safe_stem(text: str) -> str:
+    """A file stem made from ``text`` (a task's name or file): unsafe characters become ``_``, and it is
+    cut to :data:`MAX_STEM`; it passes :func:`file_stem`."""
+    stem = "".join(c if c.isalnum() or c in "-_.,=+" else "_" for c in text).lstrip(".") or "_"
+    return stem[:MAX_STEM]
 
 
 def check_output_folder(folder: str | os.PathLike) -> Path:

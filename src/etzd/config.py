@@ -44,7 +44,16 @@ __all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task"]
 
 
 def _is_file_task(name: str) -> bool:
-    return name.endswith(".csv") or Path(name).is_file()
+    """Whether ``name`` names a CSV file rather than a registered task.
+
+    A registered name always means the registered task (a file of that name is given as ``./name``);
+    any other name is a file when it ends in ``.csv``, holds a path separator or is an existing file.
+    """
+    if name in tasks.TASKS:
+        return False
+    return (
+        name.endswith(".csv") or os.sep in name or (os.altsep is not None and os.altsep in name) or Path(name).is_file()
+    )
 
 
 def _file_digest(path: str, what: str) -> str:

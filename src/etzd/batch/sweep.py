@@ -9,7 +9,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..config import RunConfig, load_platform, load_task
+from .._io import file_stem, safe_stem
+from ..config import RunConfig, _is_file_task, load_platform, load_task
 from ..errors import EtzdError
 from ..plotting import plot_sweep
 from .montecarlo import STAT_SUFFIXES
@@ -120,7 +121,8 @@ def run_sweep(
     check_configs(specs)
     study = Study(specs, seeds)
     out = Path(out)
-    name = name or f"sweep_{specs[0].task}_{param}"
+    task = Path(specs[0].task).stem if _is_file_task(specs[0].task) else specs[0].task
+    name = file_stem(name, "name") if name is not None else safe_stem(f"sweep_{task}_{param}")
     runner = Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor, chunk=chunk)
     table = study.run_on(runner, label=name)
     csv_path = table.to_csv(out / f"{name}.csv")
