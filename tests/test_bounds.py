@@ -112,3 +112,33 @@ def test_a_long_gif_is_refused_by_its_memory(short_run, tmp_path):
     with pytest.raises(EtzdError, match=r"5e\+03 frames .* is more than 4369 \(a GIF's frames are held in memory"):
         animate(Long(), tmp_path / "long.gif", etzd.StewartPlatform.default(), fps=5)
     covered("animation: a GIF beyond its memory bound")
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"controller": "threshold", "options": "epsilon=1e-6"}, "options: expected a mapping or (name, value) pairs"),
+        ({"controller": "threshold", "options": (("epsilon",),)}, "options: expected a mapping or (name, value) pairs"),
+        (
+            {"controller": "etzd", "gamma": 15.0, "options": {"bogus": 1.0}},
+            "options: 'bogus' is not a parameter of 'etzd'",
+        ),
+        ({"controller": "etzd", "gamma": 15.0, "options": {"gamma": 1.0}}, "options: 'gamma' is a field of its own"),
+        (
+            {"controller": "etzd", "gamma": 15.0, "options": (("min_interval", 2), ("min_interval", 3))},
+            "options: 'min_interval' is given twice",
+        ),
+        ({"controller": "zd", "jacobian": ["exact"]}, "jacobian: expected one of ['exact', 'paper'], got ['exact']"),
+    ],
+)
+def test_run_fields_of_the_wrong_shape_are_one_line(fields, message):
+    with pytest.raises(EtzdError) as info:
+        etzd.RunConfig("rhomboid", lam=50.0, **fields)
+    assert str(info.value) == message or str(info.value).startswith(message)
+    covered(f"RunConfig {fields}")
+
+
+def test_options_as_mapping_or_pairs_are_one_run():
+    a = etzd.RunConfig("rhomboid", "threshold", lam=50.0, options={"epsilon": 1e-6})
+    b = etzd.RunConfig("rhomboid", "threshold", lam=50.0, options=[("epsilon", 1e-6)])
+    assert a.options == b.options == (("epsilon", 1e-6),) and a.key() == b.key()

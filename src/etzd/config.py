@@ -93,6 +93,33 @@ def _accepts(factory, parameter: str) -> bool:
         return True
 
 
+def _takes_any_keyword(factory) -> bool:
+    try:
+        kinds = [p.kind for p in inspect.signature(factory).parameters.values()]
+    except (TypeError, ValueError):
+        return True
+    return inspect.Parameter.VAR_KEYWORD in kinds
+
+
+def _options(value: Any, controller: str, factory) -> tuple:
+    """A rule's options as sorted ``(name, float)`` pairs: a mapping or pairs of known parameter names."""
+    if isinstance(value, dict):
+        pairs = list(value.items())
+    elif isinstance(value, (tuple, list)) and all(isinstance(p, (tuple, list)) and len(p) == 2 for p in value):
+        pairs = [tuple(p) for p in value]
+    else:
+        shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+        raise EtzdError(f"options: expected a mapping or (name, value) pairs, such as {{'epsilon': 1e-6}}, got {shown}")
+    names = [str(name) for name, _ in pairs]
+    if len(set(names)) != len(names):
+        raise EtzdError(f"options: {next(n for n in names if names.count(n) > 1)!r} is given twice")
+    for name in names:
+        if name in ("lam", "gamma") or not (_accepts(factory, name) or _takes_any_keyword(factory)):
+            where = "is a field of its own" if name in ("lam", "gamma") else f"is not a parameter of {controller!r}"
+            raise EtzdError(f"options: {name!r} {where}")
+    return tuple(sorted((name, real_number(name, v)) for name, (_, v) in zip(names, pairs, strict=True)))
+
+
 def _sensor(value: Any) -> Sensor | None:
     if value is None or isinstance(value, Sensor):
         return value
@@ -189,11 +216,10 @@ class RunConfig:
             raise EtzdError(f"gamma is required for the {self.controller} controller")
         else:
             set_(self, "gamma", positive_number("gamma", self.gamma, maximum=MAX_GAIN, unit="1/s"))
-        options = dict(self.options)
-        set_(self, "options", tuple(sorted((str(k), real_number(str(k), v)) for k, v in options.items())))
+        set_(self, "options", _options(self.options, self.controller, factory))
         set_(self, "actuator", ACTUATORS.canonical(str(self.actuator)))
         set_(self, "plant", PLANTS.canonical(str(self.plant)))
-        if self.jacobian not in JACOBIAN_KINDS:
+        if not isinstance(self.jacobian, str) or self.jacobian not in JACOBIAN_KINDS:
             raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {self.jacobian!r}")
         set_(self, "sensor", _sensor(self.sensor))
         set_(self, "tau", positive_number("tau", self.tau))
