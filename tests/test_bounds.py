@@ -142,3 +142,28 @@ def test_options_as_mapping_or_pairs_are_one_run():
     a = etzd.RunConfig("rhomboid", "threshold", lam=50.0, options={"epsilon": 1e-6})
     b = etzd.RunConfig("rhomboid", "threshold", lam=50.0, options=[("epsilon", 1e-6)])
     assert a.options == b.options == (("epsilon", 1e-6),) and a.key() == b.key()
+
+
+def _raising_factory():
+    raise ZeroDivisionError("division by zero\nsecond line")
+
+
+@pytest.mark.parametrize(
+    ("factory", "message"),
+    [
+        (_raising_factory, "task 'broken': its factory raised ZeroDivisionError: division by zero"),
+        (lambda: 42, "task 'broken': its factory returned a int, not a Task"),
+    ],
+)
+def test_a_task_factory_that_fails_is_one_line(factory, message):
+    from etzd import tasks
+
+    tasks.TASKS.add("broken", factory, "fails", replace=True)
+    try:
+        with pytest.raises(etzd.TaskError) as info:
+            etzd.RunConfig("broken", "zd", lam=50.0).run()
+    finally:
+        tasks.TASKS._entries.pop("broken")
+        tasks.TASKS._descriptions.pop("broken")
+    assert str(info.value) == message
+    covered(f"task factory: {message[16:40]}")

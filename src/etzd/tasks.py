@@ -771,6 +771,17 @@ def get(name: str) -> Task:
     Raises
     ------
     TaskError
-        ``name`` is not registered (the message lists the known names).
+        ``name`` is not registered (the message lists the known names), or its factory raised or
+        returned something other than a :class:`Task` (one line naming the task).
     """
-    return TASKS.get(name)()
+    factory = TASKS.get(name)
+    try:
+        task = factory()
+    except EtzdError:
+        raise
+    except Exception as exc:  # a user's factory: its failure is named, not shown as a traceback
+        reason = (str(exc).splitlines() or [""])[0][:200]
+        raise TaskError(f"task {name!r}: its factory raised {type(exc).__name__}: {reason}") from exc
+    if not isinstance(task, Task):
+        raise TaskError(f"task {name!r}: its factory returned a {type(task).__name__}, not a Task")
+    return task
