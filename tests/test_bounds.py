@@ -3,6 +3,8 @@ allocated, with one line naming the field."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -167,3 +169,27 @@ def test_a_task_factory_that_fails_is_one_line(factory, message):
         tasks.TASKS._descriptions.pop("broken")
     assert str(info.value) == message
     covered(f"task factory: {message[16:40]}")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"cluster": "local:999"}, "--cluster: 999 workers is more than"),
+        ({"cluster": "local:" + "9" * 40}, "--cluster: expected local:N"),
+        ({"scheduler": "tcp://127.0.0.1:99999"}, "--scheduler: port '99999' of 'tcp://127.0.0.1:99999' is not a port"),
+        ({"scheduler": "tcp://127.0.0.1:0"}, "is not a port number (1 to 65535)"),
+        ({"scheduler": "tcp://:8786"}, "names no host"),
+        ({"scheduler": "gopher://host:70"}, "unknown protocol 'gopher'"),
+    ],
+)
+def test_executor_addresses_and_counts_are_checked_at_once(kwargs, message):
+    import time
+
+    from etzd.batch import batch_executor
+
+    start = time.monotonic()
+    with pytest.raises(EtzdError, match=re.escape(message)):
+        with batch_executor(**kwargs):
+            pass
+    assert time.monotonic() - start < 20.0  # refused at once, not after the 30 s connection time-out
+    covered(f"executor {kwargs}")

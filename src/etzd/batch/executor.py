@@ -106,11 +106,38 @@ def executor_workers(executor: cf.Executor) -> int:
     return os.cpu_count() or 1
 
 
+#: Most worker processes of a ``--cluster local:N`` per core of this machine (each runs one run at a time).
+MAX_WORKERS_PER_CORE = 4
+
+
 def _parse_cluster(text: str) -> int:
     kind, _, count = text.partition(":")
-    if kind != "local" or not count.isdigit() or int(count) < 1:
-        raise EtzdError(f"--cluster: expected local:N (N local Dask worker processes), got {text!r}")
+    shown = repr(text) if len(text) <= 60 else repr(text[:57] + "...")
+    if kind != "local" or not count.isdigit() or len(count) > 6 or int(count) < 1:
+        raise EtzdError(f"--cluster: expected local:N (N local Dask worker processes), got {shown}")
+    limit = MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)
+    if int(count) > limit:
+        raise EtzdError(
+            f"--cluster: {int(count)} workers is more than {limit} ({MAX_WORKERS_PER_CORE} per core of this "
+            f"machine's {os.cpu_count() or 1}); a worker runs one run at a time, so more only compete for the cores"
+        )
     return int(count)
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it is ``[tcp://]host:port`` with a port in 1..65535 (or another scheme Dask knows),
+    else one line naming it, at once rather than after a connection time-out."""
+    shown = repr(address) if len(address) <= 60 else repr(address[:57] + "...")
+    scheme, sep, rest = address.rpartition("://")
+    if sep and scheme not in ("tcp", "tls", "inproc", "ucx", "ws", "wss"):
+        raise EtzdError(f"--scheduler: unknown protocol {scheme!r} in {shown} (expected tcp://host:port)")
+    host, colon, port = (rest if sep else address).rpartition(":")
+    if (scheme or "tcp") in ("tcp", "tls", "ws", "wss") and colon:
+        if not port.isdigit() or not 1 <= int(port) <= 65535:
+            raise EtzdError(f"--scheduler: port {port!r} of {shown} is not a port number (1 to 65535)")
+        if not host:
+            raise EtzdError(f"--scheduler: {shown} names no host (expected tcp://host:port)")
+    return address
 
 
 #: Dask configuration of a ``--cluster local:N`` cluster; the nanny hands it to its worker processes.
@@ -146,6 +173,10 @@ def dask_executor(scheduler: str | None = None, cluster: str | None = None) -> I
     """
     if (scheduler is None) == (cluster is None):
         raise EtzdError("give a Dask scheduler address or a local cluster, not both")
+    if cluster is not None:
+        _parse_cluster(cluster)  # before Dask is imported or anything started
+    else:
+        check_scheduler_address(scheduler)
     dask, distributed = _dask()
     with contextlib.ExitStack() as stack:  # closes the client, then the cluster, then the config
         local = None
@@ -160,6 +191,8 @@ def dask_executor(scheduler: str | None = None, cluster: str | None = None) -> I
                 dashboard_address="127.0.0.1:0",
             )
             stack.callback(local.close)
+        if local is None:
+            check_scheduler_address(scheduler)
         try:
             client = distributed.Client(local if local is not None else scheduler, timeout=30)
         except (OSError, TimeoutError, ValueError) as exc:
