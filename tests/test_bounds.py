@@ -193,3 +193,17 @@ def test_executor_addresses_and_counts_are_checked_at_once(kwargs, message):
             pass
     assert time.monotonic() - start < 20.0  # refused at once, not after the 30 s connection time-out
     covered(f"executor {kwargs}")
+
+
+def test_a_model_mujoco_refuses_is_never_written(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    from etzd.cli import main
+
+    out = tmp_path / "model.xml"
+    assert main(["mujoco-model", "--payload-mass", "1e-300", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "MuJoCo refuses the model" in err and "mjMINVAL" in err
+    assert not out.exists()
+    assert main(["mujoco-model", "--payload-mass", "3.5", "--out", str(out)]) == 0
+    assert 'mass="3.5"' in out.read_text()
+    covered("mujoco-model --payload-mass 1e-300")

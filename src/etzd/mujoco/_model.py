@@ -201,7 +201,7 @@ def model_xml(
     connects = "\n".join(f'    <connect name="ball{i}" site1="tip{i}" site2="anchor{i}" {soft}/>' for i in range(6))
     flag = "" if leg_contacts else '\n    <flag contact="disable"/>'
     g = -9.81 if gravity else 0.0
-    return f"""<mujoco model="etzd_hexapod">
+    xml = f"""<mujoco model="etzd_hexapod">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{timestep / substeps:.17g}" integrator="implicitfast" gravity="0 0 {g}">{flag}
   </option>
@@ -224,3 +224,20 @@ def model_xml(
   </actuator>
 </mujoco>
 """
+    _check_loads(xml)
+    return xml
+
+
+def _check_loads(xml: str) -> None:
+    """Raise a one-line :class:`EtzdError` if MuJoCo (when installed) refuses to compile ``xml``: every
+    value passed the checks above, but MuJoCo has bounds of its own (a mass or an inertia below its
+    ``mjMINVAL``, say), and a model it cannot load must never be written."""
+    try:
+        import mujoco
+    except ImportError:
+        return
+    try:
+        mujoco.MjModel.from_xml_string(xml)
+    except ValueError as exc:
+        reason = " ".join(str(exc).split())[:300]
+        raise EtzdError(f"MuJoCo refuses the model these settings make: {reason}") from None
