@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -448,8 +448,9 @@ def _typed_or_result(kind: str, must_fail: bool, call, value):
 @given(case=arrays_of_a_kind(6, np.zeros(6), 0.05, 1e3), call=st.sampled_from(sorted(POSE_CALLS)))
 def test_pose_arguments(case, call):
     kind, value, shape = case
-    if kind == "None" and call == "forward_kinematics guess":
-        return  # valid: no guess, start from home
+    if kind == "None" and call == "forward_kinematics guess":  # valid: no guess, Newton starts from home
+        np.testing.assert_allclose(POSE_CALLS[call](value), np.zeros(6), atol=1e-9)
+        return
     out = _typed_or_result(kind, ARRAY_KINDS[kind], POSE_CALLS[call], value)
     if kind.startswith("valid") and call in ("leg_lengths", "jacobian exact"):
         assert not isinstance(out, Exception), out
@@ -461,8 +462,7 @@ def test_pose_arguments(case, call):
 @given(case=arrays_of_a_kind(6, PLATFORM.home_leg_lengths, 0.01, 1e3))
 def test_leg_length_arguments(case):
     kind, value, shape = case
-    if kind == "valid int":  # integer leg lengths of a 0.57 m platform are unreachable; not what this tests
-        return
+    assume(kind != "valid int")  # integer leg lengths of a 0.57 m platform are unreachable; not what this tests
     out = _typed_or_result(kind, ARRAY_KINDS[kind], lambda v: kinematics.forward_kinematics(PLATFORM, v), value)
     if kind.startswith("valid"):
         assert not isinstance(out, Exception), out
@@ -487,8 +487,9 @@ def test_angle_arguments(case, matrix):
 @given(case=arrays_of_a_kind(6, np.zeros(6), 0.01, 1e12))
 def test_twist_arguments(case):
     kind, value, shape = case
-    if kind == "None":
-        return  # valid: no twists
+    if kind == "None":  # valid: a path checked without twists
+        assert kinematics.check_path(PLATFORM, np.zeros((1, 6)), value) is None
+        return
     poses = np.zeros((0, 6) if kind == "valid empty batch" else shape)
     _typed_or_result(kind, ARRAY_KINDS[kind], lambda v: kinematics.check_path(PLATFORM, poses, v), value)
     if ARRAY_KINDS[kind]:
@@ -553,11 +554,15 @@ def _fields(**override):
     return {**fields, **override}
 
 
-@pytest.mark.parametrize("kind", sorted(BAD_FIELD_VALUES))
-@pytest.mark.parametrize("field", SCALAR_FIELDS + ["name"])
+#: Field values that are valid, so not bad input: a string name, and a condition limit that turns the check off.
+_VALID_FIELD_VALUES = {("name", "string"), ("max_condition", "huge")}
+
+
+@pytest.mark.parametrize(
+    ("field", "kind"),
+    [(f, k) for f in SCALAR_FIELDS + ["name"] for k in sorted(BAD_FIELD_VALUES) if (f, k) not in _VALID_FIELD_VALUES],
+)
 def test_bad_scalar_field(field, kind):
-    if (field, kind) in {("name", "string"), ("max_condition", "huge")}:
-        return  # valid: a name, and a condition limit that turns the check off
     value = BAD_FIELD_VALUES[kind]
     expect_error(GeometryError, rf"^{field}: ", StewartPlatform, **_fields(**{field: value}))
     covered(f"platform field: {kind}")
@@ -583,8 +588,8 @@ PLATFORM_ARRAYS = {
 def test_joint_and_stroke_arrays(data, field):
     width, centre, batch = PLATFORM_ARRAYS[field]
     kind, value, _ = data.draw(arrays_of_a_kind(width, centre, 1e-4, 1e3, batch=batch))
-    if kind == "valid int" or (kind == "0-d scalar" and width == 6):
-        return  # integer joints, or one length for all six legs: valid, but (here) degenerate or out of stroke
+    # integer joints, or one length for all six legs: valid, but (here) degenerate or out of stroke
+    assume(not (kind == "valid int" or (kind == "0-d scalar" and width == 6)))
     try:
         with deadline():
             platform = StewartPlatform(**_fields(**{field: value}))
@@ -638,20 +643,25 @@ BAD_TASK_PARAMETERS = {
 }
 
 
-@pytest.mark.parametrize("kind", sorted(BAD_TASK_PARAMETERS))
+_TASK_PARAMETERS = [
+    (tasks.ellipse, "a"),
+    (tasks.ellipse, "psi_amp"),
+    (tasks.rhomboid, "d1"),
+    (tasks.rhomboid, "period"),
+    (tasks.ellipse, "duration"),
+]
+
+
 @pytest.mark.parametrize(
-    ("factory", "param"),
+    ("factory", "param", "kind"),
     [
-        (tasks.ellipse, "a"),
-        (tasks.ellipse, "psi_amp"),
-        (tasks.rhomboid, "d1"),
-        (tasks.rhomboid, "period"),
-        (tasks.ellipse, "duration"),
+        (factory, param, kind)
+        for factory, param in _TASK_PARAMETERS
+        for kind in sorted(BAD_TASK_PARAMETERS)
+        if (param, kind) != ("duration", "None")  # valid: the default duration
     ],
 )
 def test_bad_task_parameter(factory, param, kind):
-    if (param, kind) == ("duration", "None"):
-        return  # valid: the default duration
     expect_error(TaskError, rf"^task '{factory.__name__}': {param}: ", factory, **{param: BAD_TASK_PARAMETERS[kind]})
     covered(f"task parameter: {kind}")
 

@@ -9,7 +9,6 @@ import pytest
 
 import etzd
 from etzd import CONTROLLERS, TRIGGERS, Controller, RunConfig, Trigger, signals, simulate
-from etzd._core import triggers as kernels
 
 PLATFORM = etzd.StewartPlatform.default()
 OFFSET = np.array([0.001, -0.0008, 0.0006, 0.002, -0.0015, 0.0025])
@@ -161,7 +160,7 @@ def test_compiled_and_python_kernels_agree(name):
     kw = dict(duration=0.4, initial_pose=OFFSET / 4, actuator="foh")
     py = simulate(PLATFORM, "ellipse", Controller(50, _Python(ctrl.trigger)), compiled=False, **kw)
     jit = simulate(PLATFORM, "ellipse", ctrl, **kw)
-    assert kernels.__name__ and ctrl.trigger.compiled
+    assert ctrl.trigger.compiled and not _Python(ctrl.trigger).compiled  # the two paths really differ
     np.testing.assert_array_equal(py.updated, jit.updated)
     np.testing.assert_allclose(py.J, jit.J, rtol=1e-12, atol=1e-18)
     np.testing.assert_allclose(py.pose_actual, jit.pose_actual, rtol=0, atol=1e-15)
