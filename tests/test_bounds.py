@@ -207,3 +207,14 @@ def test_a_model_mujoco_refuses_is_never_written(tmp_path, capsys):
     assert main(["mujoco-model", "--payload-mass", "3.5", "--out", str(out)]) == 0
     assert 'mass="3.5"' in out.read_text()
     covered("mujoco-model --payload-mass 1e-300")
+
+
+def test_a_pathlib_task_is_a_file_task(tmp_path):
+    from pathlib import Path
+
+    rows = "".join(f"{0.1 * k:g},{0.001 * k:g},0,0,0,0,0\n" for k in range(6))
+    csv = tmp_path / "path.csv"
+    csv.write_text("t,x,y,z,phi,theta,psi\n" + rows)
+    config = etzd.RunConfig(Path(csv), "zd", lam=50.0)
+    assert config.task == str(csv) and config.key() == etzd.RunConfig(str(csv), "zd", lam=50.0).key()
+    assert config.run().update_count == 1000

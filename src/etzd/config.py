@@ -203,6 +203,8 @@ class RunConfig:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if isinstance(self.task, os.PathLike):
+            set_(self, "task", os.fspath(self.task))
         if not isinstance(self.task, str) or not self.task:
             raise EtzdError(f"task: expected a task name or a CSV path, got {self.task!r}")
         if not _is_file_task(self.task):
