@@ -71,12 +71,12 @@ def test_bad_config_names_the_field(data, match):
     assert str(info.value).startswith("run.json: ") and "\n" not in str(info.value)
 
 
-def test_cli_choices_come_from_the_registries(capsys):
-    with pytest.raises(SystemExit):
-        main(["run", "--task", "rhomboid", "--plant", "nope"])
+def test_cli_names_come_from_the_registries(capsys):
+    assert main(["run", "--task", "rhomboid", "--controller", "zd", "--plant", "nope"]) == 2
     err = capsys.readouterr().err
+    assert err.startswith("etzd run: error: unknown plant 'nope'") and len(err.splitlines()) == 1
     for name in etzd.PLANTS.names():
-        assert repr(name) in err
+        assert name in err.split("(known: ")[1]
     assert main(["tasks"]) == 0
     assert capsys.readouterr().out.split()[::1][0] in etzd.tasks.TASKS.names()
 
@@ -124,7 +124,9 @@ def test_registered_controller_and_csv_task_are_swept(registered, tmp_path, work
         str(path), ["my-threshold"], "lambda", [20.0, 40.0], None, None, duration=0.5, options=(("eps", 2e-6),)
     )
     out = run_sweep(configs, "lambda", tmp_path / f"out{workers}", workers=workers, progress=False)
-    assert [r["controller"] for r in out.rows] == ["threshold-ZD"] * 2
+    assert [r["controller"] for r in out.rows] == ["my-threshold"] * 2
+    assert [r["label"] for r in out.rows] == ["threshold-ZD"] * 2
+    assert [r["options"] for r in out.rows] == ["eps=2e-06"] * 2
     assert all(0 < r["update_count"] < r["samples"] for r in out.rows)
     # a stored run names its configuration; re-running it gives the same numbers
     record = json.loads(next((tmp_path / f"out{workers}" / "runs").glob("*.json")).read_text())

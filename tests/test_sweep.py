@@ -93,7 +93,11 @@ def test_sweep_csv_is_tidy_and_deterministic(tmp_path):
     assert lines[0].split(",") == list(CSV_COLUMNS)
     assert len(lines) == 1 + 4  # two controllers x two lambdas
     rows = out.rows
-    assert [r["controller"] for r in rows] == ["ZD", "ZD", "ETZD", "ETZD"]
+    assert [r["controller"] for r in rows] == ["zd", "zd", "etzd", "etzd"]  # the registry names
+    assert [r["label"] for r in rows] == ["ZD", "ZD", "ETZD", "ETZD"]
+    # every effective parameter, defaults included, and the bytes sent
+    assert rows[0]["options"] == rows[2]["options"] == "max_interval=0;min_interval=1"
+    assert rows[0]["bytes_sent"] == 48 * rows[0]["update_count"] and rows[0]["upload_bytes"] == 0
     assert rows[0]["gamma"] is None and rows[2]["gamma"] == 15.0
     assert rows[0]["update_count"] == rows[0]["samples"] == 100
     assert all(r["plant"] == "pose" and r["jacobian"] == "paper" and r["duration"] == DURATION for r in rows)
@@ -188,7 +192,7 @@ def test_cli_sweep(tmp_path, capsys):
     assert code == 0
     assert capsys.readouterr().out == ""
     lines = (tmp_path / "sweep_ellipse_gamma.csv").read_text().splitlines()
-    assert len(lines) == 3 and lines[1].startswith("ellipse,ETZD,zoh,pose,paper,0.0005,0.05,50.0,10.0,")
+    assert len(lines) == 3 and lines[1].startswith("ellipse,etzd,zoh,pose,paper,0.0005,0.05,50.0,10.0,")
     assert (tmp_path / "sweep_ellipse_gamma.png").is_file()
 
 
@@ -197,13 +201,17 @@ def test_cli_sweep(tmp_path, capsys):
     [
         (["--values", "1:0:1"], "below start"),
         (["--values", "x"], "not a number"),
-        (["--values", "0,10"], "must be positive"),
+        (["--values", "0,10"], "--param gamma = 0: gamma: expected a positive"),
         (["--task", "square"], "unknown task"),
         (["--controller", "pid"], "unknown controller"),
-        (["--controller", "zd"], "ZD has no gamma"),
+        (["--controller", "zd"], "zd has no gamma"),
         (["--param", "lambda", "--values", "10,20"], "--gamma is required"),
         (["--param", "lambda", "--gamma", "5", "--values", "4000"], "unstable"),
-        (["--param", "mu"], "invalid choice"),
+        (["--param", "mu", "--gamma", "5"], "--param mu: the etzd controller takes no mu"),
+        (
+            ["--param", "delay", "--values", "0.5", "--gamma", "5"],
+            "delay = 0.5: delay: expected a whole",
+        ),
         (["--workers", "0"], "positive integer"),
     ],
 )

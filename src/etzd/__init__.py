@@ -1,65 +1,81 @@
-"""etzd: zeroing-dynamics (ZD) and event-triggered ZD (ETZD) motion control of Stewart platforms."""
+"""etzd: zeroing-dynamics (ZD) and event-triggered ZD (ETZD) motion control of Stewart platforms.
+
+The public names below are imported on first use (PEP 562), so that ``import etzd`` and the
+command line's ``--help`` load no numerical module; ``from etzd import simulate`` works as usual.
+"""
 
 from __future__ import annotations
 
-from . import defaults, tasks
-from .actuators import ACTUATORS, Actuator, FeedForwardHold, FirstOrderHold, Hold
-from .batch import Study
-from .config import RunConfig
-from .continuous import simulate_continuous
-from .controllers import (
-    CONTROLLERS,
-    ETZD,
-    ZD,
-    Controller,
-    DynamicZD,
-    ETZDFloor,
-    MixedZD,
-    RelativeZD,
-    ThresholdZD,
-)
-from .errors import (
-    ConfigError,
-    EtzdError,
-    ForwardKinematicsError,
-    GeometryError,
-    LegSpeedError,
-    SimulationError,
-    SingularityError,
-    TaskError,
-    UnreachablePoseError,
-)
-from .geometry import StewartPlatform
-from .kinematics import euler_rate_matrix, rotation_matrix
-from .plants import PLANTS, Plant
-from .results import SimulationResult
-from .sensors import Sensor
-from .simulate import simulate
-from .triggers import (
-    TRIGGERS,
-    AlwaysTrigger,
-    DynamicTrigger,
-    LyapunovFloorTrigger,
-    LyapunovTrigger,
-    MixedTrigger,
-    RelativeTrigger,
-    ThresholdTrigger,
-    Trigger,
-    signals,
-)
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
+#: public name -> the submodule that defines it (a submodule itself when the value is None)
+_LAZY: dict[str, str | None] = {
+    "defaults": None,
+    "tasks": None,
+    "plugins": None,
+    "StewartPlatform": "geometry",
+    "simulate": "simulate",
+    "simulate_continuous": "continuous",
+    "RunConfig": "config",
+    "Study": "batch",
+    "SimulationResult": "results",
+    **dict.fromkeys(
+        ("ZD", "ETZD", "ETZDFloor", "ThresholdZD", "RelativeZD", "MixedZD", "DynamicZD", "Controller", "CONTROLLERS"),
+        "controllers",
+    ),
+    **dict.fromkeys(
+        (
+            "Trigger",
+            "AlwaysTrigger",
+            "LyapunovTrigger",
+            "LyapunovFloorTrigger",
+            "ThresholdTrigger",
+            "RelativeTrigger",
+            "MixedTrigger",
+            "DynamicTrigger",
+            "signals",
+            "TRIGGERS",
+        ),
+        "triggers",
+    ),
+    **dict.fromkeys(("Actuator", "Hold", "FirstOrderHold", "FeedForwardHold", "ACTUATORS"), "actuators"),
+    "Sensor": "sensors",
+    "Plant": "plants",
+    "PLANTS": "plants",
+    "euler_rate_matrix": "kinematics",
+    "rotation_matrix": "kinematics",
+    **dict.fromkeys(
+        (
+            "EtzdError",
+            "GeometryError",
+            "ConfigError",
+            "UnreachablePoseError",
+            "SingularityError",
+            "LegSpeedError",
+            "ForwardKinematicsError",
+            "TaskError",
+            "SimulationError",
+        ),
+        "errors",
+    ),
+}
+
 __all__ = [
     "__version__",
+    "defaults",
+    "tasks",
+    "plugins",
     "StewartPlatform",
     "simulate",
     "simulate_continuous",
     "RunConfig",
     "Study",
-    "defaults",
     "SimulationResult",
-    "tasks",
     "ZD",
     "ETZD",
     "ETZDFloor",
@@ -68,6 +84,7 @@ __all__ = [
     "MixedZD",
     "DynamicZD",
     "Controller",
+    "CONTROLLERS",
     "Trigger",
     "AlwaysTrigger",
     "LyapunovTrigger",
@@ -78,7 +95,6 @@ __all__ = [
     "DynamicTrigger",
     "signals",
     "TRIGGERS",
-    "CONTROLLERS",
     "Actuator",
     "Hold",
     "FirstOrderHold",
@@ -99,3 +115,78 @@ __all__ = [
     "TaskError",
     "SimulationError",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name, "")
+    if module == "":
+        raise AttributeError(f"module 'etzd' has no attribute {name!r}")
+    value = importlib.import_module(f".{name if module is None else module}", __name__)
+    if module is not None:
+        value = getattr(value, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+class _Package(types.ModuleType):
+    """The package module: ``etzd.simulate`` stays the function when the submodule of that name loads."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "simulate" and isinstance(value, types.ModuleType):
+            value = value.simulate
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+if TYPE_CHECKING:  # the names as static analysers and IDEs see them
+    from . import defaults, plugins, tasks
+    from .actuators import ACTUATORS, Actuator, FeedForwardHold, FirstOrderHold, Hold
+    from .batch import Study
+    from .config import RunConfig
+    from .continuous import simulate_continuous
+    from .controllers import (
+        CONTROLLERS,
+        ETZD,
+        ZD,
+        Controller,
+        DynamicZD,
+        ETZDFloor,
+        MixedZD,
+        RelativeZD,
+        ThresholdZD,
+    )
+    from .errors import (
+        ConfigError,
+        EtzdError,
+        ForwardKinematicsError,
+        GeometryError,
+        LegSpeedError,
+        SimulationError,
+        SingularityError,
+        TaskError,
+        UnreachablePoseError,
+    )
+    from .geometry import StewartPlatform
+    from .kinematics import euler_rate_matrix, rotation_matrix
+    from .plants import PLANTS, Plant
+    from .results import SimulationResult
+    from .sensors import Sensor
+    from .simulate import simulate
+    from .triggers import (
+        TRIGGERS,
+        AlwaysTrigger,
+        DynamicTrigger,
+        LyapunovFloorTrigger,
+        LyapunovTrigger,
+        MixedTrigger,
+        RelativeTrigger,
+        ThresholdTrigger,
+        Trigger,
+        signals,
+    )

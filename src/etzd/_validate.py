@@ -421,7 +421,7 @@ def read_bounded_bytes(
             data = handle.read(limit + 1)
     except OSError as exc:
         reason = f"{type(exc).__name__}: {exc.strerror}" if exc.strerror else type(exc).__name__
-        raise error(f"{label}: cannot read file: {reason}") from None
+        raise error(f"{label}: cannot read file: {reason}") from exc  # the cause marks a file-system error
     if len(data) > limit:  # the file grew after fstat
         raise error(f"{label}: larger than the {_size(limit)} limit for {what} ({how})")
     return data

@@ -40,7 +40,7 @@ from .results import SimulationResult
 from .sensors import Sensor
 from .simulate import TRIGGER_INPUTS, simulate
 
-__all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task"]
+__all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task", "factory_parameters"]
 
 
 def _is_file_task(name: str) -> bool:
@@ -52,7 +52,7 @@ def _file_digest(path: str, what: str) -> str:
     try:
         status = os.stat(path)
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from exc  # a file-system error
     return _digest_of(path, status.st_mtime_ns, status.st_size, what)
 
 
@@ -82,6 +82,36 @@ def _accepts(factory, parameter: str) -> bool:
         return parameter in inspect.signature(factory).parameters
     except (TypeError, ValueError):
         return True
+
+
+def factory_parameters(factory) -> dict[str, Any] | None:
+    """The keyword parameters of a controller factory after ``lam``, with their defaults.
+
+    Required parameters map to :data:`inspect.Parameter.empty`; None when the signature cannot be
+    read or takes ``**kwargs`` (then any option is passed on unchecked).
+    """
+    try:
+        parameters = list(inspect.signature(factory).parameters.values())[1:]
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters):
+        return None
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return {p.name: p.default for p in parameters if p.kind in kinds}
+
+
+def _check_options(controller: str, factory, options: dict) -> None:
+    """Every option a parameter of the controller's factory; every required parameter given."""
+    accepted = factory_parameters(factory)
+    if accepted is None:
+        return
+    for name in options:
+        if name not in accepted or name == "gamma":
+            takes = ", ".join(n for n in accepted if n != "gamma") or "no parameters"
+            raise EtzdError(f"{name}: the {controller} controller takes no {name} (it takes: {takes})")
+    for name, default in accepted.items():
+        if default is inspect.Parameter.empty and name != "gamma" and name not in options:
+            raise EtzdError(f"{name} is required for the {controller} controller")
 
 
 def _sensor(value: Any) -> Sensor | None:
@@ -182,6 +212,7 @@ class RunConfig:
             set_(self, "gamma", positive_number("gamma", self.gamma, maximum=MAX_GAIN, unit="1/s"))
         options = dict(self.options)
         set_(self, "options", tuple(sorted((str(k), real_number(str(k), v)) for k, v in options.items())))
+        _check_options(self.controller, factory, dict(self.options))
         set_(self, "actuator", ACTUATORS.canonical(str(self.actuator)))
         set_(self, "plant", PLANTS.canonical(str(self.plant)))
         if self.jacobian not in JACOBIAN_KINDS:
@@ -351,12 +382,24 @@ class RunConfig:
         gamma = "" if self.gamma is None else f", γ={self.gamma:g}"
         return f"{self.controller_label} (λ={self.lam:g}{gamma})"
 
+    @property
+    def parameters(self) -> dict:
+        """Every parameter of the controller's factory that ran but ``lam`` and ``gamma``: the options,
+        and the factory's defaults of the others (``{"epsilon": 2e-06, "max_interval": 0, ...}``)."""
+        accepted = factory_parameters(CONTROLLERS.get(self.controller)) or {}
+        values = {n: d for n, d in accepted.items() if n != "gamma" and d is not inspect.Parameter.empty}
+        return dict(sorted({**values, **dict(self.options)}.items()))
+
     def columns(self) -> dict:
-        """The configuration as the leading columns of a sweep's CSV."""
+        """The configuration as the leading columns of a sweep's CSV.
+
+        ``controller`` is the registry name (``"etzd"``), ``label`` the display name (``"ETZD"``),
+        ``options`` every parameter of :attr:`parameters` (defaults included) as ``name=value;...``.
+        """
         sensor = self.sensor or Sensor()
         return {
             "task": self.task,
-            "controller": self.controller_label,
+            "controller": self.controller,
             "actuator": self.actuator,
             "plant": self.plant,
             "jacobian": self.jacobian,
@@ -368,13 +411,15 @@ class RunConfig:
             "noise_orientation": sensor.orientation_std,
             "twist": sensor.twist,
             "seed": None if self.sensor is None else sensor.seed,
-            "options": ";".join(f"{name}={value!r}" for name, value in self.options),
+            "options": ";".join(f"{name}={value!r}" for name, value in self.parameters.items()),
             "noise_legs": sensor.leg_length_std,
             "delay": self.delay,
             "loss": self.loss,
             "twist_filter": sensor.twist_filter if sensor.twist == "filtered" else None,
             "trigger_input": self.trigger_input,
             "discretisation": self.discretisation,
+            "label": self.controller_label,
+            "loss_seed": self.loss_seed,
         }
 
 

@@ -386,7 +386,10 @@ def _sweep_panel(
         edges = None if band is None else [_series(table, param, group, edge.format(metric)) for edge in band]
         for name in _group_order(list(series)):
             x, y = series[name]
-            if edges is not None:
+            if edges is not None and x.size == 1:  # a band of one point is an error bar
+                low, high = edges[0][name][1], edges[1][name][1]
+                ax.errorbar(x, y, yerr=[y - low, high - y], color=colors[name], capsize=4, linestyle="none")
+            elif edges is not None:
                 ax.fill_between(x, edges[0][name][1], edges[1][name][1], color=colors[name], alpha=0.2, linewidth=0)
             # ZD is drawn first and wider, so an ETZD line lying on it leaves a visible blue rim.
             width, size = (2.6, 6.5) if name.upper() == "ZD" else (1.3, 4.0)
@@ -429,7 +432,7 @@ def plot_sweep(
     param: str,
     out_path: str | os.PathLike[str] | None,
     metrics: Sequence[Sequence[str]] = DEFAULT_PANELS,
-    group: str = "controller",
+    group: str | None = None,
     log_x: bool = False,
     log_y: bool | None = None,
     title: str | None = None,
@@ -451,8 +454,9 @@ def plot_sweep(
         folders are created. None returns the figure.
     metrics : sequence of sequence of str
         One panel per inner sequence, default ``(("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE"))``.
-    group : str
-        Row key whose values give the lines; ZD is always blue and ETZD vermillion.
+    group : str or None
+        Row key whose values give the lines; ZD is always blue and ETZD vermillion.  None: the
+        controller's display name ``label`` when the rows have one (a sweep's table), else ``controller``.
     log_x : bool
         Logarithmic parameter axis.
     log_y : bool or None
@@ -469,6 +473,8 @@ def plot_sweep(
     -------
     list of Path written, or the Figure when ``out_path`` is None.
     """
+    if group is None:
+        group = "label" if table and all("label" in row for row in table) else "controller"
     panels = _check_panels(metrics)
     chosen = _check_formats(formats)
     _check_table(table, param, group, panels, band)

@@ -12,7 +12,7 @@ from ..config import RunConfig
 from ..errors import EtzdError
 from .montecarlo import SUMMARY_COLUMNS, seeded_configs, summarize
 from .runner import Runner
-from .table import CSV_COLUMNS, record_row, rows_to_csv
+from .table import CSV_COLUMNS, record_row, rows_to_csv, rows_to_dataframe, table_repr
 
 __all__ = ["Study", "StudyTable"]
 
@@ -47,6 +47,22 @@ class StudyTable:
     def to_csv(self, path: str | os.PathLike) -> Path:
         """The runs' rows as CSV (floats as ``repr``: byte-identical for the same study)."""
         return rows_to_csv(self.rows, path, CSV_COLUMNS)
+
+    def to_dataframe(self):
+        """The runs' rows as a pandas DataFrame (columns :data:`etzd.batch.CSV_COLUMNS`; needs pandas)."""
+        return rows_to_dataframe(self.rows, CSV_COLUMNS)
+
+    def summary_dataframe(self):
+        """The grid points' statistics as a pandas DataFrame (Monte Carlo studies only; needs pandas)."""
+        if self.summary is None:
+            raise EtzdError("summary_dataframe: a study without seeds has no summary")
+        return rows_to_dataframe(self.summary, SUMMARY_COLUMNS)
+
+    def __repr__(self) -> str:
+        points = None if self.summary is None else len(self.summary)
+        return table_repr(
+            "StudyTable", self.rows, simulated=self.simulated, recalled=self.recalled, **{"summary points": points}
+        )
 
     def summary_to_csv(self, path: str | os.PathLike) -> Path:
         """The grid points' statistics as CSV (Monte Carlo studies only)."""

@@ -12,10 +12,10 @@ from pathlib import Path
 from ..config import RunConfig, load_platform, load_task
 from ..errors import EtzdError
 from ..plotting import plot_sweep
-from .montecarlo import STAT_SUFFIXES
+from .montecarlo import STAT_SUFFIXES, SUMMARY_COLUMNS
 from .runner import Runner
 from .study import Study
-from .table import METRIC_COLUMNS
+from .table import CSV_COLUMNS, METRIC_COLUMNS, rows_to_csv, rows_to_dataframe, table_repr
 
 __all__ = ["SWEEP_PARAMS", "SweepOutput", "sweep_configs", "check_configs", "run_sweep"]
 
@@ -34,6 +34,19 @@ class SweepOutput:
     summary: Path | None = None
     summary_rows: list[dict] | None = None
     rejected: list[str] = field(default_factory=list)  # stored runs that did not verify, recomputed
+
+    def to_dataframe(self):
+        """The runs' rows as a pandas DataFrame (columns :data:`etzd.batch.CSV_COLUMNS`; needs pandas)."""
+        return rows_to_dataframe(self.rows, CSV_COLUMNS)
+
+    def summary_dataframe(self):
+        """The Monte Carlo summary as a pandas DataFrame (sweeps with seeds only; needs pandas)."""
+        if self.summary_rows is None:
+            raise EtzdError("summary_dataframe: a sweep without seeds has no summary")
+        return rows_to_dataframe(self.summary_rows, SUMMARY_COLUMNS)
+
+    def __repr__(self) -> str:
+        return table_repr("SweepOutput", self.rows, csv=str(self.csv), simulated=self.simulated, recalled=self.recalled)
 
 
 def sweep_configs(
@@ -80,8 +93,10 @@ def check_configs(configs: Sequence[RunConfig]) -> None:
 def _sweep_title(specs: Sequence[RunConfig], param: str, seeds: Sequence[int] | None) -> str:
     first = specs[0]
     controllers = " vs ".join(dict.fromkeys(s.controller_label for s in specs))
-    symbol = {"gamma": "γ", "lambda": "λ"}[param]
-    fixed = f"λ = {first.lam:g}" if param == "gamma" else ("" if first.gamma is None else f"γ = {first.gamma:g}")
+    symbol = {"gamma": "γ", "lambda": "λ"}.get(param, param)
+    lam = "" if param == "lambda" else f"λ = {first.lam:g}"
+    gamma = "" if param == "gamma" or first.gamma is None else f"γ = {first.gamma:g}"
+    fixed = ", ".join(x for x in ((lam, gamma) if param != "gamma" else (lam,)) if x)
     noise = "" if first.sensor is None else ", noisy sensor"
     if seeds is not None:
         noise += f", mean and 95% interval over {len(seeds)} seeds"
@@ -101,7 +116,7 @@ def _band_rows(summary: Sequence[dict]) -> list[dict]:
 
 def run_sweep(
     specs: Sequence[RunConfig],
-    param: str,
+    param: str | None,
     out: str | os.PathLike,
     name: str | None = None,
     workers: int | None = None,
@@ -114,20 +129,35 @@ def run_sweep(
     chunk: int | None = None,
 ) -> SweepOutput:
     """Run ``specs`` (each once per seed of ``seeds``, if given) and write ``<out>/<name>.csv`` (one row
-    per run), with seeds ``<out>/<name>_summary.csv`` (statistics per grid point), and a figure of
-    every metric against ``param`` (with seeds: the mean and its 95% band); per-run files go to
-    ``<out>/runs/``."""
+    per run), with seeds ``<out>/<name>_summary.csv`` (statistics per grid point), and one figure of
+    the update count, the position and the orientation errors against ``param`` (with seeds: the
+    mean and its 95% interval); per-run files go to ``<out>/runs/``.
+
+    ``param`` is any column of the table or a controller parameter (then added as a column);
+    None: the specs are one point each (a Monte Carlo at one point), and no figure is drawn.
+    """
     check_configs(specs)
     study = Study(specs, seeds)
     out = Path(out)
-    name = name or f"sweep_{specs[0].task}_{param}"
+    name = name or f"sweep_{specs[0].task}_{param or 'point'}"
     runner = Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor, chunk=chunk)
     table = study.run_on(runner, label=name)
-    csv_path = table.to_csv(out / f"{name}.csv")
-    summary_path = None if table.summary is None else table.summary_to_csv(out / f"{name}_summary.csv")
-    figures: list[Path] = []
-    title = title if title is not None else _sweep_title(specs, param, seeds)
+    extra = () if param is None or param in CSV_COLUMNS else (param,)
+    if extra:  # a controller parameter: its value as a column of its own, next to the options text
+        for row, config in zip(table.rows, study.configs, strict=True):
+            row[param] = config.parameters.get(param)
+        if table.summary is not None:
+            for row, config in zip(table.summary, study.points, strict=True):
+                row[param] = config.parameters.get(param)
+    csv_path = rows_to_csv(table.rows, out / f"{name}.csv", CSV_COLUMNS + extra)
+    summary_path = None
     if table.summary is not None:
+        summary_path = rows_to_csv(table.summary, out / f"{name}_summary.csv", SUMMARY_COLUMNS + extra)
+    figures: list[Path] = []
+    title = title if title is not None else _sweep_title(specs, param or "point", seeds)
+    if param is None:  # one grid point: the table (and the summary) say it all
+        pass
+    elif table.summary is not None:
         band_rows = _band_rows(table.summary)
         if band_rows:
             band = (f"{{}}_{STAT_SUFFIXES[2]}", f"{{}}_{STAT_SUFFIXES[3]}")

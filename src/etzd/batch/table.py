@@ -9,8 +9,9 @@ from typing import Any
 
 from .._io import write_rows
 from ..config import CONFIG_COLUMNS
+from ..errors import EtzdError
 
-__all__ = ["METRIC_COLUMNS", "CSV_COLUMNS", "record_row", "rows_to_csv"]
+__all__ = ["METRIC_COLUMNS", "CSV_COLUMNS", "record_row", "rows_to_csv", "rows_to_dataframe", "table_repr"]
 
 METRIC_COLUMNS = (
     "update_count",
@@ -34,6 +35,8 @@ METRIC_COLUMNS = (
     "max_command_speed",
     "saturated_samples",
     "stroke_limited_samples",
+    "bytes_sent",
+    "upload_bytes",
 )
 CSV_COLUMNS = CONFIG_COLUMNS + METRIC_COLUMNS + ("error",)
 
@@ -50,3 +53,25 @@ def rows_to_csv(
     """Write rows as CSV (see :func:`etzd._io.write_rows`); columns default to the first row's."""
     rows = list(rows)
     return write_rows(path, rows, list(columns if columns is not None else (rows[0] if rows else [])))
+
+
+def rows_to_dataframe(rows: Iterable[Mapping[str, Any]], columns: Sequence[str] | None = None):
+    """The rows as a pandas DataFrame, one column per name of ``columns`` (default: the first row's keys)."""
+    try:
+        import pandas as pd
+    except ImportError:
+        raise EtzdError("to_dataframe needs pandas: pip install pandas") from None
+    rows = list(rows)
+    return pd.DataFrame(rows, columns=list(columns if columns is not None else (rows[0] if rows else [])))
+
+
+def table_repr(kind: str, rows: Sequence[Mapping[str, Any]], **counts: Any) -> str:
+    """A one-line repr: the kind, the row count, the failed rows, the given counts, the first tasks and controllers."""
+    failed = sum(1 for r in rows if r.get("error") is not None)
+    parts = [f"{len(rows)} rows", f"{failed} failed"] + [f"{k} {v}" for k, v in counts.items() if v is not None]
+    for key in ("task", "controller", "trigger"):
+        values = list(dict.fromkeys(str(r[key]) for r in rows if key in r))
+        if values:
+            more = f" (+{len(values) - 3})" if len(values) > 3 else ""
+            parts.append(f"{key} {', '.join(values[:3])}{more}")
+    return f"{kind}({'; '.join(parts)})"

@@ -10,6 +10,7 @@ import time
 
 from ..config import RunConfig
 from ..errors import EtzdError
+from ..plugins import import_plugins
 from ..results import ARRAY_FIELDS, SimulationResult
 
 __all__ = ["simulate_one", "run_record", "run_chunk"]
@@ -30,12 +31,16 @@ def run_record(config: RunConfig, keep_trace: bool) -> tuple[dict, dict | None]:
     return {"metrics": result.metrics, "error": None, "params": result.params}, arrays
 
 
-def run_chunk(items: list[tuple[dict, bool]], attempt: int = 0) -> list[tuple[dict, dict | None, float]]:
+def run_chunk(
+    items: list[tuple[dict, bool]], attempt: int = 0, plugins: tuple[str, ...] = ()
+) -> list[tuple[dict, dict | None, float]]:
     """Worker entry point: ``(configuration dict, keep arrays)`` pairs in, ``(record, arrays, seconds)`` out.
 
     ``attempt`` is unused by the work; it makes a resubmitted chunk a new task for executors that
-    name tasks by their arguments (Dask's ``pure=True``).
+    name tasks by their arguments (Dask's ``pure=True``).  ``plugins`` (:func:`etzd.plugins.loaded`
+    of the client) are imported first, once per worker process, so that their names resolve here.
     """
+    import_plugins(plugins, "a batch worker")
     out = []
     for config, keep in items:
         start = time.perf_counter()

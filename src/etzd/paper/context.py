@@ -77,11 +77,18 @@ class Context:
     sensor: tuple | None = None
     tau: float = defaults.TAU
     formats: Sequence[str] = FORMATS
+    platform: str | None = None
     files: list[str] = field(default_factory=list)
 
     def spec(self, task: str, controller: str, lam: float, gamma: float | None = None, **model) -> RunConfig:
         """A run at this context's model and horizon (``model`` overrides plant / jacobian / sensor)."""
-        base = {"plant": self.plant, "jacobian": self.jacobian, "actuator": self.actuator, "sensor": self.sensor}
+        base = {
+            "plant": self.plant,
+            "jacobian": self.jacobian,
+            "actuator": self.actuator,
+            "sensor": self.sensor,
+            "platform": self.platform,
+        }
         return RunConfig(task, controller, lam, gamma, tau=self.tau, duration=self.duration, **{**base, **model})
 
     def grid(self, name: str) -> list[float]:
@@ -127,7 +134,7 @@ def sensor_dict(sensor: tuple | None) -> dict | None:
 
 def make_context(out: str | os.PathLike, runner: Runner, options: dict) -> Context:
     """A validated context from the options of :func:`etzd.paper.reproduce` (one error names the bad one)."""
-    known = {"duration", "points", "plant", "jacobian", "actuator", "sensor", "tau", "formats"}
+    known = {"duration", "points", "plant", "jacobian", "actuator", "sensor", "tau", "formats", "platform"}
     unknown = sorted(set(options) - known)
     if unknown:
         raise EtzdError(f"unknown experiment option {unknown[0]!r} (known: {', '.join(sorted(known))})")

@@ -25,7 +25,7 @@ from .. import defaults
 from .._io import atomic_write_text
 from ..batch.runner import Runner
 from ..batch.sweep import check_configs
-from ..batch.table import rows_to_csv
+from ..batch.table import rows_to_csv, rows_to_dataframe, table_repr
 from ..config import RunConfig
 from ..errors import EtzdError
 from ..plotting import plot_pareto
@@ -150,9 +150,9 @@ def trigger_settings(points: int | None = None) -> list[tuple[str, dict[str, flo
     return settings
 
 
-def _config(task: str, controller: str, params: dict, hold: str, **model) -> RunConfig:
+def _config(task: str, controller: str, params: dict, hold: str, lam: float = LAM, **model) -> RunConfig:
     options = tuple((k, v) for k, v in params.items() if k != "gamma")
-    return RunConfig(task, controller, LAM, params.get("gamma"), options, actuator=hold, **PARETO_MODEL, **model)
+    return RunConfig(task, controller, lam, params.get("gamma"), options, actuator=hold, **{**PARETO_MODEL, **model})
 
 
 def pareto_configs(task: str, points: int | None = None, **model) -> list[RunConfig]:
@@ -225,6 +225,14 @@ class ParetoOutput:
     simulated: int
     recalled: int
 
+    def to_dataframe(self):
+        """The runs' rows as a pandas DataFrame (columns :data:`PARETO_COLUMNS`; needs pandas)."""
+        return rows_to_dataframe(self.rows, PARETO_COLUMNS)
+
+    def __repr__(self) -> str:
+        counts = {"csv": str(self.csv), "simulated": self.simulated, "recalled": self.recalled}
+        return table_repr("ParetoOutput", self.rows, **counts)
+
 
 def _front_rows(rows: Sequence[dict], flag: str) -> list[dict]:
     keep = ("trigger", *PARAMETERS, "hold", "update_count", "bytes_sent", "MAPE", "MAPE_ratio", "update_ratio")
@@ -242,16 +250,24 @@ def pareto_study(
     tau: float = defaults.TAU,
     formats: Sequence[str] = ("png",),
     stem: str | None = None,
+    lam: float = LAM,
+    **model,
 ) -> ParetoOutput:
     """Run the grid on ``task`` and write ``<out>/<stem>.csv`` (one row per run, :data:`PARETO_COLUMNS`),
     ``<stem>.json`` (ZD's numbers, both fronts, the best configuration per target) and the figure.
 
-    ``sensor``: ``(position_std, orientation_std, twist, seed)`` or None (ideal); ``points``: values of
-    each swept range (None: :data:`FULL_POINTS`); ``stem`` defaults to ``pareto-<task>[-noisy]``.
+    ``sensor``: a :class:`etzd.Sensor`, its fields ``(position_std, orientation_std, twist, seed)`` or
+    None (ideal); ``points``: values of each swept range (None: :data:`FULL_POINTS`); ``stem``
+    defaults to ``pareto-<task>[-noisy]``; ``lam``: lambda of every run; ``model``: further
+    :class:`etzd.RunConfig` fields (default :data:`PARETO_MODEL`: plant ``legs``, Jacobian ``exact``).
+    The hold of each run is the grid's: an ``actuator`` in ``model`` is refused.
     """
-    configs = pareto_configs(task, points, sensor=sensor, duration=duration, tau=tau)
+    if "actuator" in model:
+        raise EtzdError("actuator: the Pareto study runs every hold of its grid (zoh, foh, feedforward)")
+    configs = pareto_configs(task, points, sensor=sensor, duration=duration, tau=tau, lam=lam, **model)
     check_configs(configs)
-    stem = stem or f"pareto-{task}" + ("" if sensor is None else "-noisy")
+    name = Path(task).stem if task.endswith(".csv") else task
+    stem = stem or f"pareto-{name}" + ("" if sensor is None else "-noisy")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     simulated, recalled = runner.simulated, runner.recalled
@@ -265,7 +281,8 @@ def pareto_study(
     summary = _study_summary(task, configs[0].resolved(), rows, reference, points)
     json_path = atomic_write_text(out / f"{stem}.json", json.dumps(summary, indent=1, allow_nan=False) + "\n")
     noise = "" if sensor is None else ", noisy sensor"
-    title = f"{task}: every trigger x hold at λ = {LAM:g} (plant legs, Jacobian exact{noise})"
+    zd = configs[0]
+    title = f"{name}: every trigger x hold at λ = {lam:g} (plant {zd.plant}, Jacobian {zd.jacobian}{noise})"
     corners = [(f"{name} target", share, ratio) for name, _, _, share, ratio in TARGETS]
     figures = plot_pareto(rows, reference, out / f"{stem}.png", title=title, formats=formats, targets=corners)
     return ParetoOutput(
@@ -308,8 +325,17 @@ def _study_summary(task: str, zd: RunConfig, rows: Sequence[dict], reference: di
 def _rerun(ctx: Context, task: str, best: dict, reference: dict, **model) -> dict:
     """The best configuration and ZD under ``model`` (sensor or channel): numbers and ratios."""
     specs = [
-        _config(task, "zd", {}, "zoh", tau=ctx.tau, duration=ctx.duration, **model),
-        _config(task, best["trigger"], _settings_of(best), best["hold"], tau=ctx.tau, duration=ctx.duration, **model),
+        _config(task, "zd", {}, "zoh", tau=ctx.tau, duration=ctx.duration, platform=ctx.platform, **model),
+        _config(
+            task,
+            best["trigger"],
+            _settings_of(best),
+            best["hold"],
+            tau=ctx.tau,
+            duration=ctx.duration,
+            platform=ctx.platform,
+            **model,
+        ),
     ]
     zd, run = (r["metrics"] for r in ctx.runner.metrics(specs, label=f"pareto {task} re-runs"))
     if zd is None or run is None:
@@ -424,12 +450,13 @@ def pareto(ctx: Context) -> dict:
         for sensor in (None, NOISE_SENSOR)
     ]
     variants = [(t, s, p if ctx.points is None else min(ctx.points, p)) for t, s, p in variants]
-    model = {"duration": ctx.duration, "tau": ctx.tau}
+    model = {"duration": ctx.duration, "tau": ctx.tau, **({} if ctx.platform is None else {"platform": ctx.platform})}
     # Every grid in one batch (one pool, no idle tail between grids); the studies then recall them.
     ctx.runner.metrics([c for t, s, p in variants for c in pareto_configs(t, p, sensor=s, **model)], label="pareto")
     studies = []
     for task, sensor, points in variants:
-        done = pareto_study(task, ctx.out, ctx.runner, sensor, points, ctx.duration, ctx.tau, ctx.formats)
+        extra = {} if ctx.platform is None else {"platform": ctx.platform}
+        done = pareto_study(task, ctx.out, ctx.runner, sensor, points, ctx.duration, ctx.tau, ctx.formats, **extra)
         ctx.files += [done.csv.name, done.json.name] + [p.name for p in done.figures]
         study = {"task": task, "sensor": sensor_dict(sensor), **done.summary}
         if sensor is None:

@@ -31,8 +31,8 @@ COUNT_PANELS = (("update_count",),)
 def _series_summary(rows: Sequence[dict], param: str) -> dict:
     """Per controller: range of each metric, and where the update count is lowest."""
     out: dict[str, Any] = {}
-    for name in sorted({r["controller"] for r in rows}):
-        mine = [r for r in rows if r["controller"] == name]
+    for name in sorted({r["label"] for r in rows}):
+        mine = [r for r in rows if r["label"] == name]
         counts = [r["update_count"] for r in mine]
         low = min(counts)
         out[name] = {
