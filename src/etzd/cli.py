@@ -14,6 +14,7 @@ from __future__ import annotations
 import signal
 import sys
 import threading
+from argparse import RawDescriptionHelpFormatter
 from collections.abc import Sequence
 
 from . import __version__
@@ -25,6 +26,30 @@ __all__ = ["main", "build_parser"]
 
 _RUN_MODEL = {"plant": "legs", "jacobian": "exact", "actuator": "zoh"}
 _PAPER_MODEL = {"plant": "pose", "jacobian": "paper", "actuator": "ideal"}
+
+#: The examples closing each command's --help (tests/test_commands.py runs them and checks "# N updates").
+EXAMPLES = {
+    "run": [
+        "etzd run --task rhomboid --gamma 15 --json   # 15907 updates",
+        "etzd run --task rhomboid --controller etzd-floor --gamma 15 --epsilon 3e-6 --actuator foh --json "
+        "# 563 updates",
+        "etzd run --task ellipse --controller zd --lambda 100 --delay 2 --set loss=0.1 --out runs/ --name lossy",
+    ],
+    "sweep": [
+        "etzd sweep --task rhomboid --param gamma --values 5:50:5 --out sweeps/g",
+        "etzd sweep --task rhomboid --controller threshold --actuator feedforward --param epsilon "
+        "--values 1e-6,2e-6,4e-6 --out sweeps/eps",
+        "etzd sweep --task ellipse --gamma 25 --noise-position 1e-6 --noise-orientation 1e-6 --seeds 0:10 --out mc/",
+    ],
+    "pareto": ["etzd pareto --task rhomboid --points 3 --out pareto/"],
+    "reproduce": ["etzd reproduce --list", "etzd reproduce --out results/ --only fig5,table2"],
+}
+
+
+def _help(name: str, text: str) -> dict:
+    """The parser keywords of a command: its help, and its examples as the --help epilog."""
+    epilog = None if name not in EXAMPLES else "examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name])
+    return {"help": text, "description": text, "epilog": epilog, "formatter_class": RawDescriptionHelpFormatter}
 
 
 def _run_flags(parser, controller_help: str) -> None:
@@ -39,7 +64,9 @@ def _run_flags(parser, controller_help: str) -> None:
 
 
 def _add_run(sub) -> None:
-    run = sub.add_parser("run", help="simulate one run and print its metrics (plant legs, Jacobian exact, hold zoh)")
+    run = sub.add_parser(
+        "run", **_help("run", "simulate one run and print its metrics (plant legs, Jacobian exact, hold zoh)")
+    )
     _run_flags(run, "a controller name (etzd list controllers; default: etzd)")
     run.add_argument("--out", metavar="DIR", help="write the run's CSV, JSON and figures here")
     opt.add_output(run, "<task>_<controller>")
@@ -51,8 +78,11 @@ def _add_run(sub) -> None:
 def _add_sweep(sub) -> None:
     sweep = sub.add_parser(
         "sweep",
-        help="one run field over a grid, per controller (or one point under many seeds); one tidy CSV and "
-        "one figure of the update count and the errors",
+        **_help(
+            "sweep",
+            "one run field over a grid, per controller (or one point under many seeds); one tidy CSV and "
+            "one figure of the update count and the errors",
+        ),
     )
     _run_flags(sweep, "one or a comma list of controller names (etzd list controllers; default: etzd)")
     sweep.add_argument(
@@ -82,8 +112,11 @@ def _add_sweep(sub) -> None:
 def _add_pareto(sub) -> None:
     par = sub.add_parser(
         "pareto",
-        help="every trigger x hold over its parameter range: updates and bytes vs MAPE, the Pareto fronts "
-        "(plant legs, Jacobian exact, lambda 50)",
+        **_help(
+            "pareto",
+            "every trigger x hold over its parameter range: updates and bytes vs MAPE, the Pareto fronts "
+            "(plant legs, Jacobian exact, lambda 50)",
+        ),
     )
     opt.add_task(par)
     opt.add_model(par, {"plant": "legs", "jacobian": "exact", "actuator": "every hold of the grid"})
@@ -99,7 +132,10 @@ def _add_pareto(sub) -> None:
 def _add_reproduce(sub) -> None:
     rep = sub.add_parser(
         "reproduce",
-        help="reproduce the paper's figures and tables and write report.md (plant pose, Jacobian paper, hold ideal)",
+        **_help(
+            "reproduce",
+            "reproduce the paper's figures and tables and write report.md (plant pose, Jacobian paper, hold ideal)",
+        ),
     )
     rep.add_argument("--out", metavar="DIR", help="output folder (figures, CSVs, report.md, runs/)")
     rep.add_argument("--only", metavar="NAMES", help="comma list of experiments (see --list)")
