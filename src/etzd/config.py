@@ -137,15 +137,21 @@ class RunConfig:
     task : str
         A registered task (``etzd tasks``) or the path of a task CSV file.
     controller : str
-        A registered controller (``etzd.CONTROLLERS``: ``"zd"``, ``"etzd"``), matched case-insensitively.
+        A registered controller (``etzd.CONTROLLERS``: ``"zd"``, ``"etzd"``, ``"etzd-floor"``,
+        ``"threshold"``, ``"relative"``, ``"mixed"``, ``"dynamic"``, or a plug-in's), matched
+        case-insensitively.
     lam : float
         ``lambda``, 1/s.
     gamma : float or None
         ETZD's trigger parameter, 1/s; None (and ignored) for a controller that takes none.
     options : tuple of (name, value)
-        Further keyword arguments of the controller's factory (a registered custom one).
+        Further keyword arguments of the controller's factory (``epsilon``, ``sigma``, ...,
+        ``min_interval``, ``max_interval``); each must be one of its parameters, and every parameter
+        without a default must be given.
     actuator, plant, jacobian : str
-        Registered actuator (``"zoh"``, ``"ideal"``) and plant (``"legs"``, ``"pose"``), Jacobian kind.
+        Registered actuator (``etzd.ACTUATORS``: ``"zoh"``, ``"ideal"``, ``"foh"``, ``"feedforward"``),
+        plant (``etzd.PLANTS``: ``"legs"``, ``"pose"``, ``"pose-rk45"``, ``"mujoco"``), Jacobian kind
+        (``"exact"``, ``"paper"``).
     sensor : Sensor or None
         Measurement model (a dict of its fields is accepted); None: ideal.
     tau : float

@@ -376,11 +376,20 @@ def _sample(batch: tuple[int, ...], flat_index: int) -> str:
     return str(tuple(int(i) for i in np.unravel_index(flat_index, batch)))
 
 
+def _decimals(value: float, bound: float, least: int = 6) -> int:
+    """The fewest decimals (at least ``least``, at most 15) that print ``value`` and ``bound`` apart."""
+    for decimals in range(least, 16):
+        if f"{value:.{decimals}f}" != f"{bound:.{decimals}f}":
+            return decimals
+    return 15
+
+
 def _raise_check(platform: StewartPlatform, where: str, code: int, leg: int, value: float, limit: float) -> None:
     if code == L.CHECK_STROKE:
         lo, hi = platform.min_leg_length[leg], platform.max_leg_length[leg]
+        d = _decimals(value, hi if value > hi else lo)  # the digits that show the length past its bound
         raise UnreachablePoseError(
-            f"{where}: leg {leg + 1} length {value:.6f} m is outside its stroke [{lo:.6f}, {hi:.6f}] m"
+            f"{where}: leg {leg + 1} length {value:.{d}f} m is outside its stroke [{lo:.{d}f}, {hi:.{d}f}] m"
         )
     if code == L.CHECK_SINGULAR:
         raise SingularityError(f"{where}: Jacobian condition number {value:.4g} exceeds the limit {limit:.4g}")

@@ -194,12 +194,34 @@ def _path_3d(ax: Axes, desired: np.ndarray, actual: np.ndarray, color: str) -> N
     ax.scatter(*desired[0, :3], color=_BLACK, s=18, depthshade=False, label="start", zorder=5)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(4))
+    limits = _path_limits(desired, actual)
+    for set_limits, (low, high) in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), limits, strict=True):
+        set_limits(low, high)
     ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="(c) desired path and actual trajectory")
     ax.set_box_aspect((1.0, 1.0, 0.75), zoom=0.76)
     ax.tick_params(labelsize=8)
     ax.zaxis.set_tick_params(pad=8)  # at the default pad the z tick marks hide the minus signs
     ax.zaxis.labelpad = 12
     ax.legend(loc="upper left")
+
+
+#: Each axis of the 3-D path panel spans at least this share of the path's largest extent.
+PATH_AXIS_SHARE = 0.2
+
+
+def _path_limits(desired: np.ndarray, actual: np.ndarray) -> list[tuple[float, float]]:
+    """x, y, z limits around both curves, each axis spanning at least :data:`PATH_AXIS_SHARE` of the
+    desired path's largest extent: an axis the path barely moves along is not zoomed onto the
+    tracking error (a 20 nm error then looks like the gap it is, not like a metre)."""
+    points = np.concatenate([desired[:, :3], actual[:, :3]])
+    points = points[np.all(np.isfinite(points), axis=1)]
+    if points.size == 0:
+        return [(-1.0, 1.0)] * 3
+    low, high = points.min(axis=0), points.max(axis=0)
+    floor = PATH_AXIS_SHARE * float(np.ptp(desired[:, :3], axis=0).max()) / 2.0
+    half = np.maximum((high - low) / 2.0 * 1.05, max(floor, 1e-6))
+    mid = (low + high) / 2.0
+    return [(float(m - h), float(m + h)) for m, h in zip(mid, half, strict=True)]
 
 
 def _sci_text(value: float) -> str:

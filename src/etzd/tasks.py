@@ -344,7 +344,10 @@ def ellipse(
     key = (period, a, b, c, phi_amp, theta_amp, psi_amp)
     return Task(
         name="ellipse",
-        description=f"ellipse {2 * a:g} x {2 * b:g} m in XY, period {period:g} s",
+        description=(
+            f"ellipse {2 * a:g} x {2 * b:g} m in x, y; z within ±{c:g} m, the angles ±{phi_amp:g}, "
+            f"±{theta_amp:g}, ±{psi_amp:g} rad; period {period:g} s"
+        ),
         pose_fn=_pure(pose, "ellipse pose", *key),
         twist_fn=_pure(twist, "ellipse twist", *key),
         duration=2.0 * period if duration is None else duration,
@@ -449,7 +452,10 @@ def rhomboid(
     key = (period, p["d1"], p["d2"], z_amp, phi_amp, theta_amp, psi_amp)
     return Task(
         name="rhomboid",
-        description=f"rhombus with diagonals {p['d1']:g} x {p['d2']:g} m in XY, period {period:g} s",
+        description=(
+            f"rhombus with diagonals {p['d1']:g} x {p['d2']:g} m in x, y; z within ±{z_amp:g} m, the angles "
+            f"±{phi_amp:g}, ±{theta_amp:g}, ±{psi_amp:g} rad; period {period:g} s"
+        ),
         pose_fn=_pure(pose, "rhomboid pose", *key),
         twist_fn=_pure(twist, "rhomboid twist", *key),
         duration=2.0 * period if duration is None else duration,

@@ -14,10 +14,7 @@ from .commands import warn
 from .fields import split_fields
 from .options import given
 
-__all__ = ["sweep", "pareto", "reproduce", "report_rejected", "interrupted_note", "REPRODUCE_FIELDS"]
-
-#: The run fields ``etzd reproduce`` applies to every experiment (the others each experiment fixes).
-REPRODUCE_FIELDS = ("plant", "jacobian", "actuator", "tau", "duration")
+__all__ = ["sweep", "pareto", "reproduce", "report_rejected", "interrupted_note"]
 
 
 def report_rejected(args: argparse.Namespace, rejected: Sequence[str]) -> None:
@@ -153,12 +150,7 @@ def reproduce(args: argparse.Namespace) -> int:
     only = None if args.only is None else [n.strip() for n in args.only.split(",") if n.strip()]
     if only is not None and not only:
         raise EtzdError("--only: expected a comma list of experiment names (see 'etzd reproduce --list')")
-    config, _, _, flags = split_fields(given(args))
-    sensor_flags = {"noise_position", "noise_orientation", "noise_legs", "twist", "twist_filter", "seed"}
-    fixed = sorted(set(flags) - set(REPRODUCE_FIELDS) - sensor_flags)
-    if fixed:
-        raise EtzdError(f"{flags[fixed[0]]}: every experiment sets this itself (reproduce takes the model, tau, "
-                        "duration and the sensor)")  # fmt: skip
+    config = split_fields(given(args))[0]  # the model, tau and duration: the flags reproduce has
     model = {**defaults.PAPER_MODEL, **config}
     probe = run_config(args, model, "zd")  # every field checked once, up front
     start = time.perf_counter()

@@ -82,7 +82,16 @@ def render_table2(summary: dict) -> str:
         for c in ("ZD", "ETZD")
         for metric in TABLE_METRICS
     ]
-    return section(summary, "\n\n" + table(["quantity", "paper", "ours"], rows))
+    ours = summary["ours"]
+    share = ours["ETZD"]["update_count"] / ours["ZD"]["update_count"]
+    why = (
+        f"ETZD updates at {100 * share:.1f}% of ZD's samples (the table below). Noise-free, the sampled loop "
+        "lags the path by e ≈ τ r̈_d / (2λ), so the measured ė ≈ λ e and J = V̇ + γV ≈ (λ + γ/2)|e|² > 0 "
+        "wherever the path accelerates: the trigger fires at almost every sample. The `models` section "
+        "gives these numbers under the other models and with a noisy sensor; `paper-mechanism` ranks the "
+        "implementations that come near the paper's count."
+    )
+    return section(summary, why + "\n\n" + table(["quantity", "paper", "ours"], rows))
 
 
 @experiment(

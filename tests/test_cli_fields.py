@@ -1,0 +1,213 @@
+"""The command line's run fields, flags shared across commands, error format and exit codes, outputs."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import etzd
+from etzd._cli.fields import CLI_NAMES, run_fields
+from etzd.cli import build_parser, main
+
+
+def cli(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _json(capsys, *argv) -> dict:
+    code, out, err = cli(capsys, *argv, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+# ----------------------------------------------------------------------------- every field reachable
+
+
+def test_fields_read_from_the_source_are_the_dataclass_fields():
+    declared = {f.name: f for f in dataclasses.fields(etzd.RunConfig) if f.name not in ("options", "sensor")}
+    read = {f.field: f for f in run_fields().values()}
+    assert list(read) == list(declared)
+    for name, field in declared.items():
+        default = None if field.default is dataclasses.MISSING else field.default
+        assert read[name].default == default, name
+        assert read[name].name == CLI_NAMES.get(name, name)
+
+
+@pytest.mark.parametrize("command", ["run", "sweep", "pareto"])
+def test_every_run_field_has_a_flag(command):
+    sub = build_parser()._subparsers._group_actions[0].choices[command]
+    flags = set(sub._option_string_actions)
+    own = {"controller"} if command == "pareto" else set()  # the Pareto study runs every controller itself
+    for field in run_fields().values():
+        if field.name not in own:
+            assert f"--{field.name.replace('_', '-')}" in flags, (command, field.name)
+    assert "--set" in flags and "--plugin" in flags
+
+
+def test_channel_flags_and_set_build_the_same_config(capsys):
+    by_flags = _json(capsys, "run", "--task", "rhomboid", "--controller", "zd", "--duration", "0.1",
+                     "--delay", "2", "--loss", "0.1", "--loss-seed", "3")  # fmt: skip
+    by_set = _json(capsys, "run", "--task", "rhomboid", "--controller", "zd", "--duration", "0.1",
+                   "--set", "delay=2", "--set", "loss=0.1", "--set", "loss-seed=3")  # fmt: skip
+    api = etzd.RunConfig("rhomboid", "zd", duration=0.1, delay=2, loss=0.1, loss_seed=3)
+    assert by_flags["config"] == by_set["config"] == json.loads(json.dumps(api.to_dict()))
+    assert by_flags["update_count"] == api.run().update_count
+
+
+def test_etzd_floor_from_the_command_line(capsys):
+    code, _, err = cli(capsys, "run", "--task", "rhomboid", "--controller", "etzd-floor", "--gamma", "15")
+    assert code == 2 and err == "etzd run: error: --epsilon is required for the etzd-floor controller\n"
+    flag = _json(capsys, "run", "--task", "rhomboid", "--controller", "etzd-floor", "--gamma", "15",
+                 "--epsilon", "2e-6", "--duration", "0.5")  # fmt: skip
+    given = _json(capsys, "run", "--task", "rhomboid", "--controller", "etzd-floor", "--gamma", "15",
+                  "--set", "epsilon=2e-6", "--duration", "0.5")  # fmt: skip
+    api = etzd.simulate(etzd.StewartPlatform.default(), "rhomboid", etzd.ETZDFloor(50, 15, 2e-6), duration=0.5)
+    assert flag["update_count"] == given["update_count"] == api.update_count < 1000
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--controller", "zd", "--epsilon", "1e-6"], "--epsilon: the zd controller takes no epsilon"),
+        (["--controller", "zd", "--set", "mu=1"], "--set mu: the zd controller takes no mu"),
+        (["--controller", "zd", "--noise-position", "-1e-6"], "--noise-position: expected a non-negative"),
+        (["--controller", "zd", "--loss", "1.5"], "--loss: expected a probability"),
+        (["--controller", "zd", "--delay", "0.5"], "--delay: expected a whole number"),
+        (["--controller", "zd", "--set", "lambda"], "--set: expected NAME=VALUE"),
+        (["--controller", "zd", "--plant", "rubber"], "unknown plant 'rubber'"),
+    ],
+)
+def test_bad_fields_are_one_line_naming_the_flag(capsys, argv, message):
+    try:
+        code = main(["run", "--task", "rhomboid", "--duration", "0.1", *argv])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("etzd run: error: ") and len(err.splitlines()) == 1, err
+    assert message in err, err
+
+
+def test_exit_codes_file_system_1_bad_content_2(capsys, tmp_path):
+    code, _, err = cli(capsys, "run", "--task", tmp_path / "missing.csv", "--controller", "zd")
+    assert code == 1 and "missing.csv: cannot read file" in err
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,x\n0,1\n")
+    code, _, err = cli(capsys, "run", "--task", bad, "--controller", "zd")
+    assert code == 2 and "bad.csv" in err and err.startswith("etzd run: error: ")
+
+
+# ----------------------------------------------------------------------------- outputs
+
+
+def test_run_out_never_replaces_another_run(capsys, tmp_path):
+    base = ["run", "--task", "ellipse", "--controller", "zd", "--duration", "0.05", "--out", tmp_path, "--quiet"]
+    assert cli(capsys, *base, "--lambda", "100")[0] == 0
+    first = (tmp_path / "ellipse_zd.json").read_bytes()
+    assert cli(capsys, *base, "--lambda", "100")[0] == 0  # the same run again: its own files
+    code, _, err = cli(capsys, *base, "--lambda", "50")
+    assert code == 2 and "ellipse_zd.json holds another run" in err and "--name" in err
+    assert (tmp_path / "ellipse_zd.json").read_bytes() == first
+    assert cli(capsys, *base, "--lambda", "50", "--name", "slow", "--formats", "png,svg")[0] == 0
+    assert (tmp_path / "slow.json").is_file() and (tmp_path / "slow_pose.svg").is_file()
+    assert json.loads((tmp_path / "slow.json").read_text())["config"]["lam"] == 50.0
+    assert cli(capsys, *base, "--lambda", "50", "--overwrite")[0] == 0
+    assert json.loads((tmp_path / "ellipse_zd.json").read_text())["config"]["lam"] == 50.0
+
+
+def test_table_and_summary_say_what_ran(capsys):
+    code, out, _ = cli(capsys, "run", "--task", "rhomboid", "--controller", "threshold", "--duration", "0.05")
+    assert code == 0 and "controller 'threshold': epsilon=2e-06, max_interval=0, min_interval=1" in out
+    assert "bytes_sent" in out and "upload_bytes" in out
+
+
+def test_monte_carlo_at_one_point(capsys, tmp_path):
+    code, out, err = cli(capsys, "sweep", "--task", "ellipse", "--gamma", "25", "--noise-position", "1e-6",
+                         "--noise-orientation", "1e-6", "--seeds", "0:3", "--duration", "0.05", "--workers", "1",
+                         "--out", tmp_path)  # fmt: skip
+    assert code == 0, err
+    assert "ETZD (3 runs, seeds 0:3): update_count" in out and "(mean [95% interval])" in out
+    summary = (tmp_path / "sweep_ellipse_point_summary.csv").read_text().splitlines()
+    assert len(summary) == 2 and not list(tmp_path.glob("*.png"))
+    assert len((tmp_path / "sweep_ellipse_point.csv").read_text().splitlines()) == 4
+
+
+def test_sweep_of_a_trigger_parameter_has_its_column(capsys, tmp_path):
+    code, _, err = cli(capsys, "sweep", "--task", "rhomboid", "--controller", "etzd-floor", "--gamma", "15",
+                       "--param", "epsilon", "--values", "1e-6,4e-6", "--duration", "0.2", "--workers", "1",
+                       "--out", tmp_path, "--quiet")  # fmt: skip
+    assert code == 0, err
+    header, *rows = (tmp_path / "sweep_rhomboid_epsilon.csv").read_text().splitlines()
+    assert header.split(",")[-1] == "epsilon" and [r.split(",")[-1] for r in rows] == ["1e-06", "4e-06"]
+    counts = [int(r.split(",")[header.split(",").index("update_count")]) for r in rows]
+    assert counts[0] > counts[1]  # a higher floor holds more often
+    assert (tmp_path / "sweep_rhomboid_epsilon.png").is_file()
+
+
+def test_a_path_that_does_not_start_at_home_is_warned(capsys, tmp_path):
+    t = np.linspace(0.0, 1.0, 101)
+    pose = etzd.tasks.get("ellipse").pose(t) + np.array([0.01, 0, 0, 0, 0, 0])
+    path = tmp_path / "offset.csv"
+    np.savetxt(path, np.column_stack([t, pose]), delimiter=",", header="t,x,y,z,phi,theta,psi", comments="")
+    code, _, err = cli(capsys, "run", "--task", path, "--controller", "zd", "--duration", "0.05", "--quiet")
+    assert code == 0 and err.startswith("etzd run: warning: the task starts 0.01 m / 0 rad away from home")
+    start = ",".join(f"{v:.9g}" for v in pose[0])
+    code, _, err = cli(capsys, "run", "--task", path, "--controller", "zd", "--duration", "0.05", "--quiet",
+                       "--initial-pose", start)  # fmt: skip
+    assert code == 0 and err == ""
+
+
+def test_pareto_takes_the_model_flags(capsys, tmp_path):
+    toml = tmp_path / "hexapod.toml"
+    etzd.StewartPlatform.default().to_toml(toml)
+    code, _, err = cli(capsys, "pareto", "--task", "rhomboid", "--lambda", "40", "--plant", "pose", "--platform", toml,
+                       "--points", "1", "--duration", "0.05", "--workers", "1", "--out", tmp_path, "--quiet",
+                       "--name", "p")  # fmt: skip
+    assert code == 0, err
+    summary = json.loads((tmp_path / "p.json").read_text())
+    assert summary["reference"]["update_count"] == 100
+    stored = [json.loads(p.read_text())["config"] for p in (tmp_path / "runs").glob("*.json")]
+    assert stored and all(c["lam"] == 40.0 and c["plant"] == "pose" and c["platform"] for c in stored)
+    code, _, err = cli(capsys, "pareto", "--task", "rhomboid", "--set", "epsilon=1e-6", "--out", tmp_path)
+    assert code == 2 and "--set epsilon: the Pareto study sets" in err
+
+
+# ----------------------------------------------------------------------------- light parsing
+
+
+def test_unknown_flag_is_reported_by_its_command():
+    proc = subprocess.run(
+        [sys.executable, "-m", "etzd", "pareto", "--task", "rhomboid", "--out", "x", "--epsilon", "1"],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2 and proc.stderr == "etzd pareto: error: unrecognized arguments: --epsilon 1\n"
+
+
+def test_help_imports_no_numerical_module():
+    code = (
+        "import sys\n"
+        "from etzd.cli import build_parser\n"
+        "parser = build_parser()\n"
+        "parser.format_help()\n"
+        "for name, sub in parser._subparsers._group_actions[0].choices.items(): sub.format_help()\n"
+        "heavy = [m for m in ('numpy', 'numba', 'matplotlib', 'scipy', 'etzd.controllers') if m in sys.modules]\n"
+        "print(heavy)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "[]"
+
+
+def test_lazy_package_names_resolve():
+    for name in etzd.__all__:
+        assert getattr(etzd, name) is not None, name
+    assert callable(etzd.simulate) and etzd.simulate.__name__ == "simulate"
+    assert set(etzd.__all__) <= set(dir(etzd))
+    with pytest.raises(AttributeError):
+        etzd.no_such_name  # noqa: B018
