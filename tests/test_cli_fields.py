@@ -211,3 +211,59 @@ def test_lazy_package_names_resolve():
     assert set(etzd.__all__) <= set(dir(etzd))
     with pytest.raises(AttributeError):
         etzd.no_such_name  # noqa: B018
+
+
+# ----------------------------------------------------------------------------- tables, figures, messages
+
+
+def test_tables_have_dataframes_and_short_reprs(tmp_path):
+    pytest.importorskip("pandas")
+    configs = [etzd.RunConfig("rhomboid", c, 50.0, 15.0, duration=0.05) for c in ("zd", "etzd")]
+    table = etzd.Study(configs).run(workers=1, progress=False)
+    frame = table.to_dataframe()
+    assert list(frame["controller"]) == ["zd", "etzd"] and list(frame["label"]) == ["ZD", "ETZD"]
+    assert list(frame["bytes_sent"]) == [48 * n for n in frame["update_count"]]
+    text = repr(table)
+    assert "\n" not in text and text.startswith("StudyTable(2 rows; 0 failed; simulated 2") and len(text) < 200
+    from etzd.batch import run_sweep
+
+    out = run_sweep(configs, "lambda", tmp_path, workers=1, progress=False)
+    assert out.to_dataframe().shape[0] == 2 and repr(out).startswith("SweepOutput(2 rows")
+
+
+def test_a_band_of_one_point_is_drawn_as_an_error_bar():
+    from etzd.plotting import plot_sweep
+
+    row = {"controller": "etzd", "label": "ETZD", "lambda": 50.0}
+    for metric, value in (("update_count", 100.0), ("MAPE", 2e-6), ("AAPE", 1e-6), ("MAOE", 3e-6), ("AAOE", 1e-6)):
+        row.update({metric: value, f"{metric}_low": value * 0.9, f"{metric}_high": value * 1.1})
+    fig = plot_sweep([row], "lambda", None, band=("{}_low", "{}_high"))
+    assert all(len(ax.containers) >= 1 for ax in fig.axes)  # one error bar per metric line
+    low, high = fig.axes[0].containers[0].lines[2][0].get_segments()[0][:, 1]
+    assert (low, high) == pytest.approx((90.0, 110.0))
+
+
+def test_path_panel_axes_are_no_tighter_than_the_path():
+    from etzd.plotting import PATH_AXIS_SHARE, _path_limits
+
+    t = np.linspace(0.0, 1.0, 50)
+    desired = np.column_stack([0.1 * np.cos(t), 0.1 * np.sin(t), 0 * t, 0 * t, 0 * t, 0 * t])
+    actual = desired + np.array([0, 0, 2e-8, 0, 0, 0])  # a 20 nm offset in z
+    (x0, x1), _, (z0, z1) = _path_limits(desired, actual)
+    assert z1 - z0 >= PATH_AXIS_SHARE * np.ptp(desired[:, 0]) * 0.999
+    assert z0 < 0.0 < 2e-8 < z1 and x0 <= desired[:, 0].min() and x1 >= desired[:, 0].max()
+
+
+def test_stroke_refusal_prints_the_digits_that_differ():
+    platform = etzd.StewartPlatform.default()
+    low, high = 0.0, 0.2
+    for _ in range(80):  # the height at which the longest leg passes its stroke by about 3e-8 m
+        mid = (low + high) / 2
+        excess = platform.leg_lengths(np.array([0, 0, mid, 0, 0, 0])).max() - platform.max_leg_length.max()
+        low, high = (mid, high) if excess < 3e-8 else (low, mid)
+    with pytest.raises(etzd.UnreachablePoseError) as info:
+        platform.check_pose(np.array([0, 0, high, 0, 0, 0]))
+    length, bounds = str(info.value).split(" length ")[1].split(" m is outside its stroke ")
+    upper = bounds.strip("[] m").split(", ")[1]
+    assert length != upper and len(length.split(".")[1]) == len(upper.split(".")[1]) >= 8
+    assert float(length) > float(upper)
