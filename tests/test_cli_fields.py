@@ -267,3 +267,13 @@ def test_stroke_refusal_prints_the_digits_that_differ():
     upper = bounds.strip("[] m").split(", ")[1]
     assert length != upper and len(length.split(".")[1]) == len(upper.split(".")[1]) >= 8
     assert float(length) > float(upper)
+
+
+def test_reproduce_takes_a_platform(capsys, tmp_path):
+    toml = tmp_path / "hexapod.toml"
+    etzd.StewartPlatform.symmetric(base_radius=0.55).to_toml(toml)
+    code, _, err = cli(capsys, "reproduce", "--only", "table2", "--duration", "0.05", "--platform", toml,
+                       "--workers", "1", "--quiet", "--formats", "png", "--out", tmp_path / "r")  # fmt: skip
+    assert code == 0, err
+    stored = [json.loads(p.read_text())["config"] for p in (tmp_path / "r" / "runs").glob("*.json")]
+    assert stored and all(c["platform"] == str(toml.resolve()) and c["plant"] == "pose" for c in stored)

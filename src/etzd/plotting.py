@@ -548,7 +548,7 @@ def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence
 
 
 # --------------------------------------------------------------------------------------------
-# Updates (and bytes) against accuracy: the Pareto study (issue 8)
+# Updates (and bytes) against accuracy: the Pareto study
 # --------------------------------------------------------------------------------------------
 
 _TRIGGER_COLORS = (_VERMILLION, _ORANGE, _GREEN, _SKY_BLUE, _PURPLE, _GREY)
@@ -641,7 +641,7 @@ def plot_pareto(
 
 
 # --------------------------------------------------------------------------------------------
-# The paper-mechanism search (issue 12)
+# The paper-mechanism search
 # --------------------------------------------------------------------------------------------
 
 _TWIST_COLORS = {"ideal": _BLUE, "difference": _VERMILLION, "filtered": _GREEN}

@@ -1,4 +1,4 @@
-"""Beyond the paper (issue 8): every trigger x hold over its parameter range, updates (and bytes)
+"""Beyond the paper: every trigger x hold over its parameter range, updates (and bytes)
 against accuracy, the Pareto front, and the best configuration for each target.
 
 At lambda = 50 on the consistent model (plant ``"legs"``, Jacobian ``"exact"``), each trigger of
