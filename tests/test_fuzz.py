@@ -69,8 +69,9 @@ def expect_cli_error(argv: list[str], capsys, pattern: str) -> str:
         code = main(argv)
     out, err = capsys.readouterr()
     lines = err.splitlines()
-    assert code == 2 and len(lines) == 1, (code, err)
-    assert lines[0].startswith("etzd: error: ") and "Traceback" not in err
+    # a file the system cannot open or read exits 1, any other bad input 2
+    assert len(lines) == 1 and code == (1 if ": cannot read" in lines[0] else 2), (code, err)
+    assert re.match(r"etzd [a-z-]+: error: ", lines[0]) and "Traceback" not in err
     assert re.search(pattern, lines[0]), lines[0]
     return lines[0]
 

@@ -155,7 +155,7 @@ def split_fields(given: dict[str, tuple[str, str]]) -> tuple[dict, dict, dict, d
     options: dict[str, Any] = {}
     flags = {name: flag for name, (_, flag) in given.items()}
     for name, (text, flag) in given.items():
-        if name in ("task", "controller"):
+        if name in ("task", "controller", "platform"):
             raise EtzdError(f"{flag}: give the {name} with --{name}")
         if name in fields:
             config[fields[name].field] = convert(text, fields[name].annotation, flag)

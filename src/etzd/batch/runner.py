@@ -134,6 +134,8 @@ class Runner:
         if stored is None:
             return False
         record, arrays = stored
+        # the columns from this etzd's RunConfig.columns(): a run stored by an older one has the same key
+        record = {**record, "spec": spec.columns()}
         self._records[key] = record
         if trace:
             self._traces[key] = result_from_arrays(spec, arrays, record)
