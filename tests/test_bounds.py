@@ -123,9 +123,9 @@ def test_a_long_gif_is_refused_by_its_memory(short_run, tmp_path):
         ({"controller": "threshold", "options": (("epsilon",),)}, "options: expected a mapping or (name, value) pairs"),
         (
             {"controller": "etzd", "gamma": 15.0, "options": {"bogus": 1.0}},
-            "options: 'bogus' is not a parameter of 'etzd'",
+            "bogus: the etzd controller takes no bogus (it takes: min_interval, max_interval)",
         ),
-        ({"controller": "etzd", "gamma": 15.0, "options": {"gamma": 1.0}}, "options: 'gamma' is a field of its own"),
+        ({"controller": "etzd", "gamma": 15.0, "options": {"gamma": 1.0}}, "options: 'gamma' is a field of its own, not an option"),
         (
             {"controller": "etzd", "gamma": 15.0, "options": (("min_interval", 2), ("min_interval", 3))},
             "options: 'min_interval' is given twice",

@@ -194,12 +194,34 @@ def _path_3d(ax: Axes, desired: np.ndarray, actual: np.ndarray, color: str) -> N
     ax.scatter(*desired[0, :3], color=_BLACK, s=18, depthshade=False, label="start", zorder=5)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(4))
+    limits = _path_limits(desired, actual)
+    for set_limits, (low, high) in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), limits, strict=True):
+        set_limits(low, high)
     ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="(c) desired path and actual trajectory")
     ax.set_box_aspect((1.0, 1.0, 0.75), zoom=0.76)
     ax.tick_params(labelsize=8)
     ax.zaxis.set_tick_params(pad=8)  # at the default pad the z tick marks hide the minus signs
     ax.zaxis.labelpad = 12
     ax.legend(loc="upper left")
+
+
+#: Each axis of the 3-D path panel spans at least this share of the path's largest extent.
+PATH_AXIS_SHARE = 0.2
+
+
+def _path_limits(desired: np.ndarray, actual: np.ndarray) -> list[tuple[float, float]]:
+    """x, y, z limits around both curves, each axis spanning at least :data:`PATH_AXIS_SHARE` of the
+    desired path's largest extent: an axis the path barely moves along is not zoomed onto the
+    tracking error (a 20 nm error then looks like the gap it is, not like a metre)."""
+    points = np.concatenate([desired[:, :3], actual[:, :3]])
+    points = points[np.all(np.isfinite(points), axis=1)]
+    if points.size == 0:
+        return [(-1.0, 1.0)] * 3
+    low, high = points.min(axis=0), points.max(axis=0)
+    floor = PATH_AXIS_SHARE * float(np.ptp(desired[:, :3], axis=0).max()) / 2.0
+    half = np.maximum((high - low) / 2.0 * 1.05, max(floor, 1e-6))
+    mid = (low + high) / 2.0
+    return [(float(m - h), float(m + h)) for m, h in zip(mid, half, strict=True)]
 
 
 def _sci_text(value: float) -> str:
@@ -386,7 +408,10 @@ def _sweep_panel(
         edges = None if band is None else [_series(table, param, group, edge.format(metric)) for edge in band]
         for name in _group_order(list(series)):
             x, y = series[name]
-            if edges is not None:
+            if edges is not None and x.size == 1:  # a band of one point is an error bar
+                low, high = edges[0][name][1], edges[1][name][1]
+                ax.errorbar(x, y, yerr=[y - low, high - y], color=colors[name], capsize=4, linestyle="none")
+            elif edges is not None:
                 ax.fill_between(x, edges[0][name][1], edges[1][name][1], color=colors[name], alpha=0.2, linewidth=0)
             # ZD is drawn first and wider, so an ETZD line lying on it leaves a visible blue rim.
             width, size = (2.6, 6.5) if name.upper() == "ZD" else (1.3, 4.0)
@@ -429,7 +454,7 @@ def plot_sweep(
     param: str,
     out_path: str | os.PathLike[str] | None,
     metrics: Sequence[Sequence[str]] = DEFAULT_PANELS,
-    group: str = "controller",
+    group: str | None = None,
     log_x: bool = False,
     log_y: bool | None = None,
     title: str | None = None,
@@ -451,8 +476,9 @@ def plot_sweep(
         folders are created. None returns the figure.
     metrics : sequence of sequence of str
         One panel per inner sequence, default ``(("update_count",), ("MAPE", "AAPE"), ("MAOE", "AAOE"))``.
-    group : str
-        Row key whose values give the lines; ZD is always blue and ETZD vermillion.
+    group : str or None
+        Row key whose values give the lines; ZD is always blue and ETZD vermillion.  None: the
+        controller's display name ``label`` when the rows have one (a sweep's table), else ``controller``.
     log_x : bool
         Logarithmic parameter axis.
     log_y : bool or None
@@ -469,6 +495,8 @@ def plot_sweep(
     -------
     list of Path written, or the Figure when ``out_path`` is None.
     """
+    if group is None:
+        group = "label" if table and all("label" in row for row in table) else "controller"
     panels = _check_panels(metrics)
     chosen = _check_formats(formats)
     _check_table(table, param, group, panels, band)
@@ -520,7 +548,7 @@ def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence
 
 
 # --------------------------------------------------------------------------------------------
-# Updates (and bytes) against accuracy: the Pareto study (issue 8)
+# Updates (and bytes) against accuracy: the Pareto study
 # --------------------------------------------------------------------------------------------
 
 _TRIGGER_COLORS = (_VERMILLION, _ORANGE, _GREEN, _SKY_BLUE, _PURPLE, _GREY)
@@ -613,7 +641,7 @@ def plot_pareto(
 
 
 # --------------------------------------------------------------------------------------------
-# The paper-mechanism search (issue 12)
+# The paper-mechanism search
 # --------------------------------------------------------------------------------------------
 
 _TWIST_COLORS = {"ideal": _BLUE, "difference": _VERMILLION, "filtered": _GREEN}
