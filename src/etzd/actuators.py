@@ -11,7 +11,7 @@ command (``command``, 6; ``fresh`` when it was transmitted at this sample) and w
 (speed saturated, stroke limit reached) or a negative number on failure.  ``state`` is its
 memory (a delay line, the last update's time, ...), zeroed before every run.
 
-The built-in holds (:mod:`etzd._core.actuators`), all with the platform's speed and stroke limits
+The built-in holds (``etzd._core.actuators``), all with the platform's speed and stroke limits
 (on by default; ``limits=False`` is the ideal hold) and the same channel between the controller
 and the legs (``delay`` control periods, loss with probability ``loss`` per update, seeded):
 
@@ -70,11 +70,36 @@ class Actuator:
         return hasattr(kernel, "signatures") and hasattr(kernel, "py_func")
 
     def params(self, platform, tau: float, pose_desired=None, twist_desired=None) -> np.ndarray:
-        """The kernel's parameters for one run on ``platform`` along the desired path ((N, 6) each)."""
+        """The kernel's parameters for one run.
+
+        Parameters
+        ----------
+        platform : StewartPlatform
+            The platform of the run (its limits, its model).
+        tau : float
+            Control period, s.
+        pose_desired, twist_desired : ndarray, shape (N, 6), optional
+            The desired path's samples (a hold that plays the path needs them).
+
+        Returns
+        -------
+        ndarray
+            A float vector, passed to the kernel as ``params``.
+        """
         return np.zeros(1)
 
     def upload_bytes(self, samples: int) -> int:
-        """Bytes sent once before a run of ``samples`` samples (a preloaded trajectory); 0 here."""
+        """Bytes sent once before a run (a preloaded trajectory); 0 here.
+
+        Parameters
+        ----------
+        samples : int
+            The run's samples.
+
+        Returns
+        -------
+        int
+        """
         return 0
 
     def new_state(self) -> np.ndarray:
@@ -147,7 +172,17 @@ class FirstOrderHold(Hold):
     over each period ``[t_j, t_j + tau)`` the mean of the line there,
     ``u_k + rate (t_j + tau / 2 - t_arrival)``, until the next update: a command linear in time
     is reproduced exactly.  12 float64 (96 B) per update; no clock shared with the controller.
-    Parameters as :class:`Hold`.
+
+    Parameters
+    ----------
+    limits : bool
+        Enforce the platform's leg speed and stroke limits (:class:`Hold`).
+    delay : int
+        Control periods between the controller and the legs.
+    loss : float
+        Probability, in [0, 1), that an update is lost.
+    seed : int
+        Seed of the loss draws.
     """
 
     name = "foh"
@@ -166,7 +201,17 @@ class FeedForwardHold(Hold):
     the whole trajectory, plays it on a clock shared with the controller (sample ``j`` on both
     sides, also under a delay: the correction arrives late, the trajectory does not), and starts it
     at ``t = 0``.  With an update at every sample it applies the law's command (to rounding).
-    Parameters as :class:`Hold`.
+
+    Parameters
+    ----------
+    limits : bool
+        Enforce the platform's leg speed and stroke limits (:class:`Hold`).
+    delay : int
+        Control periods between the controller and the legs.
+    loss : float
+        Probability, in [0, 1), that an update is lost.
+    seed : int
+        Seed of the loss draws.
     """
 
     name = "feedforward"
@@ -217,8 +262,24 @@ ACTUATORS.add("feedforward", FeedForwardHold, FeedForwardHold.description)
 
 
 def get_actuator(actuator: str | Actuator | None, **channel) -> Actuator:
-    """An actuator by registered name (built with ``channel``: delay, loss, seed), an
-    :class:`Actuator` passed through, or the default ``Hold()``."""
+    """An actuator by registered name, an :class:`Actuator` passed through, or the default ``Hold()``.
+
+    Parameters
+    ----------
+    actuator : str, Actuator or None
+        A name of :data:`etzd.ACTUATORS`, an actuator object, or None (the default hold).
+    **channel
+        ``delay``, ``loss``, ``seed``: passed to the registered factory.
+
+    Returns
+    -------
+    Actuator
+
+    Raises
+    ------
+    EtzdError
+        For an unknown name (listing the known ones).
+    """
     if isinstance(actuator, Actuator):
         return actuator
     factory = Hold if actuator is None else ACTUATORS.get(actuator)

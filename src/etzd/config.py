@@ -1,4 +1,4 @@
-"""One description of a run: a frozen, JSON-able :class:`RunConfig` (DESIGN.md, "Shape of the code").
+"""One description of a run: a frozen, JSON-able :class:`RunConfig` (docs/design.md, "One description of a run").
 
 ``etzd.simulate`` takes objects (a platform, a task, a controller); a :class:`RunConfig` names them
 (registered names or files) with every other choice of the run, so that the API, ``etzd run``,
@@ -134,7 +134,7 @@ class RunConfig:
         Seed of the loss draws.
     trigger_input : {"held", "new"}
         Which input the trigger's ``e_dot`` belongs to (:func:`etzd.simulate`): the held one
-        (DESIGN.md) or the command just computed.
+        (docs/design.md) or the command just computed.
     discretisation : str
         ``"sampled"``: the sampled loop (:func:`etzd.simulate`); or a continuous-time run of
         :data:`etzd.continuous.DISCRETISATIONS` (:func:`etzd.simulate_continuous`: ZD or ETZD,

@@ -10,7 +10,7 @@ Jacobian kind) at ``t = 0`` and then
   (direction +1; scipy brackets a sign change at the steps' ends and solves it with brentq on the
   dense output); integration restarts at each event.  For ZD: the continuous law, ``u`` recomputed
   inside the right-hand side at every ``t`` (each evaluation counts as a recomputation).
-* ``check="sample"``: at the samples, exactly as the sampled loop decides (DESIGN.md steps 1-3,
+* ``check="sample"``: at the samples, exactly as the sampled loop decides (docs/design.md steps 1-3,
   ideal sensor), with ``u`` held over each period and integrated by one ``solve_ivp`` call per
   period (the slow reference of the compiled plant ``"pose-rk45"``).
 
@@ -235,7 +235,7 @@ def _run_law(system: _System, y0: np.ndarray, record: _Record, opts: dict) -> No
 
 
 def _run_samples(system: _System, y0: np.ndarray, record: _Record, opts: dict, tau: float, trigger) -> None:
-    """The sampled loop's decisions (DESIGN.md steps 1-3), each period by one ``solve_ivp`` call.
+    """The sampled loop's decisions (docs/design.md steps 1-3), each period by one ``solve_ivp`` call.
 
     ``trigger``: the controller's (ETZD: eq. 4 with ``ctx``'s gamma; ZD: ``J = 1``), for its
     ``min_interval`` and ``max_interval``.

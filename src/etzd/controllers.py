@@ -143,7 +143,15 @@ class Controller:
 
 
 class ZD(Controller):
-    """The ZD controller (eq. 2): the input is recomputed at every sample (or every ``min_interval``)."""
+    """The ZD controller (eq. 2): the input is recomputed at every sample (or every ``min_interval``).
+
+    Parameters
+    ----------
+    lam : float
+        ``lambda > 0``, the ZD convergence rate, 1/s.
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples (:class:`etzd.Trigger`).
+    """
 
     name = "ZD"
 
@@ -155,7 +163,17 @@ class ZD(Controller):
 
 
 class ETZD(Controller):
-    """The ETZD controller (eq. 5): recomputed only when ``J = V_dot + gamma V > 0``."""
+    """The ETZD controller (eq. 5): recomputed only when ``J = V_dot + gamma V > 0``.
+
+    Parameters
+    ----------
+    lam : float
+        ``lambda > 0``, the ZD convergence rate, 1/s.
+    gamma : float
+        ``gamma > 0``, the trigger's parameter (eq. 4), 1/s.
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples (:class:`etzd.Trigger`).
+    """
 
     name = "ETZD"
 
@@ -188,7 +206,19 @@ class _RuleController(Controller):
 
 
 class ETZDFloor(_RuleController):
-    """ETZD with a floor: eq. (4-5), and no update while ``|e|_inf <= epsilon`` (:class:`LyapunovFloorTrigger`)."""
+    """ETZD with a floor: eq. (4-5), and no update while ``|e|_inf <= epsilon`` (:class:`LyapunovFloorTrigger`).
+
+    Parameters
+    ----------
+    lam : float
+        ``lambda > 0``, 1/s.
+    gamma : float
+        ``gamma > 0``, 1/s.
+    epsilon : float
+        The floor on ``|e|_inf``, ``>= 0`` (m and rad alike).
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples.
+    """
 
     name = "ETZD-floor"
 
@@ -197,7 +227,17 @@ class ETZDFloor(_RuleController):
 
 
 class ThresholdZD(_RuleController):
-    """ZD law, send-on-delta: an update when ``|e|_inf > epsilon`` (:class:`ThresholdTrigger`)."""
+    """ZD law, send-on-delta: an update when ``|e|_inf > epsilon`` (:class:`ThresholdTrigger`).
+
+    Parameters
+    ----------
+    lam : float
+        ``lambda > 0``, 1/s.
+    epsilon : float
+        The band on ``|e|_inf``, ``> 0`` (m and rad alike).
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples.
+    """
 
     name = "threshold"
 
@@ -206,7 +246,17 @@ class ThresholdZD(_RuleController):
 
 
 class RelativeZD(_RuleController):
-    """ZD law, relative rule: ``|u_held - u_new|_inf > sigma |u_new|_inf`` (:class:`RelativeTrigger`)."""
+    """ZD law, relative rule: ``|u_held - u_new|_inf > sigma |u_new|_inf`` (:class:`RelativeTrigger`).
+
+    Parameters
+    ----------
+    lam : float
+        ``lambda > 0``, 1/s.
+    sigma : float
+        Relative band, ``> 0``.
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples.
+    """
 
     name = "relative"
 
@@ -215,7 +265,19 @@ class RelativeZD(_RuleController):
 
 
 class MixedZD(_RuleController):
-    """ZD law, mixed rule: ``|u_held - u_new|_inf > sigma |u_new|_inf + delta`` (:class:`MixedTrigger`)."""
+    """ZD law, mixed rule: ``|u_held - u_new|_inf > sigma |u_new|_inf + delta`` (:class:`MixedTrigger`).
+
+    Parameters
+    ----------
+    lam : float
+        ``lambda > 0``, 1/s.
+    sigma : float
+        Relative band, ``>= 0``.
+    delta : float
+        Absolute band, m/s, ``>= 0``.
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples.
+    """
 
     name = "mixed"
 
@@ -226,7 +288,23 @@ class MixedZD(_RuleController):
 
 
 class DynamicZD(_RuleController):
-    """ZD law, dynamic mixed rule with a filter state (:class:`DynamicTrigger`)."""
+    """ZD law, dynamic mixed rule with a filter state (:class:`DynamicTrigger`).
+
+    Parameters
+    ----------
+    lam : float
+        ``lambda > 0``, 1/s.
+    sigma, delta : float
+        The mixed rule's bands, ``>= 0`` (delta in m/s).
+    beta : float
+        Filter rate, 1/s, ``>= 0``.
+    theta : float
+        Weight of the static margin, ``> 0``.
+    eta0 : float
+        The filter state at ``t = 0``, m/s, ``>= 0``.
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples.
+    """
 
     name = "dynamic"
 

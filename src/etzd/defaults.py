@@ -1,4 +1,4 @@
-"""The defaults of a run, defined once (DESIGN.md): the API, the CLI, sweeps and the paper's registry use these."""
+"""The defaults of a run, defined once (docs/design.md): the API, the CLI, sweeps and the paper's registry use these."""
 
 from __future__ import annotations
 

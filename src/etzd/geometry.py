@@ -239,7 +239,30 @@ class StewartPlatform:
         Both half angles must lie in (0, 60) deg: each leg then stays inside its own
         60-degree sector about the vertical axis, so no two legs can meet.
         ``stroke`` is the half-range of every leg about its home length, m.
-        Other keyword arguments are passed to the constructor.
+
+        Parameters
+        ----------
+        base_radius, platform_radius : float
+            Radii of the base and platform joint circles, m.
+        base_half_angle_deg, platform_half_angle_deg : float
+            Half the angle between the two joints of a pair, deg, in (0, 60).
+        home_height : float
+            Height of the platform centre above the base at the home pose, m.
+        stroke : float
+            Half-range of every leg about its home length, m.
+        max_leg_speed : float
+            The legs' speed limit, m/s.
+        **options
+            Further fields of the constructor (``max_condition``, ``name``, ...).
+
+        Returns
+        -------
+        StewartPlatform
+
+        Raises
+        ------
+        GeometryError
+            For a length that is not positive and finite, or a half angle outside (0, 60) deg.
         """
         base_radius, platform_radius = _length("base_radius", base_radius), _length("platform_radius", platform_radius)
         stroke, home_height = _length("stroke", stroke), _length("home_height", home_height)
@@ -266,7 +289,8 @@ class StewartPlatform:
 
     @classmethod
     def default(cls) -> StewartPlatform:
-        """The DESIGN.md default: radii 0.5 / 0.3 m, half angles 15 deg, home height 0.5 m.
+        """The default geometry of the design (docs/design.md): radii 0.5 / 0.3 m, half angles 15 deg,
+        home height 0.5 m.
 
         Zig-zag legs (see :meth:`symmetric`), every home leg 0.574624 m, exact-Jacobian
         condition number 6.6667 at home.  Stroke +-0.16 m about the home length: the
@@ -283,6 +307,21 @@ class StewartPlatform:
         numbers, m) or the parameters of :meth:`symmetric`; the stroke as
         ``stroke`` (half-range about the home length) or per-leg
         ``min_leg_length`` / ``max_leg_length``.
+
+        Parameters
+        ----------
+        path : path-like
+            The TOML file (at most 64 MiB of UTF-8 text).
+
+        Returns
+        -------
+        StewartPlatform
+
+        Raises
+        ------
+        ConfigError
+            Naming the file and the field, for a file that cannot be read, is not TOML or holds a
+            geometry that cannot exist.
         """
         path = Path(path)
         limit = file_limit(MAX_PLATFORM_FILE_BYTES)
@@ -307,7 +346,24 @@ class StewartPlatform:
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>") -> StewartPlatform:
-        """Build a platform from the fields :meth:`from_toml` accepts; errors name ``source``."""
+        """Build a platform from the fields :meth:`from_toml` accepts.
+
+        Parameters
+        ----------
+        data : dict
+            The fields, as in a TOML file's ``[platform]`` table.
+        source : str
+            What the fields came from, named in error messages.
+
+        Returns
+        -------
+        StewartPlatform
+
+        Raises
+        ------
+        ConfigError
+            Naming ``source`` and the field.
+        """
         if not isinstance(data, dict):
             raise ConfigError(f"{source}: expected a table of platform fields, got {describe(data)}")
         unknown = sorted((key for key in data if key not in _TOML_FIELDS), key=str)
@@ -349,7 +405,18 @@ class StewartPlatform:
         return cls(a, b, height, **data)
 
     def to_toml(self, path: str | os.PathLike) -> Path:
-        """Write this platform as TOML (explicit joints; reads back identical with :meth:`from_toml`)."""
+        """Write this platform as TOML (explicit joints; reads back identical with :meth:`from_toml`).
+
+        Parameters
+        ----------
+        path : path-like
+            The file to write (atomically).
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
 
         def vec(v) -> str:
             return "[" + ", ".join(repr(float(x)) for x in v) + "]"
@@ -378,37 +445,141 @@ class StewartPlatform:
         return self.leg_lengths(np.zeros(6))
 
     def leg_vectors(self, pose) -> np.ndarray:
-        """See :func:`etzd.kinematics.leg_vectors`."""
+        """Leg vectors ``l_i = c + T b'_i - a_i`` (eq. 6); see :func:`etzd.kinematics.leg_vectors`.
+
+        Parameters
+        ----------
+        pose : array_like, shape (..., 6)
+            ``[x, y, z, phi, theta, psi]``, m and rad, relative to home.
+
+        Returns
+        -------
+        ndarray, shape (..., 6, 3)
+            One vector per leg, base frame, m.
+        """
         return kinematics.leg_vectors(self, pose)
 
     def leg_lengths(self, pose) -> np.ndarray:
-        """See :func:`etzd.kinematics.leg_lengths`."""
+        """Leg lengths ``lbar_i = |l_i|`` (eq. 6); see :func:`etzd.kinematics.leg_lengths`.
+
+        Parameters
+        ----------
+        pose : array_like, shape (..., 6)
+            m and rad, relative to home.
+
+        Returns
+        -------
+        ndarray, shape (..., 6)
+            m.
+        """
         return kinematics.leg_lengths(self, pose)
 
     def jacobian(self, pose, kind: str = "exact") -> np.ndarray:
-        """See :func:`etzd.kinematics.jacobian`."""
+        """The Jacobian ``d lbar / d r`` (eq. 9); see :func:`etzd.kinematics.jacobian`.
+
+        Parameters
+        ----------
+        pose : array_like, shape (..., 6)
+            m and rad, relative to home.
+        kind : {"exact", "paper"}
+            The true derivative, or eq. (9) as printed.
+
+        Returns
+        -------
+        ndarray, shape (..., 6, 6)
+        """
         return kinematics.jacobian(self, pose, kind)
 
     def forward_kinematics(self, lengths, guess=None) -> np.ndarray:
-        """See :func:`etzd.kinematics.forward_kinematics`."""
+        """The pose with the given leg lengths; see :func:`etzd.kinematics.forward_kinematics`.
+
+        Parameters
+        ----------
+        lengths : array_like, shape (..., 6)
+            Leg lengths, m.
+        guess : array_like, shape (..., 6), optional
+            Newton's starting pose; home when omitted.
+
+        Returns
+        -------
+        ndarray, shape (..., 6)
+            m and rad, relative to home.
+        """
         return kinematics.forward_kinematics(self, lengths, guess)
 
     def condition_number(self, pose, kind: str = "exact"):
-        """See :func:`etzd.kinematics.condition_number`."""
+        """The Jacobian's 2-norm condition number; see :func:`etzd.kinematics.condition_number`.
+
+        Parameters
+        ----------
+        pose : array_like, shape (..., 6)
+            m and rad, relative to home.
+        kind : {"exact", "paper"}
+            Which Jacobian.
+
+        Returns
+        -------
+        float or ndarray, shape (...)
+        """
         return kinematics.condition_number(self, pose, kind)
 
     def check_pose(self, pose, max_condition: float | None = None) -> None:
-        """See :func:`etzd.kinematics.check_pose`."""
+        """Check poses against the stroke and the singularity limit; see :func:`etzd.kinematics.check_pose`.
+
+        Parameters
+        ----------
+        pose : array_like, shape (..., 6)
+            m and rad, relative to home.
+        max_condition : float, optional
+            Condition-number limit; the platform's ``max_condition`` when omitted.
+
+        Raises
+        ------
+        UnreachablePoseError
+            A leg outside its stroke (naming the leg and its length).
+        SingularityError
+            A condition number beyond the limit.
+        """
         kinematics.check_pose(self, pose, max_condition)
 
     def check_path(
         self, poses, twists=None, times=None, *, max_condition: float | None = None, what: str = "pose"
     ) -> None:
-        """See :func:`etzd.kinematics.check_path`."""
+        """Check a sampled path before a run; see :func:`etzd.kinematics.check_path`.
+
+        Parameters
+        ----------
+        poses : array_like, shape (N, 6)
+            Desired poses, m and rad.
+        twists : array_like, shape (N, 6), optional
+            Their rates; with them the feed-forward leg speeds ``A r_d_dot`` are checked too.
+        times : array_like, shape (N,), optional
+            Sample times, s, named in the errors.
+        max_condition : float, optional
+            Condition-number limit; the platform's when omitted.
+        what : str
+            What the poses are, named in the errors.
+
+        Raises
+        ------
+        UnreachablePoseError, SingularityError, LegSpeedError
+            Naming the time and the leg.
+        """
         kinematics.check_path(self, poses, twists, times, max_condition=max_condition, what=what)
 
     def leg_clearance(self, pose):
-        """See :func:`etzd.kinematics.leg_clearance`."""
+        """The smallest distance between two leg segments; see :func:`etzd.kinematics.leg_clearance`.
+
+        Parameters
+        ----------
+        pose : array_like, shape (..., 6)
+            m and rad, relative to home.
+
+        Returns
+        -------
+        float or ndarray, shape (...)
+            m.
+        """
         return kinematics.leg_clearance(self, pose)
 
     # ------------------------------------------------------------------ comparison, text
@@ -433,7 +604,13 @@ class StewartPlatform:
     __hash__ = None  # type: ignore[assignment]
 
     def describe(self) -> str:
-        """A human-readable summary: joints, stroke, home leg lengths, conditioning."""
+        """A human-readable summary: joints, stroke, home leg lengths, conditioning.
+
+        Returns
+        -------
+        str
+            Several lines, one per leg after a header (``etzd describe`` prints it).
+        """
         home = self.home_leg_lengths
         rows = [
             f"Stewart platform {self.name!r} (6-6)",

@@ -203,8 +203,18 @@ def jacobian(platform: StewartPlatform, pose, kind: str = "exact") -> np.ndarray
 def condition_number(platform: StewartPlatform, pose, kind: str = "exact") -> np.ndarray | float:
     """2-norm condition number of the Jacobian (SI units: m and rad mixed).
 
-    Returns a float for one pose, an array of shape ``(...)`` for a batch;
-    ``inf`` where the Jacobian is singular.
+    Parameters
+    ----------
+    platform : StewartPlatform
+    pose : array_like, shape (..., 6)
+        m and rad, relative to home.
+    kind : {"exact", "paper"}
+        Which Jacobian (:func:`jacobian`).
+
+    Returns
+    -------
+    float or ndarray, shape (...)
+        A float for one pose, an array for a batch; ``inf`` where the Jacobian is singular.
     """
     A = jacobian(platform, pose, kind)
     s = np.linalg.svd(A, compute_uv=False)
@@ -270,7 +280,21 @@ def _fk_residual(platform: StewartPlatform, pose: np.ndarray, target: np.ndarray
 
 
 def closest_legs(platform: StewartPlatform, pose) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`leg_clearance` and the two legs (0-based, shape (..., 2)) that realise it."""
+    """:func:`leg_clearance` and the two legs that realise it.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    pose : array_like, shape (..., 6)
+        m and rad, relative to home.
+
+    Returns
+    -------
+    distance : ndarray, shape (...)
+        The smallest distance between two leg segments, m.
+    pairs : ndarray of int, shape (..., 2)
+        The two legs (0-based).
+    """
     flat, batch = _poses(pose, "pose")
     distance = np.empty(flat.shape[0])
     pairs = np.empty((flat.shape[0], 2), dtype=np.int64)
@@ -395,6 +419,14 @@ def check_pose(platform: StewartPlatform, pose, max_condition: float | None = No
     Checks every leg length against its stroke ``[min_leg_length, max_leg_length]``
     and the exact Jacobian's condition number against ``max_condition``
     (default ``platform.max_condition``), pose by pose.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    pose : array_like, shape (..., 6)
+        m and rad, relative to home.
+    max_condition : float, optional
+        Condition-number limit; ``platform.max_condition`` when omitted.
 
     Raises
     ------

@@ -1,4 +1,4 @@
-"""Tracking metrics of a run (paper §3.1; definitions fixed in DESIGN.md)."""
+"""Tracking metrics of a run (paper §3.1; definitions fixed in docs/design.md)."""
 
 from __future__ import annotations
 

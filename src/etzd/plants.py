@@ -9,11 +9,11 @@ A plant is the third stage of the loop.  It owns a state of its own size and is 
 ``advance(params, state, k, applied, tau, out) -> status``
     move the state over ``[t_k, t_k + tau)`` with the leg velocities ``applied`` (6,) held,
     and write the output at the new state: the pose, the pose rate ``applied`` produces there
-    (what an ideal sensor reads at ``t_(k+1)``, DESIGN.md step 1) and the leg lengths.  A numba
+    (what an ideal sensor reads at ``t_(k+1)``, docs/design.md step 1) and the leg lengths.  A numba
     function compiled with ``etzd._core.jit.PLANT_SIG`` runs in the compiled loop; a plain Python
     function runs in the loop's Python definition.
 
-Built-in plants (DESIGN.md, "Plants"):
+Built-in plants (docs/design.md, "Plants"):
 
 ``"pose"``
     the paper's model, ``r_{k+1} = r_k + tau A^-1(r_k) u_k`` (forward Euler of eq. 9 inverted),
@@ -121,7 +121,7 @@ def get_plant(plant: str | Plant) -> Plant:
     return PLANTS.get(plant)
 
 
-# "mujoco" (DESIGN.md, "Plants"): an optional extra, imported when a run first uses it, so that
+# "mujoco" (docs/design.md, "Plants"): an optional extra, imported when a run first uses it, so that
 # ``import etzd`` never imports MuJoCo.  etzd.mujoco.plant(**options) makes one with other options.
 def _mujoco_init(platform, pose0: np.ndarray, jacobian: int):
     try:

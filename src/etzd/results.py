@@ -37,14 +37,14 @@ ARRAY_FIELDS = (
 
 @dataclass(eq=False)
 class SimulationResult:
-    """One run of :func:`etzd.simulate` (DESIGN.md, "The sampled-data loop").
+    """One run of :func:`etzd.simulate` (docs/design.md, "The sampled-data loop").
 
     Row ``k`` of every array belongs to sample ``t_k = k tau``: ``error[k]`` is
     ``r_d(t_k) - r_a(t_k)`` before the input of sample ``k`` acts, ``u[k]`` is
     the input held over ``[t_k, t_k + tau)`` and ``updated[k]`` whether it was
-    recomputed at ``t_k``.
+    recomputed at ``t_k``.  :attr:`error` is ``pose_desired - pose_actual``.
 
-    Attributes
+    Parameters
     ----------
     t : ndarray (N,)
         Sample times, s.
@@ -52,14 +52,13 @@ class SimulationResult:
         ``r_d`` and ``r_d_dot`` (m, rad; m/s, rad/s).
     pose_actual, pose_measured : ndarray (N, 6)
         True pose and what the sensor reported.
-    error : ndarray (N, 6)
-        True tracking error ``r_d - r_a``.
     u : ndarray (N, 6)
         The transmitted leg-velocity command held over ``[t_k, t_k + tau)``, m/s.
     u_applied : ndarray (N, 6)
         What the actuator applied over that period (``u`` within the speed and stroke limits,
         for the default hold), m/s.
     updated : ndarray of bool (N,)
+        Whether the command was recomputed and transmitted at ``t_k``.
     J : ndarray (N,)
         The trigger's event function (eq. 4 for ETZD; 1 for ZD, which always fires).
     leg_lengths : ndarray (N, 6)
@@ -70,6 +69,10 @@ class SimulationResult:
         Everything that defines the run (task, controller, plant, ...).
     flags : ndarray of int (N,)
         Bits per sample (``etzd._core.layout.FLAG_*``): updated, speed saturated, stroke limited.
+    config : RunConfig or None
+        The configuration that produced this result, when it was run from one.
+    platform : StewartPlatform or None
+        The platform it ran on (not serialised; None: unknown).
     event_times : ndarray (M,) or None
         A continuous-time run's update times, s (:func:`etzd.simulate_continuous`; not serialised);
         its count ``params["events"]`` is the run's ``update_count``.
@@ -100,7 +103,25 @@ class SimulationResult:
 
     @classmethod
     def from_record(cls, rec, flags, pose_desired, twist_desired, tau: float, params: dict) -> SimulationResult:
-        """A result from the loop's record (``rec`` (N, REC_SIZE), ``flags`` (N,); layout ``REC_*``)."""
+        """A result from the loop's record (layout ``etzd._core.layout.REC_*``).
+
+        Parameters
+        ----------
+        rec : ndarray, shape (N, REC_SIZE)
+            The loop's rows.
+        flags : ndarray of int, shape (N,)
+            The loop's flags per sample.
+        pose_desired, twist_desired : ndarray, shape (N, 6)
+            The path's samples.
+        tau : float
+            Control period, s.
+        params : dict
+            The run's parameters.
+
+        Returns
+        -------
+        SimulationResult
+        """
 
         def cols(offset: int) -> np.ndarray:
             return rec[:, offset : offset + 6]
@@ -123,7 +144,21 @@ class SimulationResult:
 
     @classmethod
     def from_arrays(cls, arrays: dict, tau: float, params: dict | None = None) -> SimulationResult:
-        """A result from its :data:`ARRAY_FIELDS` (as a store keeps them)."""
+        """A result from its arrays (:data:`etzd.results.ARRAY_FIELDS`, as a store keeps them).
+
+        Parameters
+        ----------
+        arrays : dict of str to ndarray
+            Every array of :data:`etzd.results.ARRAY_FIELDS`, one row per sample.
+        tau : float
+            Control period, s.
+        params : dict, optional
+            The run's parameters.
+
+        Returns
+        -------
+        SimulationResult
+        """
         n = len(arrays["updated"])
         return cls(
             t=np.arange(n) * tau,
@@ -176,7 +211,14 @@ class SimulationResult:
     # ------------------------------------------------------------------ export
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The per-sample arrays as named 1-D columns (the CSV's columns)."""
+        """The per-sample arrays as named 1-D columns (the CSV's columns).
+
+        Returns
+        -------
+        dict of str to ndarray, each shape (N,)
+            ``t``; ``rd_*``, ``ra_*``, ``e_*`` per axis; ``u1..u6``, ``ua1..ua6``; ``updated``,
+            ``saturated``, ``J``; ``l1..l6``.
+        """
         cols: dict[str, np.ndarray] = {"t": self.t}
         for prefix, arr in (("rd_", self.pose_desired), ("ra_", self.pose_actual), ("e_", self.error)):
             cols.update({prefix + axis: arr[:, i] for i, axis in enumerate(AXES)})
@@ -189,26 +231,65 @@ class SimulationResult:
         return cols
 
     def to_csv(self, path: str | os.PathLike) -> Path:
-        """Write one row per sample (deterministic ``%.17g`` text), atomically."""
+        """Write one row per sample (deterministic ``%.17g`` text), atomically.
+
+        Parameters
+        ----------
+        path : path-like
+            The CSV file.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         return write_csv(path, self.columns(), int_columns=("updated", "saturated"))
 
     def summary(self) -> dict[str, Any]:
-        """``{"params", "metrics"}`` and, for a run made from a :class:`etzd.RunConfig`, its ``"config"``
-        (what ``etzd animate`` re-runs): what :meth:`to_json` writes."""
+        """What :meth:`to_json` writes.
+
+        Returns
+        -------
+        dict
+            ``{"params", "metrics"}`` and, for a run made from a :class:`etzd.RunConfig`, its
+            ``"config"`` (what ``etzd animate`` re-runs).
+        """
         out: dict[str, Any] = {"params": self.params, "metrics": self.metrics}
         if self.config is not None:
             out["config"] = self.config.to_dict()
         return out
 
     def to_json(self, path: str | os.PathLike | None = None) -> str:
-        """The run's parameters and metrics as JSON; written atomically when ``path`` is given."""
+        """The run's parameters and metrics as JSON (:meth:`summary`).
+
+        Parameters
+        ----------
+        path : path-like, optional
+            Where to write it, atomically; nothing is written when omitted.
+
+        Returns
+        -------
+        str
+            The JSON text.
+        """
         text = json.dumps(self.summary(), indent=2, allow_nan=False) + "\n"
         if path is not None:
             atomic_write_text(path, text)
         return text
 
     def to_dataframe(self):
-        """The per-sample columns as a pandas DataFrame (needs pandas)."""
+        """The per-sample columns as a pandas DataFrame (needs pandas).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per sample, the columns of :meth:`columns`.
+
+        Raises
+        ------
+        EtzdError
+            When pandas is not installed.
+        """
         try:
             import pandas as pd
         except ImportError:
@@ -216,7 +297,20 @@ class SimulationResult:
         return pd.DataFrame(self.columns())
 
     def plot(self, out_prefix: str | os.PathLike | None = None, formats=("png",)):
-        """The paper's Figure 3-4 / 8-9 panels; see :func:`etzd.plotting.plot_run`."""
+        """The paper's Figure 3-4 / 8-9 panels; see :func:`etzd.plotting.plot_run`.
+
+        Parameters
+        ----------
+        out_prefix : path-like, optional
+            Files ``{out_prefix}_pose.{fmt}`` and ``{out_prefix}_errors.{fmt}``; None returns the
+            figures instead.
+        formats : sequence of {"png", "svg", "pdf"}
+            The file formats.
+
+        Returns
+        -------
+        list of Path, or dict {"pose": Figure, "errors": Figure} when ``out_prefix`` is None
+        """
         from .plotting import plot_run
 
         return plot_run(self, out_prefix, formats=formats)
@@ -228,15 +322,38 @@ class SimulationResult:
     ) -> Path:
         """Write a GIF or MP4 of the run; see :func:`etzd.animation.animate`.
 
-        ``platform``: the geometry to draw; by default the one the run used (``self.platform``,
-        set by :func:`etzd.simulate`), else :meth:`StewartPlatform.default`.
+        Parameters
+        ----------
+        path : path-like
+            ``.gif`` (Pillow) or ``.mp4`` (needs ffmpeg).
+        platform : StewartPlatform, optional
+            The geometry to draw; by default the one the run used (``self.platform``, set by
+            :func:`etzd.simulate`), else :meth:`etzd.StewartPlatform.default`.
+        fps : float
+            Frames per second.
+        speed : float
+            Simulated seconds per second of animation.
+
+        Returns
+        -------
+        Path
+            The file written.
         """
         return animation.animate(self, path, self._platform(platform), fps, speed)
 
     def plot_platform(self, t: float, platform: StewartPlatform | None = None):
-        """A still of the platform at time ``t`` (s); see :func:`etzd.animation.plot_platform`.
+        """A still of the platform at time ``t``; see :func:`etzd.animation.plot_platform`.
 
-        ``platform`` as in :meth:`animate`. Returns the figure.
+        Parameters
+        ----------
+        t : float
+            Time, s; the nearest sample is drawn.
+        platform : StewartPlatform, optional
+            As in :meth:`animate`.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
         """
         return animation.plot_platform(self, t, self._platform(platform))
 

@@ -34,7 +34,7 @@ class Sensor:
     orientation_std : float
         Standard deviation of the noise on phi, theta, psi, rad.
     twist : {"ideal", "difference", "filtered"}
-        ``"ideal"``: the true twist the held input produces (DESIGN.md, step 1).
+        ``"ideal"``: the true twist the held input produces (docs/design.md, step 1).
         ``"difference"``: backward difference of the measured poses,
         ``d_k = (r_m(t_k) - r_m(t_{k-1})) / tau`` (zero at ``k = 0``), which also
         differentiates the noise.  ``"filtered"``: that difference through a first-order

@@ -1,6 +1,6 @@
-"""Simulate the sampled-data control loop (DESIGN.md, "The sampled-data loop").
+"""Simulate the sampled-data control loop (docs/design.md, "The sampled-data loop").
 
-There is one loop, :func:`etzd._core.loop.run_loop`, in three stages: the trigger (a
+There is one loop, ``etzd._core.loop.run_loop``, in three stages: the trigger (a
 :class:`etzd.Trigger` of the controller), the actuator (:mod:`etzd.actuators`) and the plant
 (:mod:`etzd.plants`).  When all three are numba functions the loop runs compiled (and cached on
 disk); when the plant is plain Python (a physics engine stepped from Python) the loop's Python
@@ -56,7 +56,7 @@ def simulate(
     actuator: str | Actuator | None = defaults.ACTUATOR,
     trigger_input: str = "held",
 ) -> SimulationResult:
-    """Simulate the sampled-data control loop of DESIGN.md.
+    """Simulate the sampled-data control loop of docs/design.md.
 
     Parameters
     ----------
@@ -93,7 +93,7 @@ def simulate(
         Its ``params`` get the desired path.
     trigger_input : {"held", "new"}
         Which input the trigger's ``e_dot`` belongs to: ``"held"``, the one the legs are
-        following (DESIGN.md, step 1; the measured twist); ``"new"``, the command the law has
+        following (docs/design.md, step 1; the measured twist); ``"new"``, the command the law has
         just computed at this sample, through the law's model (``A^-1 u_new = r_d_dot +
         lambda e``, so ``e_dot = -lambda e`` and ETZD's ``J = (gamma / 2 - lambda) |e|^2``).
         ``"new"`` computes the law at every sample.

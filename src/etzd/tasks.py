@@ -6,7 +6,7 @@ home pose, and to their time derivatives (m/s, rad/s).  The simulator calls
 :meth:`Task.sample` once with every sample time ``t_k = k tau``.
 
 The paper (§3) shows an ellipse and a rhomboid but gives no equations; the
-equations here are the project's, fixed in DESIGN.md ("The two tasks").  Both
+equations here are the project's, fixed in docs/design.md ("The two tasks").  Both
 tasks make two circulations of period ``P = T / 2 = 4 s`` in the paper's
 ``T = 8 s`` and start at pose 0 at ``t = 0``.
 
@@ -285,7 +285,7 @@ def ellipse(
     psi_amp: float = 0.08,
     duration: float | None = None,
 ) -> Task:
-    """Elliptical task (project's equations, DESIGN.md; the paper gives none).
+    """Elliptical task (project's equations, docs/design.md; the paper gives none).
 
     With ``s = 2 pi t / P``::
 
@@ -368,7 +368,7 @@ def rhomboid(
     psi_amp: float = 0.06,
     duration: float | None = None,
 ) -> Task:
-    """Rhomboidal task (project's equations, DESIGN.md; the paper gives none).
+    """Rhomboidal task (project's equations, docs/design.md; the paper gives none).
 
     XY visits the vertices ``(0, 0) -> (d1/2, d2/2) -> (d1, 0) -> (d1/2, -d2/2)
     -> (0, 0)``, each edge in ``P/4`` with the rest-to-rest quintic

@@ -9,7 +9,7 @@ twist, the held command, the leg lengths, the desired pose and twist, ``t_k``, `
 samples since the last update; and, when the trigger sets ``needs_command = True``, the command the
 law gives at this sample (``SIG_U_NEW``) -- which costs a Jacobian and the law at every sample: such
 a trigger saves transmissions, not computation.  The kernel is a numba function compiled with
-:data:`etzd._core.jit.TRIGGER_SIG` (the loop is then compiled) or a plain Python function of the
+``etzd._core.jit.TRIGGER_SIG`` (the loop is then compiled) or a plain Python function of the
 same arguments (the same loop then runs uncompiled).  ``state`` is a float array the trigger may
 use as memory; it is zeroed by :meth:`etzd.Controller.reset` and before every run.
 
@@ -116,7 +116,20 @@ class Trigger:
         self.params = np.zeros(1)
 
     def set_intervals(self, min_interval: int = 1, max_interval: int = 0) -> None:
-        """The Zeno guard (``min_interval >= 1`` samples) and the heartbeat (``max_interval``, 0: none)."""
+        """Set the Zeno guard and the heartbeat.
+
+        Parameters
+        ----------
+        min_interval : int
+            At least this many samples between two updates, ``>= 1`` (1: no guard).
+        max_interval : int
+            An update at least every this many samples, ``>= 0`` (0: no heartbeat).
+
+        Raises
+        ------
+        EtzdError
+            For a bound that is not a whole number in range.
+        """
         self.min_interval = whole_number("min_interval", min_interval, 1)
         self.max_interval = whole_number("max_interval", max_interval, 0)
 
@@ -132,18 +145,43 @@ class Trigger:
         return hasattr(kernel, "signatures") and hasattr(kernel, "py_func")
 
     def new_state(self) -> np.ndarray:
-        """A zeroed state vector for one run."""
+        """A zeroed state vector for one run.
+
+        Returns
+        -------
+        ndarray, shape (max(state_size, 1),)
+        """
         return np.zeros(max(int(self.state_size), 1))
 
     def value(self, state: np.ndarray, k: int, sig: np.ndarray) -> float:
-        """Evaluate the event function once (outside the simulation loop) on a ``sig`` vector."""
+        """Evaluate the event function once (outside the simulation loop) on a ``sig`` vector.
+
+        Parameters
+        ----------
+        state : ndarray
+            The trigger's memory (:meth:`new_state`); the kernel may update it.
+        k : int
+            Sample index.
+        sig : array_like, shape (SIG_SIZE,)
+            What the loop sees at this sample (:func:`etzd.signals`).
+
+        Returns
+        -------
+        float
+            ``J``; an update when ``J > 0``.
+        """
         return float(self.kernel_function(self.params, state, int(k), np.ascontiguousarray(sig, dtype=float)))
 
     def describe(self) -> str:
         return self.name
 
     def rule_params(self) -> dict:
-        """The rule's parameters by name (``as_dict`` and the labels)."""
+        """The rule's parameters by name (``as_dict`` and the labels).
+
+        Returns
+        -------
+        dict of str to float
+        """
         return {}
 
     def as_dict(self) -> dict:
@@ -156,7 +194,13 @@ class Trigger:
 
 
 class AlwaysTrigger(Trigger):
-    """Recompute at every sample: the periodic (ZD) update."""
+    """Recompute at every sample: the periodic (ZD) update.
+
+    Parameters
+    ----------
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples (:class:`Trigger`).
+    """
 
     name = "always"
     kernel = kernels.always

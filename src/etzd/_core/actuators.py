@@ -1,4 +1,4 @@
-"""Kernels of the built-in holds (signature :data:`etzd._core.jit.ACTUATOR_SIG`).
+"""Kernels of the built-in holds (signature ``etzd._core.jit.ACTUATOR_SIG``).
 
 Each hold is three steps, the first and last shared (inline helpers):
 

@@ -5,7 +5,7 @@ vectorised functions in :mod:`etzd.kinematics` and the simulation loop both
 call them.  They trust their inputs and write into caller-provided arrays so
 that the simulation's inner loop allocates nothing.
 
-The platform is passed as a flat ``model`` vector; its layout is in :mod:`etzd._core.layout`.
+The platform is passed as a flat ``model`` vector; its layout is in ``etzd._core.layout``.
 """
 
 from __future__ import annotations

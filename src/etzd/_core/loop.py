@@ -1,4 +1,4 @@
-"""The one sampled-data loop in three stages: trigger -> actuator -> plant (DESIGN.md).
+"""The one sampled-data loop in three stages: trigger -> actuator -> plant (docs/design.md).
 
 At sample ``k`` (:func:`run_loop`):
 

@@ -1,4 +1,4 @@
-"""Kernels of the built-in plants (signature :data:`etzd._core.jit.PLANT_SIG`).
+"""Kernels of the built-in plants (signature ``etzd._core.jit.PLANT_SIG``).
 
 Both keep the state layout ``layout.PST_*`` (pose, leg lengths, then scratch whose LU factors of
 the Jacobian are reused while the pose is unchanged) and take ``params = [model..., kind]``.

@@ -1,4 +1,4 @@
-"""Kernels of the built-in triggers (signature :data:`etzd._core.jit.TRIGGER_SIG`).
+"""Kernels of the built-in triggers (signature ``etzd._core.jit.TRIGGER_SIG``).
 
 Every kernel returns ``J``; the loop fires when ``J > 0`` (and at ``k = 0``).  Norms are
 infinity norms throughout: ``|e|`` is the largest of the six error components (m and rad

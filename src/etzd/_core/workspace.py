@@ -1,8 +1,8 @@
 """Compiled workspace kernels: the path check (stroke, conditioning, leg speed) and leg clearance.
 
-Like :mod:`etzd._core.kinematics` these trust their inputs and write into caller-provided
+Like ``etzd._core.kinematics`` these trust their inputs and write into caller-provided
 arrays; :mod:`etzd.kinematics` validates and delegates here.  The check codes below belong
-with the other status codes in :mod:`etzd._core.layout` and should move there.
+with the other status codes in ``etzd._core.layout`` and should move there.
 """
 
 from __future__ import annotations

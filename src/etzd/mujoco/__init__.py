@@ -3,7 +3,7 @@
 Needs the ``mujoco`` package (``pip install 'etzd[mujoco]'``). :func:`model_xml` writes the
 MJCF model of a :class:`~etzd.geometry.StewartPlatform`; :class:`HexapodSim` compiles it and
 advances it one control period at a time, reporting blow-ups as the loop's status codes
-(:mod:`etzd._core.layout`); :func:`plant` makes it a plant of :func:`etzd.simulate`
+(``etzd._core.layout``); :func:`plant` makes it a plant of :func:`etzd.simulate`
 (``plant="mujoco"`` is that plant with the default options).
 """
 

@@ -1,6 +1,6 @@
 """MJCF text of a 6-UPS hexapod built from a :class:`~etzd.geometry.StewartPlatform`.
 
-Topology (DESIGN.md, "Plants", ``"mujoco"``): the platform is a free body with six
+Topology (docs/design.md, "Plants", ``"mujoco"``): the platform is a free body with six
 anchor sites at ``b'_i``; leg ``i`` is a cylinder body at ``a_i`` on two hinges (a
 universal joint) whose local ``z`` axis points at its platform anchor in the home pose,
 with a rod child body on a ``slide`` joint along ``z``. The rod tip site sits at

@@ -55,7 +55,7 @@ def advance(params: np.ndarray, state: np.ndarray, k: int, applied: np.ndarray, 
 
     ``out`` (layout ``OUT_*``) gets the pose, its rate read from MuJoCo's velocities at the new
     state (what an ideal sensor reads: the servo lag and the sag included, not ``A^-1 u``)
-    and the leg lengths.  Returns a status code of :mod:`etzd._core.layout` (0: ok).
+    and the leg lengths.  Returns a status code of ``etzd._core.layout`` (0: ok).
     """
     try:
         sim = _RUNS[int(params[PARAM_RUN])]
