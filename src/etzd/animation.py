@@ -55,8 +55,23 @@ def _check_result(result: Any) -> tuple[np.ndarray, ...]:
 
 
 def frame_count(t, fps: float, speed: float = 1.0) -> int:
-    """Frames of an animation of samples ``t`` (N,): ``round(fps * duration / speed)``,
-    ``duration = t[-1] + (t[1] - t[0])`` (the last sample's period included)."""
+    """Frames of an animation of a run.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        The run's sample times, s (at least two).
+    fps : float
+        Frames per second.
+    speed : float
+        Simulated seconds per second of animation.
+
+    Returns
+    -------
+    int
+        ``round(fps * duration / speed)``, at least 1, with ``duration = t[-1] + (t[1] - t[0])``
+        (the last sample's period included).
+    """
     t = np.asarray(t, dtype=float)
     return max(1, round(fps * (t[-1] + (t[1] - t[0])) / speed))
 
@@ -268,8 +283,26 @@ def _nearest(t: np.ndarray, times: np.ndarray) -> np.ndarray:
 def plot_platform(result: Any, t: float, platform: StewartPlatform, ax: Axes | None = None) -> Figure:
     """A still of the run at the sample nearest to time ``t`` (s), paths traced up to it.
 
-    With ``ax`` (a 3-D axes) it draws there, without the time bar; otherwise it makes a figure
-    laid out like one frame of :func:`animate`. Returns the figure.
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    t : float
+        Time, s, ``>= 0``.
+    platform : StewartPlatform
+        The geometry to draw.
+    ax : matplotlib axes, optional
+        A 3-D axes to draw in, without the time bar; otherwise a figure laid out like one frame of
+        :func:`animate`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    EtzdError
+        For a negative or non-finite ``t``, or an ``ax`` that is not 3-D.
     """
     if isinstance(t, bool) or not isinstance(t, (int, float)) or not np.isfinite(t) or t < 0:
         raise EtzdError(f"t: expected a time >= 0 (s), got {t!r}")

@@ -68,12 +68,32 @@ def _platform_cached(path: str | None, digest: str | None) -> StewartPlatform:
 
 
 def load_platform(path: str | None) -> StewartPlatform:
-    """The platform of a TOML file (None: the default), built once per file content and process."""
+    """The platform of a TOML file, built once per file content and process.
+
+    Parameters
+    ----------
+    path : str or None
+        A platform TOML file; None: :meth:`etzd.StewartPlatform.default`.
+
+    Returns
+    -------
+    StewartPlatform
+    """
     return _platform_cached(path, None if path is None else _file_digest(path, "a platform TOML file"))
 
 
 def load_task(name: str):
-    """A registered task by name, or a task CSV file (columns ``t, x, y, z, phi, theta, psi``)."""
+    """A registered task by name, or a task CSV file (columns ``t, x, y, z, phi, theta, psi``).
+
+    Parameters
+    ----------
+    name : str
+        A name of ``etzd.tasks.TASKS`` or the path of a CSV file.
+
+    Returns
+    -------
+    Task
+    """
     return tasks.from_csv(name) if _is_file_task(name) else tasks.get(name)
 
 
@@ -140,6 +160,8 @@ class RunConfig:
         :data:`etzd.continuous.DISCRETISATIONS` (:func:`etzd.simulate_continuous`: ZD or ETZD,
         plant ``"pose"`` or ``"legs"``, the ideal actuator and sensor).
 
+    Notes
+    -----
     The channel fields are passed to the actuator's factory (every built-in hold takes
     ``delay``, ``loss``, ``seed``); at their defaults they are left out of :meth:`to_dict`, so the
     identity (and store key) of a run without a channel is what it was before they existed; so are
@@ -234,7 +256,14 @@ class RunConfig:
     # -------------------------------------------------------------------- identity
 
     def to_dict(self) -> dict:
-        """The JSON-able fields (``from_dict`` reads them back)."""
+        """The JSON-able fields (:meth:`from_dict` reads them back).
+
+        Returns
+        -------
+        dict
+            Every field, the channel fields, ``trigger_input`` and ``discretisation`` left out at
+            their defaults.
+        """
         data = asdict(self)
         data["sensor"] = None if self.sensor is None else self.sensor.as_dict()
         data["options"] = dict(self.options)
@@ -252,12 +281,34 @@ class RunConfig:
         return {k: v for k, v in values.items() if v != defaults_[k]}
 
     def build_actuator(self):
-        """The actuator: the registered factory called with :attr:`channel`."""
+        """The actuator: the registered factory called with :attr:`channel`.
+
+        Returns
+        -------
+        Actuator
+        """
         return ACTUATORS.get(self.actuator)(**self.channel)
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>") -> RunConfig:
-        """A configuration from :meth:`to_dict`'s fields; errors name ``source`` and the field."""
+        """A configuration from :meth:`to_dict`'s fields.
+
+        Parameters
+        ----------
+        data : dict
+            The fields.
+        source : str
+            What the fields came from, named in error messages.
+
+        Returns
+        -------
+        RunConfig
+
+        Raises
+        ------
+        ConfigError
+            Naming ``source`` and the field, for an unknown field or a bad value.
+        """
         if not isinstance(data, dict):
             raise ConfigError(f"{source}: expected a table of run fields")
         known = {f.name for f in fields(cls)}
@@ -273,7 +324,12 @@ class RunConfig:
             raise ConfigError(f"{source}: {exc}") from None
 
     def resolved(self) -> RunConfig:
-        """This configuration with the task's duration filled in and file paths made absolute."""
+        """This configuration with the task's duration filled in and file paths made absolute.
+
+        Returns
+        -------
+        RunConfig
+        """
         duration = load_task(self.task).duration if self.duration is None else self.duration
         sample_count(duration, self.tau)
         task = str(Path(self.task).resolve()) if _is_file_task(self.task) else self.task
@@ -281,7 +337,13 @@ class RunConfig:
         return replace(self, task=task, duration=float(duration), platform=platform)
 
     def identity(self) -> dict:
-        """:meth:`to_dict` with files named by their content (a moved file names the same run)."""
+        """:meth:`to_dict` with files named by their content (a moved file names the same run).
+
+        Returns
+        -------
+        dict
+            A task CSV as ``"csv:<sha256>"``, a platform TOML by its SHA-256.
+        """
         data = self.to_dict()
         if _is_file_task(self.task):
             data["task"] = "csv:" + _file_digest(self.task, "a task CSV file")
@@ -289,7 +351,13 @@ class RunConfig:
         return data
 
     def key(self) -> str:
-        """A short hash of :meth:`identity`: the run's name in a store."""
+        """A short hash of :meth:`identity`: the run's name in a store.
+
+        Returns
+        -------
+        str
+            20 hexadecimal digits.
+        """
         text = json.dumps(self.identity(), sort_keys=True, allow_nan=False)
         return hashlib.sha1(text.encode()).hexdigest()[:20]
 
@@ -303,7 +371,20 @@ class RunConfig:
         return factory(self.lam, **kwargs)
 
     def run(self, rng=None, check_task: bool = True) -> SimulationResult:
-        """Build the platform, task, controller and actuator, and simulate; ``result.config`` is this."""
+        """Build the platform, task, controller and actuator, and simulate.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator, optional
+            Source of the sensor noise; ``default_rng(sensor.seed)`` when omitted.
+        check_task : bool
+            Check the path against the workspace first (:func:`etzd.simulate`).
+
+        Returns
+        -------
+        SimulationResult
+            With ``result.config`` this configuration.
+        """
         if self.discretisation != "sampled":
             result = self._run_continuous()
             result.config = self
@@ -352,7 +433,13 @@ class RunConfig:
         return f"{self.controller_label} (λ={self.lam:g}{gamma})"
 
     def columns(self) -> dict:
-        """The configuration as the leading columns of a sweep's CSV."""
+        """The configuration as the leading columns of a sweep's CSV.
+
+        Returns
+        -------
+        dict
+            :data:`etzd.config.CONFIG_COLUMNS` to their values.
+        """
         sensor = self.sensor or Sensor()
         return {
             "task": self.task,
@@ -378,5 +465,5 @@ class RunConfig:
         }
 
 
-#: The leading columns of a sweep's CSV (:meth:`RunConfig.columns`).
+#: The leading columns of a sweep's CSV (:meth:`etzd.RunConfig.columns`).
 CONFIG_COLUMNS = tuple(RunConfig("rhomboid", "zd").columns())

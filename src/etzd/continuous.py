@@ -1,7 +1,7 @@
 """Continuous-time simulation: the plant by scipy's RK45, ETZD's trigger as an event function.
 
 The sampled loop (:func:`etzd.simulate`) evaluates the trigger at the samples ``t_k = k tau``.
-:func:`simulate_continuous` integrates the plant with ``scipy.integrate.solve_ivp`` (method RK45,
+:func:`etzd.simulate_continuous` integrates the plant with ``scipy.integrate.solve_ivp`` (method RK45,
 adaptive) and recomputes the held input ``u = A(r) (r_d_dot + lambda e)`` (eq. 2, the run's
 Jacobian kind) at ``t = 0`` and then
 
@@ -72,7 +72,7 @@ SUBSAMPLES = 4
 #: Zeno guard: a run with more events than this per sample stops.
 MAX_EVENTS_PER_SAMPLE = 64
 #: The discretisations a :class:`etzd.RunConfig` names (``discretisation``): a description and the
-#: keywords of :func:`simulate_continuous` (``min_dwell_periods`` is ``min_dwell`` in control periods).
+#: keywords of :func:`etzd.simulate_continuous` (``min_dwell_periods`` is ``min_dwell`` in control periods).
 #: ``"sampled"`` is the sampled loop, :func:`etzd.simulate`.
 DISCRETISATIONS: dict[str, tuple[str, dict]] = {
     "sampled": ("the sampled-data loop (DESIGN.md)", {}),
@@ -301,7 +301,7 @@ def _options(rtol, atol, max_step, tau: float, check: str) -> dict:
 
 
 def _checked(platform, task, controller, plant: str, jacobian: str, check: str, tau, duration):
-    """Validate the arguments of :func:`simulate_continuous` (one-line :class:`EtzdError`)."""
+    """Validate the arguments of :func:`etzd.simulate_continuous` (one-line :class:`EtzdError`)."""
     if not isinstance(platform, StewartPlatform):
         raise EtzdError(f"platform: expected a StewartPlatform, got {type(platform).__name__}")
     if not isinstance(controller, (ZD, ETZD)):

@@ -53,7 +53,17 @@ class TaskError(EtzdError):
 
 
 class SimulationError(EtzdError):
-    """A simulation failed part-way; ``result`` holds the samples computed before it."""
+    """A simulation failed part-way; ``result`` holds the samples computed before it.
+
+    Parameters
+    ----------
+    message : str
+        One line naming the step and what went wrong.
+    result : SimulationResult, optional
+        The rows before the failing step.
+    step : int, optional
+        The failing sample's index.
+    """
 
     def __init__(self, message: str, result: object | None = None, step: int | None = None):
         super().__init__(message)

@@ -47,7 +47,26 @@ __all__ = ["Plant", "PLANTS", "get_plant", "kinematic_init", "rk45_plant"]
 
 
 def kinematic_init(platform, pose0: np.ndarray, jacobian: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``init`` of the built-in kinematic plants: params ``[model..., kind]``, state ``PST_*``."""
+    """``init`` of the built-in kinematic plants.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+        The platform of the run.
+    pose0 : ndarray, shape (6,)
+        The true pose at ``t = 0``, m and rad.
+    jacobian : int
+        The Jacobian kind's code (``etzd._core.layout``).
+
+    Returns
+    -------
+    params : ndarray
+        ``[model..., kind]``.
+    state : ndarray
+        The plant's state (layout ``PST_*``): the pose and the leg lengths.
+    out : ndarray
+        Its first output (layout ``OUT_*``): pose, twist (zero) and leg lengths.
+    """
     params = np.empty(L.PLANT_PARAMS_SIZE)
     params[: L.MODEL_SIZE] = platform.model
     params[L.PLANT_KIND] = jacobian
@@ -67,6 +86,18 @@ class Plant:
 
     ``advance`` is a numba function compiled with ``PLANT_SIG`` (the run is then compiled when
     the trigger and the actuator are too), or a plain Python function of the same arguments.
+
+    Parameters
+    ----------
+    name : str
+        The plant's name (in a result's ``params``).
+    description : str
+        One line.
+    advance : callable
+        ``status = advance(params, state, k, applied, tau, out)``: one control period.
+    init : callable
+        ``params, state, out = init(platform, pose0, jacobian)`` before a run
+        (:func:`etzd.plants.kinematic_init` by default).
     """
 
     name: str
@@ -95,6 +126,11 @@ def rk45_plant(rtol: float = 1e-3, atol: float = 1e-6) -> Plant:
     rtol, atol : float
         Relative and absolute tolerances of the integrator (> 0; MATLAB's and scipy's defaults
         1e-3 and 1e-6).  ``atol`` is in the pose's units (m and rad).
+
+    Returns
+    -------
+    Plant
+        Named ``"pose-rk45"`` at the default tolerances.
     """
     rtol = positive_number("rtol", rtol, maximum=1.0)
     atol = positive_number("atol", atol, maximum=1.0)
@@ -115,7 +151,17 @@ PLANTS.add("pose-rk45", rk45_plant())
 
 
 def get_plant(plant: str | Plant) -> Plant:
-    """Look a plant up by name (``"pose"``, ``"legs"``, ``"mujoco"``), or pass a :class:`Plant` through."""
+    """Look a plant up by name (``"pose"``, ``"legs"``, ``"mujoco"``), or pass a :class:`Plant` through.
+
+    Parameters
+    ----------
+    plant : str or Plant
+        A name of :data:`etzd.PLANTS` or a plant.
+
+    Returns
+    -------
+    Plant
+    """
     if isinstance(plant, Plant):
         return plant
     return PLANTS.get(plant)

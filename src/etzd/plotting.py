@@ -510,8 +510,24 @@ def _sweep_heading(table: Sequence[Mapping[str, Any]], param: str) -> str:
 
 
 def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence[str] = ("png",)) -> list[Path]:
-    """Save a figure returned by :func:`plot_run` / :func:`plot_sweep` (``out_path=None``) under the
-    etzd style, atomically, once per format; ``out_path``'s suffix is replaced by each format's."""
+    """Save a figure returned by :func:`plot_run` / :func:`plot_sweep` (``out_path=None``).
+
+    Under the etzd style, atomically, once per format.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    out_path : path-like
+        The file; its suffix is replaced by each format's.
+    formats : sequence of {"png", "svg", "pdf"}
+        The formats to write.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     chosen = _check_formats(formats)
     path = Path(out_path)
     stem = path.with_suffix("") if path.suffix.lstrip(".").lower() in FORMATS else path
@@ -520,7 +536,7 @@ def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence
 
 
 # --------------------------------------------------------------------------------------------
-# Updates (and bytes) against accuracy: the Pareto study (issue 8)
+# Updates (and bytes) against accuracy: the Pareto study
 # --------------------------------------------------------------------------------------------
 
 _TRIGGER_COLORS = (_VERMILLION, _ORANGE, _GREEN, _SKY_BLUE, _PURPLE, _GREY)
@@ -577,10 +593,25 @@ def plot_pareto(
     """Update count (left) and bytes sent (right) against MAPE, log-log, one colour per trigger and
     one marker per hold; the front (``front_updates``, ``front_bytes``) circled and joined, ZD a star.
 
-    ``rows`` hold ``trigger``, ``hold``, ``MAPE``, ``update_count``, ``bytes_sent`` and the two front
-    flags; ``reference`` ZD's ``MAPE``, ``update_count``, ``bytes_sent``; ``targets``: ``(label, share
-    of ZD's updates, MAPE / ZD's MAPE)`` corners drawn dashed on the left panel.  Returns the saved paths,
-    or the figure when ``out_path`` is None.
+    Parameters
+    ----------
+    rows : sequence of dict
+        One per run, with ``trigger``, ``hold``, ``MAPE``, ``update_count``, ``bytes_sent`` and the
+        two front flags.
+    reference : dict
+        ZD's ``MAPE``, ``update_count`` and ``bytes_sent``.
+    out_path : path-like, optional
+        The file (its suffix replaced per format); None returns the figure.
+    title : str
+        The figure's heading.
+    formats : sequence of {"png", "svg", "pdf"}
+        The formats to write.
+    targets : sequence of (str, float, float)
+        ``(label, share of ZD's updates, MAPE / ZD's MAPE)`` corners drawn dashed on the left panel.
+
+    Returns
+    -------
+    list of Path written, or the Figure when ``out_path`` is None
     """
     from matplotlib.lines import Line2D
 
@@ -613,7 +644,7 @@ def plot_pareto(
 
 
 # --------------------------------------------------------------------------------------------
-# The paper-mechanism search (issue 12)
+# The paper-mechanism search
 # --------------------------------------------------------------------------------------------
 
 _TWIST_COLORS = {"ideal": _BLUE, "difference": _VERMILLION, "filtered": _GREEN}
@@ -632,9 +663,25 @@ def plot_mechanism(
     noise is (pose, leg lengths); one colour per twist, one dash per model; the paper's share dashed
     black, each twist's noise-free share a dotted line of its colour.
 
-    ``entries`` hold ``model``, ``measurement`` (``"exact"``, ``"pose"``, ``"legs"``), ``sigma``,
-    ``twist`` and ``shares`` (``{task: update count / samples, or None}``).  Returns the figure when
-    ``out_path`` is None.
+    Parameters
+    ----------
+    entries : sequence of dict
+        Each with ``model``, ``measurement`` (``"exact"``, ``"pose"``, ``"legs"``), ``sigma``,
+        ``twist`` and ``shares`` (``{task: update count / samples, or None}``).
+    paper_shares : dict of str to float
+        The paper's update share per task (its rows, in order).
+    models : sequence of str
+        The models drawn, one dash each.
+    twists : sequence of str
+        The twists drawn, one colour each.
+    out_path : path-like, optional
+        The file (its suffix replaced per format); None returns the figure.
+    formats : sequence of {"png", "svg", "pdf"}
+        The formats to write.
+
+    Returns
+    -------
+    list of Path written, or the Figure when ``out_path`` is None
     """
     tasks = list(paper_shares)
     with _style():

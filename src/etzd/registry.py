@@ -35,7 +35,29 @@ class Registry(Generic[T]):
         self._descriptions: dict[str, str] = {}
 
     def add(self, name: str, entry: T, description: str | None = None, replace: bool = False) -> T:
-        """Register ``entry`` under ``name``; refuses to shadow an entry unless ``replace``."""
+        """Register ``entry`` under ``name``.
+
+        Parameters
+        ----------
+        name : str
+            Non-empty, without surrounding spaces.
+        entry : object
+            What the name stands for (a factory, a class, a plant, ...).
+        description : str, optional
+            One line; ``entry.description`` when omitted.
+        replace : bool
+            Replace an entry of the same name instead of refusing.
+
+        Returns
+        -------
+        object
+            ``entry``.
+
+        Raises
+        ------
+        EtzdError
+            For a bad name, or a name already registered without ``replace``.
+        """
         if not isinstance(name, str) or not name.strip() or name != name.strip():
             raise EtzdError(f"{self.kind} name: expected a non-empty name without surrounding spaces, got {name!r}")
         if name in self._entries and not replace:
@@ -45,7 +67,22 @@ class Registry(Generic[T]):
         return entry
 
     def register(self, name: str, description: str | None = None, replace: bool = False) -> Callable[[T], T]:
-        """Decorator form of :meth:`add`."""
+        """Decorator form of :meth:`add`.
+
+        Parameters
+        ----------
+        name : str
+            The name to register the decorated object under.
+        description : str, optional
+            One line.
+        replace : bool
+            Replace an entry of the same name.
+
+        Returns
+        -------
+        callable
+            The decorator; it returns the object it registers.
+        """
 
         def wrap(entry: T) -> T:
             return self.add(name, entry, description, replace)
@@ -65,7 +102,22 @@ class Registry(Generic[T]):
         return self._descriptions[name]
 
     def canonical(self, name: str) -> str:
-        """The registered spelling of ``name``, matched case-insensitively when not exact."""
+        """The registered spelling of ``name``, matched case-insensitively when not exact.
+
+        Parameters
+        ----------
+        name : str
+            A name, in any case.
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        EtzdError
+            (the registry's error class) For an unknown name.
+        """
         if name in self._entries:
             return name
         folded = [n for n in self._entries if isinstance(name, str) and n.lower() == name.lower()]
@@ -75,7 +127,12 @@ class Registry(Generic[T]):
         return name
 
     def names(self) -> list[str]:
-        """The registered names, in registration order."""
+        """The registered names, in registration order.
+
+        Returns
+        -------
+        list of str
+        """
         return list(self._entries)
 
     def __contains__(self, name: object) -> bool:

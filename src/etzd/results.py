@@ -20,7 +20,7 @@ from .metrics import AXES, compute_metrics
 
 __all__ = ["SimulationResult", "ARRAY_FIELDS"]
 
-#: The per-sample arrays of a result: what a store keeps to rebuild it (:meth:`SimulationResult.from_arrays`).
+#: The per-sample arrays of a result: what a store keeps to rebuild it (:meth:`etzd.SimulationResult.from_arrays`).
 ARRAY_FIELDS = (
     "pose_desired",
     "twist_desired",
@@ -42,7 +42,7 @@ class SimulationResult:
     Row ``k`` of every array belongs to sample ``t_k = k tau``: ``error[k]`` is
     ``r_d(t_k) - r_a(t_k)`` before the input of sample ``k`` acts, ``u[k]`` is
     the input held over ``[t_k, t_k + tau)`` and ``updated[k]`` whether it was
-    recomputed at ``t_k``.  :attr:`error` is ``pose_desired - pose_actual``.
+    recomputed at ``t_k``.  ``error`` is ``pose_desired - pose_actual``.
 
     Parameters
     ----------
@@ -54,9 +54,6 @@ class SimulationResult:
         True pose and what the sensor reported.
     u : ndarray (N, 6)
         The transmitted leg-velocity command held over ``[t_k, t_k + tau)``, m/s.
-    u_applied : ndarray (N, 6)
-        What the actuator applied over that period (``u`` within the speed and stroke limits,
-        for the default hold), m/s.
     updated : ndarray of bool (N,)
         Whether the command was recomputed and transmitted at ``t_k``.
     J : ndarray (N,)
@@ -67,6 +64,9 @@ class SimulationResult:
         Control period, s.
     params : dict
         Everything that defines the run (task, controller, plant, ...).
+    u_applied : ndarray (N, 6)
+        What the actuator applied over that period (``u`` within the speed and stroke limits,
+        for the default hold), m/s.
     flags : ndarray of int (N,)
         Bits per sample (``etzd._core.layout.FLAG_*``): updated, speed saturated, stroke limited.
     config : RunConfig or None

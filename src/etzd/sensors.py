@@ -74,15 +74,38 @@ class Sensor:
         object.__setattr__(self, "twist_filter", time_constant)
 
     def filter_gain(self, tau: float) -> float:
-        """``alpha = tau / (twist_filter + tau)`` of the ``"filtered"`` twist at control period ``tau``."""
+        """The ``"filtered"`` twist's gain at a control period.
+
+        Parameters
+        ----------
+        tau : float
+            Control period, s.
+
+        Returns
+        -------
+        float
+            ``alpha = tau / (twist_filter + tau)``.
+        """
         return tau / (self.twist_filter + tau)
 
     def noise(self, n: int, rng: np.random.Generator | None = None) -> np.ndarray:
         """Measurement noise for ``n`` samples, shape (n, 12): on the pose (6), on the leg lengths (6).
 
         The pose noise is drawn first (when its deviations are not zero), then the leg-length noise
-        (when ``leg_length_std > 0``), from one generator: a pose-noise run draws the same numbers as
-        before leg-length noise existed.
+        (when ``leg_length_std > 0``), from one generator, so a run without leg-length noise draws
+        only the pose noise.
+
+        Parameters
+        ----------
+        n : int
+            Samples.
+        rng : numpy.random.Generator, optional
+            Source of the noise; ``default_rng(seed)`` when omitted.
+
+        Returns
+        -------
+        ndarray, shape (n, 12)
+            Position and orientation noise (m, rad), then leg-length noise (m).
         """
         if rng is None:
             rng = np.random.default_rng(self.seed)

@@ -29,7 +29,7 @@ from .sensors import Sensor
 
 __all__ = ["simulate", "TRIGGER_INPUTS"]
 
-#: What the trigger's ``e_dot`` is computed with (:func:`simulate`'s ``trigger_input``).
+#: What the trigger's ``e_dot`` is computed with (:func:`etzd.simulate`'s ``trigger_input``).
 TRIGGER_INPUTS = ("held", "new")
 _TWIST_CODES = {"ideal": L.TWIST_IDEAL, "difference": L.TWIST_DIFFERENCE, "filtered": L.TWIST_FILTERED}
 

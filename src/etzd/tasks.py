@@ -589,9 +589,9 @@ def from_csv(path: str | os.PathLike, name: str | None = None, duration: float |
     columns are rejected; surrounding spaces are ignored).  Each further
     non-blank line holds finite plain decimal numbers, in s, m and rad, with
     ``|t| <= 1e6`` s, ``|x|, |y|, |z| <= 1e3`` m and angles ``<= 1e3`` rad.
-    There must be at least 4 rows and at most :data:`MAX_TASK_ROWS`; ``t`` must
-    start at exactly 0 and increase by at least :data:`MIN_TIME_STEP` per row.
-    The file may hold at most :data:`MAX_TASK_FILE_BYTES` of UTF-8 text (a
+    There must be at least 4 rows and at most ``MAX_TASK_ROWS`` (10^6); ``t`` must
+    start at exactly 0 and increase by at least ``MIN_TIME_STEP`` (1e-9 s) per row.
+    The file may hold at most ``MAX_TASK_FILE_BYTES`` (64 MiB) of UTF-8 text (a
     leading byte-order mark is ignored).
 
     Between samples the pose is a :class:`scipy.interpolate.CubicSpline`
@@ -761,12 +761,26 @@ TASKS.add("rhomboid", rhomboid, "two circulations of a rhomboid, quintic rest-to
 
 
 def names() -> list[str]:
-    """Names of the registered tasks, sorted."""
+    """Names of the registered tasks, sorted.
+
+    Returns
+    -------
+    list of str
+    """
     return sorted(TASKS)
 
 
 def get(name: str) -> Task:
     """The registered task ``name`` with its default parameters.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`TASKS`.
+
+    Returns
+    -------
+    Task
 
     Raises
     ------

@@ -17,15 +17,15 @@ Norms are infinity norms: ``|e|`` is the largest of the six error components (m 
 as MAPE and MAOE are), ``|u|`` the fastest leg (m/s).  Built-in rules (``TRIGGERS``), with what a
 sample costs besides measuring:
 
-==================  =================================================  ===========================
-``always``          ``J = 1`` (ZD, eq. 2)                               law every sample
-``lyapunov``        ``J = V_dot + gamma V`` (eq. 4, ETZD eq. 5)         12 multiply-adds
-``lyapunov-floor``  ``min(V_dot + gamma V, |e| - epsilon)``             eq. 4 + 6 comparisons
-``threshold``       ``|e| - epsilon`` (send-on-delta, Miskowicz 2006)   6 comparisons
+==================  ===================================================  ===========================
+``always``          ``J = 1`` (ZD, eq. 2)                                law every sample
+``lyapunov``        ``J = V_dot + gamma V`` (eq. 4, ETZD eq. 5)          12 multiply-adds
+``lyapunov-floor``  ``min(V_dot + gamma V, |e| - epsilon)``              eq. 4 + 6 comparisons
+``threshold``       ``|e| - epsilon`` (send-on-delta, Miskowicz 2006)    6 comparisons
 ``relative``        ``|u_held - u_new| - sigma |u_new|`` (Tabuada 2007)  Jacobian + law every sample
-``mixed``           ``... - sigma |u_new| - delta`` (Donkers, Heemels)  Jacobian + law every sample
-``dynamic``         mixed with a filter state (Girard 2015)             Jacobian + law + one exp
-==================  =================================================  ===========================
+``mixed``           ``... - sigma |u_new| - delta`` (Donkers, Heemels)   Jacobian + law every sample
+``dynamic``         mixed with a filter state (Girard 2015)              Jacobian + law + one exp
+==================  ===================================================  ===========================
 """
 
 from __future__ import annotations

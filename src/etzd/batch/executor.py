@@ -65,10 +65,15 @@ class LocalPool:
     """A local process pool (fork where available) that can be replaced when a worker dies.
 
     Its workers ignore SIGINT (the parent decides what to keep), end on SIGTERM and end with the
-    parent, however it ends (:func:`_die_with_parent`).
+    parent, however it ends (``PR_SET_PDEATHSIG`` on Linux, and a thread watching the parent).
 
-    A killed worker breaks a :class:`~concurrent.futures.ProcessPoolExecutor` for good; :meth:`renew`
+    A killed worker breaks a :class:`~concurrent.futures.ProcessPoolExecutor` for good; ``renew()``
     shuts the broken one down and starts a fresh one.  Use as a context manager.
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes.
     """
 
     def __init__(self, workers: int) -> None:
@@ -95,7 +100,18 @@ class LocalPool:
 
 
 def executor_workers(executor: cf.Executor) -> int:
-    """How many runs ``executor`` computes at once: a Dask client's threads, a pool's workers, else the cores."""
+    """How many runs ``executor`` computes at once.
+
+    Parameters
+    ----------
+    executor : concurrent.futures.Executor
+        A Dask client's executor, a pool, or any executor.
+
+    Returns
+    -------
+    int
+        A Dask client's threads, a pool's workers, else the cores.
+    """
     client = getattr(executor, "_client", None)
     if client is not None:
         with contextlib.suppress(Exception):
@@ -143,6 +159,24 @@ def dask_executor(scheduler: str | None = None, cluster: str | None = None) -> I
 
     The workers must be able to import etzd; runs travel to them as configurations and come back as
     records, so no file system is shared.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        A scheduler's address, ``tcp://host:port``.
+    cluster : str, optional
+        ``"local:N"``: a local cluster of N worker processes.
+
+    Yields
+    ------
+    concurrent.futures.Executor
+        The client's executor, valid inside the ``with`` block.
+
+    Raises
+    ------
+    EtzdError
+        For both or neither of ``scheduler`` and ``cluster``, a bad ``cluster``, a scheduler that
+        cannot be reached, or Dask not installed.
     """
     if (scheduler is None) == (cluster is None):
         raise EtzdError("give a Dask scheduler address or a local cluster, not both")
@@ -172,8 +206,27 @@ def dask_executor(scheduler: str | None = None, cluster: str | None = None) -> I
 def batch_executor(
     scheduler: str | None = None, cluster: str | None = None, environ: Mapping[str, str] | None = None
 ) -> Iterator[cf.Executor | None]:
-    """The executor the command line asked for: ``--cluster local:N``, ``--scheduler ADDRESS`` or
-    ``$ETZD_SCHEDULER``; None (the local process pool) when none is given."""
+    """The executor the command line asked for: ``--cluster local:N``, ``--scheduler ADDRESS`` or ``$ETZD_SCHEDULER``.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        ``--scheduler``.
+    cluster : str, optional
+        ``--cluster``.
+    environ : mapping, optional
+        Where ``ETZD_SCHEDULER`` is looked up; ``os.environ`` when omitted.
+
+    Yields
+    ------
+    concurrent.futures.Executor or None
+        A Dask executor (:func:`dask_executor`), or None (the local process pool) when none is given.
+
+    Raises
+    ------
+    EtzdError
+        When both ``scheduler`` and ``cluster`` are given.
+    """
     environ = os.environ if environ is None else environ
     if scheduler is not None and cluster is not None:
         raise EtzdError("--scheduler and --cluster: give one of them")

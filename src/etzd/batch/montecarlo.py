@@ -28,6 +28,18 @@ SUMMARY_COLUMNS = (
 def seeded_configs(configs: Sequence[RunConfig], seeds: Sequence[int]) -> list[RunConfig]:
     """Each configuration once per seed (grid point major), its sensor's seed replaced.
 
+    Parameters
+    ----------
+    configs : sequence of RunConfig
+        The grid points, each with a noisy sensor.
+    seeds : sequence of int
+        The sensor seeds.
+
+    Returns
+    -------
+    list of RunConfig
+        ``len(configs) * len(seeds)`` runs.
+
     Raises
     ------
     EtzdError
@@ -54,6 +66,18 @@ def mean_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> tu
     ``confidence`` interval of the mean, ``mean ± t_(n-1) std / sqrt(n)``.
 
     With one value the standard deviation and the interval are NaN; with none, everything is.
+
+    Parameters
+    ----------
+    values : sequence of float
+        The samples.
+    confidence : float
+        The interval's confidence level, in (0, 1).
+
+    Returns
+    -------
+    tuple of 4 floats
+        ``(mean, std, low, high)``.
     """
     x = np.asarray(values, dtype=float)
     if x.size == 0:
@@ -71,8 +95,22 @@ def _cell(value: float) -> float | None:
 
 
 def summarize(rows: Sequence[dict], seeds: Sequence[int]) -> list[dict]:
-    """One row per grid point (:data:`SUMMARY_COLUMNS`) from the runs' rows, ``len(seeds)`` consecutive
-    rows per point (the order of :func:`seeded_configs`); failed runs are counted, not averaged."""
+    """One row per grid point (:data:`SUMMARY_COLUMNS`) from the runs' rows.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The runs' rows (:data:`CSV_COLUMNS`), ``len(seeds)`` consecutive rows per point (the order
+        of :func:`seeded_configs`).
+    seeds : sequence of int
+        The seeds.
+
+    Returns
+    -------
+    list of dict
+        Mean, standard deviation and interval of every metric per point; failed runs are counted,
+        not averaged.
+    """
     block = len(seeds)
     out = []
     for start in range(0, len(rows), block):

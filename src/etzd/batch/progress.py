@@ -13,6 +13,21 @@ def progress_bar(total: int, label: str = "runs", enabled: bool = True, stream=N
     """A tqdm bar over ``total`` runs, drawn only when ``enabled`` and ``stream`` (default stderr) is a terminal.
 
     Use as a context manager; ``bar.update(n)`` after each ``n`` finished runs.
+
+    Parameters
+    ----------
+    total : int
+        Runs to do.
+    label : str
+        The bar's label.
+    enabled : bool
+        Draw it at all.
+    stream : file-like, optional
+        Where to draw; stderr when omitted.
+
+    Returns
+    -------
+    tqdm.tqdm
     """
     stream = sys.stderr if stream is None else stream
     isatty = getattr(stream, "isatty", None)

@@ -49,7 +49,7 @@ class Runner:
     executor : concurrent.futures.Executor or None
         Computes the runs (Dask's ``client.get_executor()``, a thread pool, ...); None: a local process pool.
     chunk : int or None
-        Runs per chunk; None measures it (:mod:`etzd.batch.chunks`).
+        Runs per chunk; None measures it (:class:`etzd.batch.ChunkSizer`).
     """
 
     def __init__(
@@ -87,7 +87,20 @@ class Runner:
         return len(self._records)
 
     def metrics(self, specs: Sequence[RunConfig], label: str = "runs") -> list[dict]:
-        """The records ``{"spec": columns, "metrics": dict | None, "error": str | None, ...}``, in order."""
+        """The records of runs, computing the missing ones together.
+
+        Parameters
+        ----------
+        specs : sequence of RunConfig
+            The runs.
+        label : str
+            The progress bar's label.
+
+        Returns
+        -------
+        list of dict
+            ``{"spec": columns, "metrics": dict or None, "error": str or None, ...}``, in ``specs``' order.
+        """
         specs = [s.resolved() for s in specs]
         keys = [s.key() for s in specs]
         todo: dict[str, RunConfig] = {}
@@ -98,7 +111,20 @@ class Runner:
         return [self._records[k] for k in keys]
 
     def traces(self, specs: Sequence[RunConfig], label: str = "traces") -> list[SimulationResult]:
-        """The whole results of runs, arrays included (the missing ones computed together, then recalled)."""
+        """The whole results of runs, arrays included (the missing ones computed together, then recalled).
+
+        Parameters
+        ----------
+        specs : sequence of RunConfig
+            The runs.
+        label : str
+            The progress bar's label.
+
+        Returns
+        -------
+        list of SimulationResult
+            In ``specs``' order.
+        """
         specs = [s.resolved() for s in specs]
         todo: dict[str, RunConfig] = {}
         for spec in specs:
@@ -109,7 +135,22 @@ class Runner:
         return [self.trace(spec) for spec in specs]
 
     def trace(self, spec: RunConfig) -> SimulationResult:
-        """The whole result of one run, arrays included (simulated once, then recalled)."""
+        """The whole result of one run, arrays included (simulated once, then recalled).
+
+        Parameters
+        ----------
+        spec : RunConfig
+            The run.
+
+        Returns
+        -------
+        SimulationResult
+
+        Raises
+        ------
+        EtzdError
+            When the run failed (naming the task and the controller).
+        """
         spec = spec.resolved()
         key = spec.key()
         if key not in self._traces and not self._recall(key, spec, trace=True):

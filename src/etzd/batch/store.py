@@ -139,7 +139,13 @@ def _check_arrays(arrays: dict, record: dict) -> None:
 
 
 class RunStore:
-    """A folder of finished runs, named by :meth:`etzd.RunConfig.key`."""
+    """A folder of finished runs, named by :meth:`etzd.RunConfig.key`.
+
+    Parameters
+    ----------
+    folder : path-like
+        The folder (created on the first save).
+    """
 
     def __init__(self, folder: str | os.PathLike) -> None:
         self.folder = Path(folder)
@@ -148,8 +154,20 @@ class RunStore:
         return self.folder / f"{key}.json", self.folder / f"{key}.npz"
 
     def load(self, key: str, arrays: bool = False) -> tuple[dict, dict | None] | None:
-        """``(record, arrays or None)`` of a stored run, or None if absent (or stored without arrays
-        when they are asked for).
+        """A stored run, verified.
+
+        Parameters
+        ----------
+        key : str
+            The run's key.
+        arrays : bool
+            Read and verify its arrays too.
+
+        Returns
+        -------
+        tuple of (dict, dict or None), or None
+            ``(record, arrays or None)``; None if the run is absent, or stored without arrays when
+            they are asked for.
 
         Raises
         ------
@@ -177,7 +195,15 @@ class RunStore:
         return record, loaded
 
     def save(self, record: dict, arrays: dict | None) -> None:
-        """Write a run (arrays first, so a record on disk always has its arrays if it was saved with them)."""
+        """Write a run, atomically: arrays first, so a record on disk always has its arrays if it was saved with them.
+
+        Parameters
+        ----------
+        record : dict
+            The run's record (with its ``key`` and checksum).
+        arrays : dict of str to ndarray, or None
+            Its per-sample arrays (:data:`etzd.results.ARRAY_FIELDS`), or None (not kept).
+        """
         json_path, npz_path = self.paths(record["key"])
         if arrays is not None:
             with atomic_path(npz_path) as tmp, open(tmp, "wb") as handle:

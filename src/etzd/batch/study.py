@@ -19,10 +19,19 @@ __all__ = ["Study", "StudyTable"]
 
 @dataclass
 class StudyTable:
-    """What :meth:`Study.run` computed: one row per run (:data:`etzd.batch.CSV_COLUMNS`), in the study's order.
+    """What :meth:`etzd.Study.run` computed: one row per run (:data:`etzd.batch.CSV_COLUMNS`), in the study's order.
 
-    ``summary`` holds one row per grid point (:data:`etzd.batch.SUMMARY_COLUMNS`: mean, standard
-    deviation and 95% interval of every metric over the seeds) when the study has seeds, else None.
+    Parameters
+    ----------
+    rows : list of dict
+        One row per run.
+    summary : list of dict or None
+        One row per grid point (:data:`etzd.batch.SUMMARY_COLUMNS`: mean, standard deviation and 95%
+        interval of every metric over the seeds) when the study has seeds, else None.
+    simulated, recalled : int
+        Runs computed and runs read back from the store.
+    rejected : list of str
+        Stored runs that did not verify and were recomputed.
     """
 
     rows: list[dict]
@@ -45,11 +54,38 @@ class StudyTable:
         return [r for r in self.rows if r["error"] is not None]
 
     def to_csv(self, path: str | os.PathLike) -> Path:
-        """The runs' rows as CSV (floats as ``repr``: byte-identical for the same study)."""
+        """The runs' rows as CSV (floats as ``repr``: byte-identical for the same study).
+
+        Parameters
+        ----------
+        path : path-like
+            The file.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         return rows_to_csv(self.rows, path, CSV_COLUMNS)
 
     def summary_to_csv(self, path: str | os.PathLike) -> Path:
-        """The grid points' statistics as CSV (Monte Carlo studies only)."""
+        """The grid points' statistics as CSV (Monte Carlo studies only).
+
+        Parameters
+        ----------
+        path : path-like
+            The file.
+
+        Returns
+        -------
+        Path
+            The file written.
+
+        Raises
+        ------
+        EtzdError
+            For a study without seeds.
+        """
         if self.summary is None:
             raise EtzdError("summary_to_csv: a study without seeds has no summary")
         return rows_to_csv(self.summary, path, SUMMARY_COLUMNS)
@@ -106,12 +142,32 @@ class Study:
             A progress bar on stderr when it is a terminal.
         chunk : int or None
             Runs per chunk; None measures it (target 0.5 s per chunk, at least 4 chunks per worker).
+        workers : int or None
+            Processes of the local pool (default all cores); ignored with ``executor``.
+        label : str
+            The progress bar's label.
+
+        Returns
+        -------
+        StudyTable
         """
         runner = Runner(store, workers=workers, resume=resume, progress=progress, executor=executor, chunk=chunk)
         return self.run_on(runner, label)
 
     def run_on(self, runner: Runner, label: str = "runs") -> StudyTable:
-        """Compute every run with ``runner`` (shared with other studies, so that shared runs run once)."""
+        """Compute every run with ``runner`` (shared with other studies, so that shared runs run once).
+
+        Parameters
+        ----------
+        runner : etzd.batch.Runner
+            Computes or recalls the runs.
+        label : str
+            The progress bar's label.
+
+        Returns
+        -------
+        StudyTable
+        """
         simulated, recalled, rejected = runner.simulated, runner.recalled, len(runner.rejected)
         rows = [record_row(r) for r in runner.metrics(self.configs, label=label)]
         summary = None if self.seeds is None else summarize(rows, self.seeds)

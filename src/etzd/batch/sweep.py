@@ -24,7 +24,25 @@ SWEEP_PARAMS = ("gamma", "lambda")
 
 @dataclass
 class SweepOutput:
-    """What :func:`run_sweep` wrote and computed (``summary``: the Monte Carlo summary CSV, if seeds)."""
+    """What :func:`run_sweep` wrote and computed.
+
+    Parameters
+    ----------
+    csv : Path
+        The tidy CSV, one row per run.
+    figures : list of Path
+        The figures' files.
+    rows : list of dict
+        The CSV's rows.
+    simulated, recalled : int
+        Runs computed and runs read back from the store.
+    summary : Path or None
+        The Monte Carlo summary CSV (a sweep with seeds).
+    summary_rows : list of dict or None
+        Its rows.
+    rejected : list of str
+        Stored runs that did not verify and were recomputed.
+    """
 
     csv: Path
     figures: list[Path]
@@ -45,9 +63,32 @@ def sweep_configs(
     gamma: float | None,
     **common,
 ) -> list[RunConfig]:
-    """The runs of a sweep of ``param`` ("gamma" or "lambda") over ``values``, for each controller.
+    """The runs of a sweep of ``param`` over ``values``, for each controller.
 
-    ``common`` holds the other :class:`etzd.RunConfig` fields (plant, jacobian, actuator, tau, ...).
+    Parameters
+    ----------
+    task : str
+        A registered task or a task CSV.
+    controllers : sequence of str
+        Registered controllers.
+    param : {"gamma", "lambda"}
+        The swept parameter.
+    values : sequence of float
+        Its values, each ``> 0``.
+    lam, gamma : float or None
+        The fixed ``lambda`` and ``gamma`` (the swept one is ignored), 1/s.
+    **common
+        The other :class:`etzd.RunConfig` fields (plant, jacobian, actuator, tau, ...).
+
+    Returns
+    -------
+    list of RunConfig
+        Controller major, values in order.
+
+    Raises
+    ------
+    EtzdError
+        For an unknown parameter, a value that is not positive, or a missing ``lambda`` or ``gamma``.
     """
     if param not in SWEEP_PARAMS:
         raise EtzdError(f"--param: expected one of {', '.join(SWEEP_PARAMS)}, got {param!r}")
@@ -71,7 +112,18 @@ def sweep_configs(
 
 
 def check_configs(configs: Sequence[RunConfig]) -> None:
-    """Read each distinct task and platform file once, up front (a bad file fails before any run)."""
+    """Read each distinct task and platform file once, up front (a bad file fails before any run).
+
+    Parameters
+    ----------
+    configs : sequence of RunConfig
+        The runs.
+
+    Raises
+    ------
+    EtzdError
+        (``TaskError``, ``ConfigError``, ...) Naming the file.
+    """
     for config in {(c.task, c.platform): c for c in configs}.values():
         load_task(config.task)
         load_platform(config.platform)
@@ -113,10 +165,43 @@ def run_sweep(
     executor: cf.Executor | None = None,
     chunk: int | None = None,
 ) -> SweepOutput:
-    """Run ``specs`` (each once per seed of ``seeds``, if given) and write ``<out>/<name>.csv`` (one row
-    per run), with seeds ``<out>/<name>_summary.csv`` (statistics per grid point), and a figure of
-    every metric against ``param`` (with seeds: the mean and its 95% band); per-run files go to
-    ``<out>/runs/``."""
+    """Run ``specs`` (each once per seed of ``seeds``, if given) and write the sweep's files.
+
+    ``<out>/<name>.csv`` (one row per run); with seeds ``<out>/<name>_summary.csv`` (statistics per
+    grid point); a figure of every metric against ``param`` (with seeds: the mean and its 95% band);
+    per-run files go to ``<out>/runs/``.
+
+    Parameters
+    ----------
+    specs : sequence of RunConfig
+        The grid points.
+    param : str
+        The swept parameter, the figures' x axis (``"gamma"``, ``"lambda"``).
+    out : path-like
+        The output folder.
+    name : str, optional
+        The files' name; ``sweep_<task>_<param>`` when omitted.
+    workers : int, optional
+        Local worker processes (default all cores).
+    resume : bool
+        Reuse the finished runs in ``<out>/runs/``.
+    progress : bool
+        A progress bar on stderr when it is a terminal.
+    formats : sequence of {"png", "svg", "pdf"}
+        The figures' formats.
+    title : str, optional
+        The figures' heading.
+    seeds : sequence of int, optional
+        Monte Carlo: sensor seeds.
+    executor : concurrent.futures.Executor, optional
+        Computes the runs; None: a local process pool.
+    chunk : int, optional
+        Runs per chunk; None measures it.
+
+    Returns
+    -------
+    SweepOutput
+    """
     check_configs(specs)
     study = Study(specs, seeds)
     out = Path(out)

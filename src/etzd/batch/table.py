@@ -39,7 +39,17 @@ CSV_COLUMNS = CONFIG_COLUMNS + METRIC_COLUMNS + ("error",)
 
 
 def record_row(record: Mapping[str, Any]) -> dict:
-    """One tidy row (:data:`CSV_COLUMNS`) of a stored run record."""
+    """One tidy row (:data:`CSV_COLUMNS`) of a stored run record.
+
+    Parameters
+    ----------
+    record : dict
+        A run's record (``spec``, ``metrics``, ``error``).
+
+    Returns
+    -------
+    dict
+    """
     metrics = record.get("metrics") or {}
     return {**record["spec"], **{m: metrics.get(m) for m in METRIC_COLUMNS}, "error": record.get("error")}
 
@@ -47,6 +57,21 @@ def record_row(record: Mapping[str, Any]) -> dict:
 def rows_to_csv(
     rows: Iterable[Mapping[str, Any]], path: str | os.PathLike, columns: Sequence[str] | None = None
 ) -> Path:
-    """Write rows as CSV (see :func:`etzd._io.write_rows`); columns default to the first row's."""
+    """Write rows as CSV, atomically (floats as ``repr``, None as an empty cell).
+
+    Parameters
+    ----------
+    rows : iterable of dict
+        The rows.
+    path : path-like
+        The file.
+    columns : sequence of str, optional
+        The columns, in order; the first row's keys when omitted.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     rows = list(rows)
     return write_rows(path, rows, list(columns if columns is not None else (rows[0] if rows else [])))

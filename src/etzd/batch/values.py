@@ -39,7 +39,17 @@ def _no_duplicates(values: list, name: str) -> None:
 def parse_values(text: str, name: str = "--values") -> list[float]:
     """Parse ``start:stop:step`` (stop included when it lands on the grid) or ``a,b,c``.
 
-    Returns the values in the given order (ranges ascending), rounded to 12 significant digits.
+    Parameters
+    ----------
+    text : str
+        The grammar's text.
+    name : str
+        The option named in errors.
+
+    Returns
+    -------
+    list of float
+        The values in the given order (ranges ascending), rounded to 12 significant digits.
 
     Raises
     ------
@@ -82,6 +92,17 @@ def _seed(text: str, name: str) -> int:
 
 def parse_seeds(text: str, name: str = "--seeds") -> list[int]:
     """Parse ``A:B`` (the seeds ``A, A+1, ..., B-1``, as Python's ``range``) or ``a,b,c``.
+
+    Parameters
+    ----------
+    text : str
+        The grammar's text.
+    name : str
+        The option named in errors.
+
+    Returns
+    -------
+    list of int
 
     Raises
     ------

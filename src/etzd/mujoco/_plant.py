@@ -18,7 +18,7 @@ OPTIONS = tuple(name for name in inspect.signature(model_xml).parameters if name
 
 
 def plant(**options) -> Plant:
-    """The MuJoCo hexapod as a :class:`~etzd.plants.Plant` for :func:`etzd.simulate`.
+    """The MuJoCo hexapod as a :class:`etzd.Plant` for :func:`etzd.simulate`.
 
     Parameters
     ----------
@@ -33,7 +33,7 @@ def plant(**options) -> Plant:
     -------
     Plant
         Named ``"mujoco"`` with the defaults, ``"mujoco[gain=1e+09,...]"`` otherwise (the name is
-        the run's ``params["plant"]``).  Every run builds its own simulator (:mod:`._runs`).
+        the run's ``params["plant"]``).  Every run builds its own simulator (``etzd.mujoco._runs``).
 
     Raises
     ------

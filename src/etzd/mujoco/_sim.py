@@ -79,6 +79,17 @@ def pose_from_free_joint(qpos: np.ndarray, qvel: np.ndarray, home_height: float,
     ``psi = atan2(T10, T00)``) and ``out[6:12]`` its time derivative. MuJoCo's free-joint
     ``qvel`` is the linear velocity of the body origin in the world frame and the angular
     velocity in the body frame; the Euler rates solve ``T omega_body = E(q) q_dot``.
+
+    Parameters
+    ----------
+    qpos : ndarray, shape (7,)
+        The free joint's position and quaternion.
+    qvel : ndarray, shape (6,)
+        Its linear (world frame) and angular (body frame) velocity.
+    home_height : float
+        The platform centre's height at home, m.
+    out : ndarray, shape (12,)
+        Written: the pose and its rate.
     """
     free_joint_pose_into(np.ascontiguousarray(qpos, float), np.ascontiguousarray(qvel, float), home_height, out)
 
@@ -133,11 +144,16 @@ class HexapodSim:
     # ------------------------------------------------------------------ state
 
     def reset(self, pose0=None) -> None:
-        """Assemble the mechanism at rest at ``pose0`` (6,) (default home).
+        """Assemble the mechanism at rest at a pose.
 
         The free joint gets ``c`` and the quaternion of ``T``, each slide
         ``leg_lengths(pose0) - home_length`` and each universal joint the two
         angles that point its leg at the platform anchor (solved in closed form).
+
+        Parameters
+        ----------
+        pose0 : array_like, shape (6,), optional
+            m and rad, relative to home; home when omitted.
 
         Raises
         ------
@@ -174,6 +190,11 @@ class HexapodSim:
 
         After :meth:`reset` that is the current state; after :meth:`step` it is the start
         of the last MuJoCo step (``mj_step`` computes kinematics before integrating).
+
+        Returns
+        -------
+        float
+            m.
         """
         return max_gap(self.data.site_xpos, self._tips, self._anchors)
 
@@ -188,6 +209,18 @@ class HexapodSim:
         only counts a warning, so the warning counters, the finiteness of ``qpos`` and
         the tip-anchor gap are checked after every period. A failure is sticky: later
         calls return the same code without stepping until :meth:`reset`.
+
+        Parameters
+        ----------
+        u : array_like, shape (6,)
+            Leg velocities, m/s.
+        tau : float, optional
+            A new control period, s.
+
+        Returns
+        -------
+        int
+            :data:`STATUS_OK` or a code of :data:`STATUS_MESSAGES`.
         """
         if self.status != STATUS_OK:
             return self.status
@@ -215,6 +248,16 @@ class HexapodSim:
         Pose relative to home (m, rad), twist its time derivative (m/s and Euler-angle
         rates, rad/s), leg lengths ``home_length + qpos(slide)`` (m); all from ``qpos``
         and ``qvel`` after the last step, i.e. at ``t_(k+1)``.
+
+        Parameters
+        ----------
+        out : ndarray, shape (18,), optional
+            Written in place; a new array when omitted.
+
+        Returns
+        -------
+        ndarray, shape (18,)
+            ``out``.
         """
         if out is None:
             out = np.empty(OUTPUT_SIZE)

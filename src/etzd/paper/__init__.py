@@ -13,7 +13,7 @@ is simulated twice in one reproduction.
 from __future__ import annotations
 
 # The experiment modules register their experiments on import, in the paper's order: §3.1, §3.2, models;
-# then beyond the paper: pareto (issue 8), paper-mechanism (issue 12).
+# then beyond the paper: pareto, paper-mechanism.
 from . import rhomboid  # noqa: F401
 
 # isort: split

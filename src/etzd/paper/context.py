@@ -65,6 +65,8 @@ class Context:
         Control period, s.
     formats : sequence of str
         Figure formats.
+    files : list of str
+        The files an experiment wrote (filled as it writes them).
     """
 
     out: Path
@@ -80,12 +82,38 @@ class Context:
     files: list[str] = field(default_factory=list)
 
     def spec(self, task: str, controller: str, lam: float, gamma: float | None = None, **model) -> RunConfig:
-        """A run at this context's model and horizon (``model`` overrides plant / jacobian / sensor)."""
+        """A run at this context's model and horizon.
+
+        Parameters
+        ----------
+        task, controller : str
+            Registered names.
+        lam : float
+            ``lambda``, 1/s.
+        gamma : float, optional
+            ETZD's trigger parameter, 1/s.
+        **model
+            Overrides of ``plant``, ``jacobian``, ``actuator``, ``sensor``.
+
+        Returns
+        -------
+        RunConfig
+        """
         base = {"plant": self.plant, "jacobian": self.jacobian, "actuator": self.actuator, "sensor": self.sensor}
         return RunConfig(task, controller, lam, gamma, tau=self.tau, duration=self.duration, **{**base, **model})
 
     def grid(self, name: str) -> list[float]:
-        """The sweep values of grid ``name``: ``points`` evenly spaced values in (0, end]."""
+        """The sweep values of a grid: ``points`` evenly spaced values in (0, end].
+
+        Parameters
+        ----------
+        name : str
+            A key of :data:`GRIDS`.
+
+        Returns
+        -------
+        list of float
+        """
         end, full = GRIDS[name]
         count = full if self.points is None else self.points
         return [float(f"{end * i / count:.12g}") for i in range(1, count + 1)]

@@ -16,6 +16,15 @@ def lag_analysis(zd: SimulationResult, gamma: float, platform=None) -> dict:
     In steady state the sampled ZD loop lags by ``e ≈ tau r_d_ddot / (2 lambda)``; then
     ``e_dot ≈ lambda e`` and ``J = V_dot + gamma V ≈ (lambda + gamma / 2) |e|^2 > 0``.
 
+    Parameters
+    ----------
+    zd : SimulationResult
+        A ZD run.
+    gamma : float
+        The ETZD parameter to evaluate eq. (4) with, 1/s.
+    platform : StewartPlatform, optional
+        The run's platform; the default one when omitted.
+
     Returns
     -------
     dict

@@ -1,4 +1,4 @@
-"""Beyond the paper (issue 8): every trigger x hold over its parameter range, updates (and bytes)
+"""Beyond the paper: every trigger x hold over its parameter range, updates (and bytes)
 against accuracy, the Pareto front, and the best configuration for each target.
 
 At lambda = 50 on the consistent model (plant ``"legs"``, Jacobian ``"exact"``), each trigger of
@@ -136,8 +136,24 @@ def _sweep_values(bounds: tuple[float, float], points: int) -> list[float]:
 
 
 def trigger_settings(points: int | None = None) -> list[tuple[str, dict[str, float]]]:
-    """``(controller, parameters)`` of the grid: each swept range at ``points`` log-spaced values
-    (None: :data:`FULL_POINTS`), times the fixed values of the other parameters."""
+    """The trigger settings of the grid: each swept range at ``points`` log-spaced values, times the
+    fixed values of the other parameters.
+
+    Parameters
+    ----------
+    points : int, optional
+        Values of each swept range; :data:`FULL_POINTS` when omitted.
+
+    Returns
+    -------
+    list of (str, dict)
+        ``(controller, parameters)`` per setting, in :data:`TRIGGER_GRID`'s order.
+
+    Raises
+    ------
+    EtzdError
+        For ``points`` that is not a positive integer.
+    """
     count = FULL_POINTS if points is None else points
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise EtzdError(f"points: expected a positive integer, got {points!r}")
@@ -156,7 +172,21 @@ def _config(task: str, controller: str, params: dict, hold: str, **model) -> Run
 
 
 def pareto_configs(task: str, points: int | None = None, **model) -> list[RunConfig]:
-    """ZD (zero-order hold) first, then every trigger setting x hold; ``model``: sensor, tau, duration, channel."""
+    """The study's runs: ZD (zero-order hold) first, then every trigger setting x hold.
+
+    Parameters
+    ----------
+    task : str
+        A registered task or a task CSV.
+    points : int, optional
+        Values of each swept range (:func:`trigger_settings`).
+    **model
+        Further :class:`etzd.RunConfig` fields: ``sensor``, ``tau``, ``duration``, the channel.
+
+    Returns
+    -------
+    list of RunConfig
+    """
     configs = [_config(task, "zd", {}, "zoh", **model)]
     configs += [_config(task, c, p, hold, **model) for c, p in trigger_settings(points) for hold in HOLDS]
     return configs
@@ -194,8 +224,25 @@ def _mark_fronts(rows: list[dict]) -> None:
 
 
 def best_configuration(rows: Sequence[dict], holds: Sequence[str], share: float, max_ratio: float) -> dict | None:
-    """The row of ``holds`` with the fewest updates (then bytes, then MAPE) within ``max_ratio`` x ZD's
-    MAPE, with ``met``: whether it is also within ``share`` of ZD's updates; None if none is."""
+    """The row of ``holds`` with the fewest updates (then bytes, then MAPE) within ``max_ratio`` x ZD's MAPE.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The study's rows (:data:`PARETO_COLUMNS`).
+    holds : sequence of str
+        The holds allowed.
+    share : float
+        The target's largest share of ZD's updates.
+    max_ratio : float
+        The target's largest MAPE over ZD's.
+
+    Returns
+    -------
+    dict or None
+        The row with ``met``: whether it is also within ``share`` of ZD's updates; None if no row
+        is within ``max_ratio``.
+    """
     fits = [r for r in rows if r["error"] is None and r["hold"] in holds and r["MAPE_ratio"] <= max_ratio]
     if not fits:
         return None
@@ -208,14 +255,39 @@ def _settings_of(row: dict) -> dict[str, float]:
 
 
 def describe(row: dict) -> str:
-    """``trigger (p=v, ...) + hold``."""
+    """A row's configuration in words.
+
+    Parameters
+    ----------
+    row : dict
+        A study row, with ``trigger``, ``hold`` and the trigger's parameters.
+
+    Returns
+    -------
+    str
+        ``trigger (p=v, ...) + hold``.
+    """
     params = ", ".join(f"{k}={v:g}" for k, v in _settings_of(row).items())
     return f"{row['trigger']} ({params}) + {row['hold']}"
 
 
 @dataclass
 class ParetoOutput:
-    """What :func:`pareto_study` wrote: the CSV, JSON and figures, its summary, runs simulated / recalled."""
+    """What :func:`pareto_study` wrote.
+
+    Parameters
+    ----------
+    csv, json : Path
+        The tidy CSV (one row per run) and the JSON summary.
+    figures : list of Path
+        The figure's files.
+    rows : list of dict
+        The rows of the CSV, with the front flags.
+    summary : dict
+        What the JSON holds: ZD's numbers, both fronts, the best configuration per target.
+    simulated, recalled : int
+        Runs computed and runs read back from the store.
+    """
 
     csv: Path
     json: Path
@@ -246,8 +318,35 @@ def pareto_study(
     """Run the grid on ``task`` and write ``<out>/<stem>.csv`` (one row per run, :data:`PARETO_COLUMNS`),
     ``<stem>.json`` (ZD's numbers, both fronts, the best configuration per target) and the figure.
 
-    ``sensor``: ``(position_std, orientation_std, twist, seed)`` or None (ideal); ``points``: values of
-    each swept range (None: :data:`FULL_POINTS`); ``stem`` defaults to ``pareto-<task>[-noisy]``.
+    Parameters
+    ----------
+    task : str
+        A registered task or a task CSV.
+    out : path-like
+        The output folder (created).
+    runner : etzd.batch.Runner
+        Computes the runs (and keeps them, when it has a store).
+    sensor : tuple, optional
+        ``(position_std, orientation_std, twist, seed)``; None: the ideal sensor.
+    points : int, optional
+        Values of each swept range; :data:`FULL_POINTS` when omitted.
+    duration : float, optional
+        Simulated time, s; the task's when omitted.
+    tau : float
+        Control period, s.
+    formats : sequence of {"png", "svg", "pdf"}
+        The figure's formats.
+    stem : str, optional
+        The files' name; ``pareto-<task>[-noisy]`` when omitted.
+
+    Returns
+    -------
+    ParetoOutput
+
+    Raises
+    ------
+    EtzdError
+        When ZD's reference run fails.
     """
     configs = pareto_configs(task, points, sensor=sensor, duration=duration, tau=tau)
     check_configs(configs)

@@ -24,6 +24,23 @@ class Experiment:
     ``func(ctx) -> summary`` computes and writes it; ``traces(ctx)`` names the runs whose per-sample
     arrays it plots (computed first, so that no sweep simulates them twice); ``render(summary) -> str``
     is its section of ``report.md``; ``preamble(summaries) -> str``, if any, goes before all sections.
+
+    Parameters
+    ----------
+    name : str
+        The experiment's name (``fig5``, ``table2``, ...).
+    section : str
+        The paper's section it reproduces (``§3.1``), or ``Beyond the paper``.
+    description : str
+        One line.
+    func : callable
+        ``func(ctx) -> summary``.
+    render : callable
+        ``render(summary) -> str``.
+    traces : callable, optional
+        ``traces(ctx) -> list of RunConfig``.
+    preamble : callable, optional
+        ``preamble(summaries) -> str``.
     """
 
     name: str
@@ -50,11 +67,32 @@ def experiment(name: str, section: str, description: str, render: Callable[[dict
 
 
 def names() -> list[str]:
-    """Registered experiment names, in the paper's order."""
+    """Registered experiment names, in the paper's order.
+
+    Returns
+    -------
+    list of str
+    """
     return list(EXPERIMENTS)
 
 
 def get(name: str) -> Experiment:
+    """The registered experiment ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`EXPERIMENTS`.
+
+    Returns
+    -------
+    Experiment
+
+    Raises
+    ------
+    EtzdError
+        For an unknown name (listing the known ones).
+    """
     try:
         return EXPERIMENTS[name]
     except KeyError:

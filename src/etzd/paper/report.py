@@ -21,7 +21,24 @@ __all__ = ["build_report", "load_summaries"]
 
 
 def load_summaries(folder: str | os.PathLike, order: Sequence[str]) -> dict[str, dict]:
-    """The summaries ``<name>.json`` of the experiments ``order`` present in ``folder``, in that order."""
+    """The summaries ``<name>.json`` of the experiments ``order`` present in ``folder``, in that order.
+
+    Parameters
+    ----------
+    folder : path-like
+        A reproduction's output folder.
+    order : sequence of str
+        Experiment names.
+
+    Returns
+    -------
+    dict of str to dict
+
+    Raises
+    ------
+    EtzdError
+        For a summary that is not valid JSON.
+    """
     folder = Path(folder)
     out = {}
     for name in order:
@@ -59,8 +76,20 @@ def _header(summaries: dict[str, dict]) -> str:
 
 
 def build_report(folder: str | os.PathLike, order: Sequence[str]) -> Path:
-    """Write ``<folder>/report.md`` from the summaries of the experiments ``order`` (the registry's
-    names, in its order) found in ``folder``; return its path."""
+    """Write ``<folder>/report.md`` from the summaries of the experiments found in ``folder``.
+
+    Parameters
+    ----------
+    folder : path-like
+        A reproduction's output folder.
+    order : sequence of str
+        The experiments, in the report's order (the registry's names).
+
+    Returns
+    -------
+    Path
+        The report.
+    """
     folder = Path(folder)
     summaries = load_summaries(folder, order)
     if not summaries:

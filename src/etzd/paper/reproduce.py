@@ -23,7 +23,25 @@ __all__ = ["Reproduction", "run_one", "run", "reproduce"]
 
 @dataclass
 class Reproduction:
-    """What :func:`reproduce` did: summaries by experiment, runs simulated / recalled, wall times."""
+    """What :func:`reproduce` did.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder.
+    summaries : dict of str to dict
+        Each experiment's summary (its ``<name>.json``).
+    simulated, recalled : int
+        Runs computed and runs read back from the store.
+    distinct_runs : int
+        Different runs the experiments asked for.
+    seconds : dict of str to float
+        Wall time per experiment (and of the traces and the report), s.
+    report : Path or None
+        ``report.md``, when written.
+    rejected : list of str
+        Stored runs that did not verify and were recomputed.
+    """
 
     out: Path
     summaries: dict[str, dict]
@@ -36,7 +54,20 @@ class Reproduction:
 
 
 def run_one(name: str, ctx: Context) -> dict:
-    """Run the experiment ``name`` in ``ctx``; write and return its summary (``<out>/<name>.json``)."""
+    """Run the experiment ``name`` in ``ctx``; write its summary to ``<out>/<name>.json``.
+
+    Parameters
+    ----------
+    name : str
+        A registered experiment.
+    ctx : Context
+        Where and how to run it.
+
+    Returns
+    -------
+    dict
+        The summary.
+    """
     exp = get(name)
     ctx.out.mkdir(parents=True, exist_ok=True)
     local = replace(ctx, files=[])
@@ -63,8 +94,31 @@ def run(
     executor: cf.Executor | None = None,
     **options,
 ) -> dict:
-    """Run one registered experiment into ``out`` (options: duration, points, plant, jacobian,
-    sensor, tau, formats); return its summary.  ``executor`` computes the runs (None: local processes)."""
+    """Run one registered experiment into ``out``.
+
+    Parameters
+    ----------
+    name : str
+        A registered experiment.
+    out : path-like
+        The output folder; runs are stored in ``out/runs/``.
+    workers : int, optional
+        Local worker processes (default all cores).
+    resume : bool
+        Reuse the finished runs in ``out/runs/``.
+    progress : bool
+        A progress bar on stderr when it is a terminal.
+    executor : concurrent.futures.Executor, optional
+        Computes the runs; None: a local process pool.
+    **options
+        :class:`Context` fields: ``duration``, ``points``, ``plant``, ``jacobian``, ``sensor``,
+        ``tau``, ``formats``.
+
+    Returns
+    -------
+    dict
+        The experiment's summary.
+    """
     runner = Runner(Path(out) / "runs", workers=workers, resume=resume, progress=progress, executor=executor)
     return run_one(name, make_context(out, runner, options))
 
@@ -80,9 +134,38 @@ def reproduce(
     executor: cf.Executor | None = None,
     **options,
 ) -> Reproduction:
-    """Run the registered experiments (all, or ``only``) into ``out``, then write ``report.md``
-    and ``timings.log``.  Runs go to ``out/runs/``; ``resume=True`` reuses the finished ones;
-    ``executor`` computes them (None: a local pool of ``workers`` processes)."""
+    """Run the registered experiments (all, or ``only``) into ``out``, then write ``report.md`` and ``timings.log``.
+
+    Parameters
+    ----------
+    out : path-like
+        The output folder; runs are stored in ``out/runs/``.
+    only : sequence of str, optional
+        The experiments to run; all when omitted.
+    workers : int, optional
+        Local worker processes (default all cores).
+    resume : bool
+        Reuse the finished runs in ``out/runs/``.
+    progress : bool
+        A progress bar on stderr when it is a terminal.
+    report : bool
+        Write ``report.md``.
+    runner : etzd.batch.Runner, optional
+        Computes the runs (shared with the caller); one on ``out/runs/`` when omitted.
+    executor : concurrent.futures.Executor, optional
+        Computes the runs; None: a local pool of ``workers`` processes.
+    **options
+        :class:`Context` fields (``duration``, ``points``, the model, ...).
+
+    Returns
+    -------
+    Reproduction
+
+    Raises
+    ------
+    EtzdError
+        For an unknown experiment, before any run.
+    """
     chosen = names() if not only else list(dict.fromkeys(only))
     for name in chosen:
         get(name)
