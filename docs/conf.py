@@ -64,12 +64,10 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "within_subsection_order": "FileNameSortKey",
     "matplotlib_animations": False,
-    "image_scrapers": ("matplotlib",),
+    "image_scrapers": ("matplotlib", "_gallery.etzd_figures"),
     "show_memory": False,
     "plot_gallery": "True",
 }
-# The examples run in the docs build's working directory; their outputs go under the build folder.
-os.environ.setdefault("ETZD_EXAMPLES_OUT", str(ROOT / "docs" / "_build" / "examples-out"))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 # -- HTML ----------------------------------------------------------------------------------------------------
@@ -86,4 +84,4 @@ html_theme_options = {
 html_show_sourcelink = False
 html_copy_source = False
 
-sys.path.insert(0, str(ROOT / "examples"))
+sys.path.insert(0, str(ROOT / "docs"))  # _gallery, the scraper of etzd's own (non-pyplot) figures

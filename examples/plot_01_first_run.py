@@ -39,9 +39,6 @@ print("largest |e| per axis:", np.abs(result.error).max(axis=0))
 # %%
 # The paper's figures
 # -------------------
-# ``result.plot()`` without a file prefix returns the two figures instead of saving them.
+# ``result.plot()`` without a file prefix returns the two figures instead of saving them: the path
+# (Figure 3 of the paper) and the errors with the update count (Figure 4).
 figures = result.plot()
-figures["pose"]
-
-# %%
-figures["errors"]

@@ -28,8 +28,15 @@ for row in table:
     print(f"gamma {row['gamma']:>5g}: {row['update_count']:>5} updates, MAPE {row['MAPE']:.3e} m")
 
 # %%
+# Noise-free, the literal ETZD loop fires at nearly every sample whatever ``gamma``: the sampled loop
+# lags an accelerating path, which makes ``J = V_dot + gamma V`` positive (the user guide's
+# "Triggers and holds").  The paper's counts fall much faster with ``gamma``.
+
+# %%
 # The table's rows carry every metric; one panel per metric group.
-plot_sweep(table.rows, "gamma", None, metrics=[["update_count"], ["MAPE", "AAPE"], ["MAOE", "AAOE"]], log_x=True)
+fig_gamma = plot_sweep(
+    table.rows, "gamma", None, metrics=[["update_count"], ["MAPE", "AAPE"], ["MAOE", "AAOE"]], log_x=True
+)
 
 # %%
 # lambda, ZD against ETZD
@@ -44,4 +51,4 @@ configs = [
 ]
 with ThreadPoolExecutor(1) as serial:
     table = etzd.Study(configs).run(executor=serial, progress=False)
-plot_sweep(table.rows, "lambda", None, metrics=[["update_count"], ["MAPE"], ["MAOE"]], log_x=True)
+fig_lambda = plot_sweep(table.rows, "lambda", None, metrics=[["update_count"], ["MAPE"], ["MAOE"]], log_x=True)

@@ -42,4 +42,4 @@ for point in table.summary:
 # and ``band`` gives the templates of the interval's columns.
 metrics = ("update_count", "MAPE")
 rows = [{**point, **{m: point[f"{m}_mean"] for m in metrics}} for point in table.summary]
-plot_sweep(rows, "lambda", None, metrics=[[m] for m in metrics], log_x=True, band=("{}_ci_low", "{}_ci_high"))
+fig = plot_sweep(rows, "lambda", None, metrics=[[m] for m in metrics], log_x=True, band=("{}_ci_low", "{}_ci_high"))

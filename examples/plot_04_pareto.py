@@ -47,4 +47,4 @@ for target in study.summary["targets"].values():
 # %%
 # The figure ``etzd pareto`` writes, here returned instead of saved.
 ref = {m: reference[m] for m in ("MAPE", "update_count", "bytes_sent")}
-plot_pareto(study.rows, ref, None, title="rhomboid: every trigger x hold (3 values per range)")
+fig = plot_pareto(study.rows, ref, None, title="rhomboid: every trigger x hold (3 values per range)")

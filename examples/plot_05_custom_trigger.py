@@ -60,7 +60,7 @@ print(f"ZD:          {zd.update_count} updates, MAPE {zd.metrics['MAPE']:.3e} m"
 
 # %%
 # The updates cluster where the path accelerates (the rhomboid's corners).
-mine.plot()["errors"]
+figures = mine.plot()
 
 # %%
 # The same trigger on the multibody plant with a noisy sensor

@@ -46,7 +46,7 @@ result = etzd.simulate(platform, task, etzd.ETZD(lam=100, gamma=25))
 print(f"{result.update_count} updates, MAPE {result.metrics['MAPE']:.3e} m, MAOE {result.metrics['MAOE']:.3e} rad")
 # Noise-free, ETZD's trigger fires at every sample here too: the loop's steady lag behind an
 # accelerating path makes ``J = V_dot + gamma V`` positive (see the user guide's findings).
-result.plot()["pose"]
+figures = result.plot()
 
 # %%
 # Register it by name

@@ -58,7 +58,7 @@ ax.legend()
 # The path is checked against this platform's stroke and speed limit first.
 result = etzd.simulate(wide, task, etzd.ZD(100))
 print(f"ZD on 'wide': MAPE {result.metrics['MAPE']:.3e} m, MAOE {result.metrics['MAOE']:.3e} rad")
-result.plot_platform(2.0)
+still = result.plot_platform(2.0)
 
 # %%
 # A geometry that cannot exist is refused with one line naming the problem.

@@ -40,7 +40,7 @@ ax.legend()
 # %%
 # The platform at t = 1 s
 # -----------------------
-runs["mujoco"].plot_platform(1.0)
+still = runs["mujoco"].plot_platform(1.0)
 
 # %%
 # The animation

@@ -9,7 +9,7 @@ A :class:`etzd.Study` computes its runs on any :class:`concurrent.futures.Execut
 come back as records, so the results are those of a serial run, bit for bit.  ``etzd sweep
 --cluster local:2`` is the same from the command line.
 
-Here: 20 values of gamma on the ellipse, 2 s runs, on two workers, compared with the serial study.
+Here: 12 values of gamma on the ellipse, 1 s runs (the paper runs 8 s), on two workers, compared with the serial study.
 """
 
 # %%
@@ -21,8 +21,8 @@ import etzd
 from etzd.batch import dask_executor
 from etzd.plotting import plot_sweep
 
-gammas = np.geomspace(1, 200, 20)
-configs = [etzd.RunConfig("ellipse", "etzd", lam=100, gamma=float(g), duration=2.0) for g in gammas]
+gammas = np.geomspace(1, 200, 12)
+configs = [etzd.RunConfig("ellipse", "etzd", lam=100, gamma=float(g), duration=1.0) for g in gammas]
 
 
 # %%
@@ -35,4 +35,4 @@ if __name__ == "__main__":
         here = etzd.Study(configs).run(executor=serial, progress=False)
     same = all(a == b for a, b in zip(on_dask.rows, here.rows, strict=True))
     print(f"{len(on_dask)} runs on Dask, {on_dask.simulated} simulated; identical to the serial study: {same}")
-    plot_sweep(on_dask.rows, "gamma", None, metrics=[["update_count"], ["MAPE", "AAPE"]], log_x=True)
+    fig = plot_sweep(on_dask.rows, "gamma", None, metrics=[["update_count"], ["MAPE", "AAPE"]], log_x=True)

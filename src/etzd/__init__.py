@@ -48,6 +48,7 @@ from .triggers import (
     signals,
 )
 
+# The version, defined here only: pyproject.toml reads it (tool.setuptools.dynamic).
 __version__ = "0.1.0"
 
 __all__ = [
