@@ -3,7 +3,8 @@
 etzd draws on Agg canvases of its own and never through pyplot, so sphinx-gallery's matplotlib
 scraper, which asks pyplot for its figures, does not see them.  After each block of an example this
 scraper saves every figure the example holds in a variable (directly, or in a dict, list or tuple)
-that it has not saved before; figures that pyplot manages are left to the matplotlib scraper.
+that it has not saved before.  Figures that pyplot manages are left to the matplotlib scraper,
+which runs after this one (it closes them).
 """
 
 from __future__ import annotations
@@ -50,9 +51,11 @@ def etzd_figures(block, block_vars: dict, gallery_conf: dict, **kwargs: Any) -> 
     paths = []
     for value in list(block_vars["example_globals"].values()):
         for fig in _figures_in(value):
-            if id(fig) in seen or getattr(fig.canvas, "manager", None) is not None:
+            if id(fig) in seen:
                 continue
             seen[id(fig)] = fig
+            if getattr(fig.canvas, "manager", None) is not None:  # pyplot's: the matplotlib scraper saves it
+                continue
             path = next(block_vars["image_path_iterator"])
             fig.savefig(path)
             paths.append(path)

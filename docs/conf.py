@@ -64,8 +64,10 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "within_subsection_order": "FileNameSortKey",
     "matplotlib_animations": False,
-    "image_scrapers": ("matplotlib", "_gallery.etzd_figures"),
+    "image_scrapers": ("_gallery.etzd_figures", "matplotlib"),
     "show_memory": False,
+    # The computation-times pages load jQuery and DataTables from CDNs; the site stays offline-clean.
+    "write_computation_times": False,
     "plot_gallery": "True",
 }
 os.environ.setdefault("MPLBACKEND", "Agg")

@@ -7,7 +7,7 @@ With a noisy sensor, a run's update count and errors depend on the noise drawn. 
 point: mean, standard deviation and a 95% Student-t interval of the mean for every metric.
 :func:`etzd.plotting.plot_sweep` draws the mean with the interval as a band.
 
-Here: ETZD on the ellipse, lambda from 50 to 800, Gaussian noise of 1 µm / 1 µrad on the measured
+Here: ETZD on the ellipse, lambda from 20 to 2000, Gaussian noise of 1 µm / 1 µrad on the measured
 pose with the twist taken by backward difference, 5 seeds per point, 1 s runs (the paper's runs
 are 8 s; ``etzd sweep ... --seeds 0:20`` runs the full study).
 """
@@ -19,7 +19,7 @@ import etzd
 from etzd.plotting import plot_sweep
 
 noisy = etzd.Sensor(position_std=1e-6, orientation_std=1e-6, twist="difference")
-lams = [50, 100, 200, 400, 800]
+lams = [20, 50, 100, 200, 500, 1000, 2000]
 configs = [etzd.RunConfig("ellipse", "etzd", lam=lam, gamma=25, sensor=noisy, duration=1.0) for lam in lams]
 with ThreadPoolExecutor(1) as serial:
     table = etzd.Study(configs, seeds=range(5)).run(executor=serial, progress=False)
