@@ -163,9 +163,9 @@ class RunConfig:
     Notes
     -----
     The channel fields are passed to the actuator's factory (every built-in hold takes
-    ``delay``, ``loss``, ``seed``); at their defaults they are left out of :meth:`to_dict`, so the
-    identity (and store key) of a run without a channel is what it was before they existed; so are
-    ``trigger_input`` and ``discretisation``.
+    ``delay``, ``loss``, ``seed``).  At their defaults they are left out of :meth:`to_dict`, and so
+    are ``trigger_input`` and ``discretisation``: a field added with a neutral default never changes
+    the identity (and store key) of a run that does not use it.
     """
 
     task: str
