@@ -125,7 +125,10 @@ def test_a_long_gif_is_refused_by_its_memory(short_run, tmp_path):
             {"controller": "etzd", "gamma": 15.0, "options": {"bogus": 1.0}},
             "bogus: the etzd controller takes no bogus (it takes: min_interval, max_interval)",
         ),
-        ({"controller": "etzd", "gamma": 15.0, "options": {"gamma": 1.0}}, "options: 'gamma' is a field of its own, not an option"),
+        (
+            {"controller": "etzd", "gamma": 15.0, "options": {"gamma": 1.0}},
+            "options: 'gamma' is a field of its own, not an option",
+        ),
         (
             {"controller": "etzd", "gamma": 15.0, "options": (("min_interval", 2), ("min_interval", 3))},
             "options: 'min_interval' is given twice",

@@ -11,6 +11,7 @@ import sys
 import types
 from typing import TYPE_CHECKING, Any
 
+# The version, defined here only: pyproject.toml reads it (tool.setuptools.dynamic).
 __version__ = "0.1.0"
 
 #: public name -> the submodule that defines it (a submodule itself when the value is None)

@@ -1,7 +1,7 @@
 """Continuous-time simulation: the plant by scipy's RK45, ETZD's trigger as an event function.
 
 The sampled loop (:func:`etzd.simulate`) evaluates the trigger at the samples ``t_k = k tau``.
-:func:`simulate_continuous` integrates the plant with ``scipy.integrate.solve_ivp`` (method RK45,
+:func:`etzd.simulate_continuous` integrates the plant with ``scipy.integrate.solve_ivp`` (method RK45,
 adaptive) and recomputes the held input ``u = A(r) (r_d_dot + lambda e)`` (eq. 2, the run's
 Jacobian kind) at ``t = 0`` and then
 
@@ -10,7 +10,7 @@ Jacobian kind) at ``t = 0`` and then
   (direction +1; scipy brackets a sign change at the steps' ends and solves it with brentq on the
   dense output); integration restarts at each event.  For ZD: the continuous law, ``u`` recomputed
   inside the right-hand side at every ``t`` (each evaluation counts as a recomputation).
-* ``check="sample"``: at the samples, exactly as the sampled loop decides (DESIGN.md steps 1-3,
+* ``check="sample"``: at the samples, exactly as the sampled loop decides (docs/design.md steps 1-3,
   ideal sensor), with ``u`` held over each period and integrated by one ``solve_ivp`` call per
   period (the slow reference of the compiled plant ``"pose-rk45"``).
 
@@ -72,7 +72,7 @@ SUBSAMPLES = 4
 #: Zeno guard: a run with more events than this per sample stops.
 MAX_EVENTS_PER_SAMPLE = 64
 #: The discretisations a :class:`etzd.RunConfig` names (``discretisation``): a description and the
-#: keywords of :func:`simulate_continuous` (``min_dwell_periods`` is ``min_dwell`` in control periods).
+#: keywords of :func:`etzd.simulate_continuous` (``min_dwell_periods`` is ``min_dwell`` in control periods).
 #: ``"sampled"`` is the sampled loop, :func:`etzd.simulate`.
 DISCRETISATIONS: dict[str, tuple[str, dict]] = {
     "sampled": ("the sampled-data loop (DESIGN.md)", {}),
@@ -235,7 +235,7 @@ def _run_law(system: _System, y0: np.ndarray, record: _Record, opts: dict) -> No
 
 
 def _run_samples(system: _System, y0: np.ndarray, record: _Record, opts: dict, tau: float, trigger) -> None:
-    """The sampled loop's decisions (DESIGN.md steps 1-3), each period by one ``solve_ivp`` call.
+    """The sampled loop's decisions (docs/design.md steps 1-3), each period by one ``solve_ivp`` call.
 
     ``trigger``: the controller's (ETZD: eq. 4 with ``ctx``'s gamma; ZD: ``J = 1``), for its
     ``min_interval`` and ``max_interval``.
@@ -301,7 +301,7 @@ def _options(rtol, atol, max_step, tau: float, check: str) -> dict:
 
 
 def _checked(platform, task, controller, plant: str, jacobian: str, check: str, tau, duration):
-    """Validate the arguments of :func:`simulate_continuous` (one-line :class:`EtzdError`)."""
+    """Validate the arguments of :func:`etzd.simulate_continuous` (one-line :class:`EtzdError`)."""
     if not isinstance(platform, StewartPlatform):
         raise EtzdError(f"platform: expected a StewartPlatform, got {type(platform).__name__}")
     if not isinstance(controller, (ZD, ETZD)):

@@ -6,7 +6,7 @@ home pose, and to their time derivatives (m/s, rad/s).  The simulator calls
 :meth:`Task.sample` once with every sample time ``t_k = k tau``.
 
 The paper (§3) shows an ellipse and a rhomboid but gives no equations; the
-equations here are the project's, fixed in DESIGN.md ("The two tasks").  Both
+equations here are the project's, fixed in docs/design.md ("The two tasks").  Both
 tasks make two circulations of period ``P = T / 2 = 4 s`` in the paper's
 ``T = 8 s`` and start at pose 0 at ``t = 0``.
 
@@ -285,7 +285,7 @@ def ellipse(
     psi_amp: float = 0.08,
     duration: float | None = None,
 ) -> Task:
-    """Elliptical task (project's equations, DESIGN.md; the paper gives none).
+    """Elliptical task (project's equations, docs/design.md; the paper gives none).
 
     With ``s = 2 pi t / P``::
 
@@ -371,7 +371,7 @@ def rhomboid(
     psi_amp: float = 0.06,
     duration: float | None = None,
 ) -> Task:
-    """Rhomboidal task (project's equations, DESIGN.md; the paper gives none).
+    """Rhomboidal task (project's equations, docs/design.md; the paper gives none).
 
     XY visits the vertices ``(0, 0) -> (d1/2, d2/2) -> (d1, 0) -> (d1/2, -d2/2)
     -> (0, 0)``, each edge in ``P/4`` with the rest-to-rest quintic
@@ -595,9 +595,9 @@ def from_csv(path: str | os.PathLike, name: str | None = None, duration: float |
     columns are rejected; surrounding spaces are ignored).  Each further
     non-blank line holds finite plain decimal numbers, in s, m and rad, with
     ``|t| <= 1e6`` s, ``|x|, |y|, |z| <= 1e3`` m and angles ``<= 1e3`` rad.
-    There must be at least 4 rows and at most :data:`MAX_TASK_ROWS`; ``t`` must
-    start at exactly 0 and increase by at least :data:`MIN_TIME_STEP` per row.
-    The file may hold at most :data:`MAX_TASK_FILE_BYTES` of UTF-8 text (a
+    There must be at least 4 rows and at most ``MAX_TASK_ROWS`` (10^6); ``t`` must
+    start at exactly 0 and increase by at least ``MIN_TIME_STEP`` (1e-9 s) per row.
+    The file may hold at most ``MAX_TASK_FILE_BYTES`` (64 MiB) of UTF-8 text (a
     leading byte-order mark is ignored).
 
     Between samples the pose is a :class:`scipy.interpolate.CubicSpline`
@@ -767,12 +767,26 @@ TASKS.add("rhomboid", rhomboid, "two circulations of a rhomboid, quintic rest-to
 
 
 def names() -> list[str]:
-    """Names of the registered tasks, sorted."""
+    """Names of the registered tasks, sorted.
+
+    Returns
+    -------
+    list of str
+    """
     return sorted(TASKS)
 
 
 def get(name: str) -> Task:
     """The registered task ``name`` with its default parameters.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`TASKS`.
+
+    Returns
+    -------
+    Task
 
     Raises
     ------

@@ -9,7 +9,7 @@ twist, the held command, the leg lengths, the desired pose and twist, ``t_k``, `
 samples since the last update; and, when the trigger sets ``needs_command = True``, the command the
 law gives at this sample (``SIG_U_NEW``) -- which costs a Jacobian and the law at every sample: such
 a trigger saves transmissions, not computation.  The kernel is a numba function compiled with
-:data:`etzd._core.jit.TRIGGER_SIG` (the loop is then compiled) or a plain Python function of the
+``etzd._core.jit.TRIGGER_SIG`` (the loop is then compiled) or a plain Python function of the
 same arguments (the same loop then runs uncompiled).  ``state`` is a float array the trigger may
 use as memory; it is zeroed by :meth:`etzd.Controller.reset` and before every run.
 
@@ -17,15 +17,15 @@ Norms are infinity norms: ``|e|`` is the largest of the six error components (m 
 as MAPE and MAOE are), ``|u|`` the fastest leg (m/s).  Built-in rules (``TRIGGERS``), with what a
 sample costs besides measuring:
 
-==================  =================================================  ===========================
-``always``          ``J = 1`` (ZD, eq. 2)                               law every sample
-``lyapunov``        ``J = V_dot + gamma V`` (eq. 4, ETZD eq. 5)         12 multiply-adds
-``lyapunov-floor``  ``min(V_dot + gamma V, |e| - epsilon)``             eq. 4 + 6 comparisons
-``threshold``       ``|e| - epsilon`` (send-on-delta, Miskowicz 2006)   6 comparisons
+==================  ===================================================  ===========================
+``always``          ``J = 1`` (ZD, eq. 2)                                law every sample
+``lyapunov``        ``J = V_dot + gamma V`` (eq. 4, ETZD eq. 5)          12 multiply-adds
+``lyapunov-floor``  ``min(V_dot + gamma V, |e| - epsilon)``              eq. 4 + 6 comparisons
+``threshold``       ``|e| - epsilon`` (send-on-delta, Miskowicz 2006)    6 comparisons
 ``relative``        ``|u_held - u_new| - sigma |u_new|`` (Tabuada 2007)  Jacobian + law every sample
-``mixed``           ``... - sigma |u_new| - delta`` (Donkers, Heemels)  Jacobian + law every sample
-``dynamic``         mixed with a filter state (Girard 2015)             Jacobian + law + one exp
-==================  =================================================  ===========================
+``mixed``           ``... - sigma |u_new| - delta`` (Donkers, Heemels)   Jacobian + law every sample
+``dynamic``         mixed with a filter state (Girard 2015)              Jacobian + law + one exp
+==================  ===================================================  ===========================
 """
 
 from __future__ import annotations
@@ -119,7 +119,21 @@ class Trigger:
         self.params = np.zeros(1)
 
     def set_intervals(self, min_interval: int = 1, max_interval: int = 0) -> None:
-        """The Zeno guard (``min_interval >= 1`` samples) and the heartbeat (``max_interval``, 0: none)."""
+        """Set the Zeno guard and the heartbeat.
+
+        Parameters
+        ----------
+        min_interval : int
+            At least this many samples between two updates, ``>= 1`` (1: no guard).
+        max_interval : int
+            An update at least every this many samples, ``>= 0`` (0: no heartbeat).
+
+        Raises
+        ------
+        EtzdError
+            For a bound that is not a whole number in range (at most the sample limit), or a
+            ``min_interval`` above a non-zero ``max_interval`` (no run can keep both).
+        """
         self.min_interval = whole_number("min_interval", min_interval, 1, MAX_SAMPLES)
         self.max_interval = whole_number("max_interval", max_interval, 0, MAX_SAMPLES)
         if self.max_interval and self.min_interval > self.max_interval:
@@ -140,19 +154,50 @@ class Trigger:
         return hasattr(kernel, "signatures") and hasattr(kernel, "py_func")
 
     def new_state(self) -> np.ndarray:
-        """A zeroed state vector for one run (``state_size`` checked first: at most :data:`MAX_STATE_SIZE`)."""
+        """A zeroed state vector for one run.
+
+        Returns
+        -------
+        ndarray, shape (max(state_size, 1),)
+
+        Raises
+        ------
+        EtzdError
+            ``state_size`` is not a whole number of at most :data:`MAX_STATE_SIZE` (checked before
+            anything is allocated).
+        """
         size = integer(f"{type(self).__name__}.state_size", self.state_size, minimum=0, maximum=MAX_STATE_SIZE)
         return np.zeros(max(size, 1))
 
     def value(self, state: np.ndarray, k: int, sig: np.ndarray) -> float:
-        """Evaluate the event function once (outside the simulation loop) on a ``sig`` vector."""
+        """Evaluate the event function once (outside the simulation loop) on a ``sig`` vector.
+
+        Parameters
+        ----------
+        state : ndarray
+            The trigger's memory (:meth:`new_state`); the kernel may update it.
+        k : int
+            Sample index.
+        sig : array_like, shape (SIG_SIZE,)
+            What the loop sees at this sample (:func:`etzd.signals`).
+
+        Returns
+        -------
+        float
+            ``J``; an update when ``J > 0``.
+        """
         return float(self.kernel_function(self.params, state, int(k), np.ascontiguousarray(sig, dtype=float)))
 
     def describe(self) -> str:
         return self.name
 
     def rule_params(self) -> dict:
-        """The rule's parameters by name (``as_dict`` and the labels)."""
+        """The rule's parameters by name (``as_dict`` and the labels).
+
+        Returns
+        -------
+        dict of str to float
+        """
         return {}
 
     def as_dict(self) -> dict:
@@ -165,7 +210,13 @@ class Trigger:
 
 
 class AlwaysTrigger(Trigger):
-    """Recompute at every sample: the periodic (ZD) update."""
+    """Recompute at every sample: the periodic (ZD) update.
+
+    Parameters
+    ----------
+    min_interval, max_interval : int
+        Zeno guard and heartbeat, samples (:class:`Trigger`).
+    """
 
     name = "always"
     kernel = kernels.always

@@ -281,7 +281,13 @@ def _read_npz(path: Path, record: dict) -> dict:
 
 
 class RunStore:
-    """A folder of finished runs, named by :meth:`etzd.RunConfig.key`."""
+    """A folder of finished runs, named by :meth:`etzd.RunConfig.key`.
+
+    Parameters
+    ----------
+    folder : path-like
+        The folder (created on the first save).
+    """
 
     def __init__(self, folder: str | os.PathLike) -> None:
         self.folder = Path(folder)
@@ -290,12 +296,23 @@ class RunStore:
         return self.folder / f"{key}.json", self.folder / f"{key}.npz"
 
     def load(self, key: str, arrays: bool = False, config: RunConfig | None = None) -> tuple[dict, dict | None] | None:
-        """``(record, arrays or None)`` of a stored run, or None if absent (or stored without arrays
-        when they are asked for).
+        """A stored run, verified.
 
-        ``config`` is the configuration ``key`` was made from: the record must hold it (see the
-        module's note on forged records).  With ``arrays``, the record's metrics must be those the
-        arrays give.
+        Parameters
+        ----------
+        key : str
+            The run's key.
+        arrays : bool
+            Read and verify its arrays too.
+        config : RunConfig, optional
+            The configuration ``key`` was made from: the record must hold it (see the module's note
+            on forged records), and with ``arrays`` its metrics must be those the arrays give.
+
+        Returns
+        -------
+        tuple of (dict, dict or None), or None
+            ``(record, arrays or None)``; None if the run is absent, or stored without arrays when
+            they are asked for.
 
         Raises
         ------
@@ -331,7 +348,15 @@ class RunStore:
         return record, loaded
 
     def save(self, record: dict, arrays: dict | None) -> None:
-        """Write a run (arrays first, so a record on disk always has its arrays if it was saved with them)."""
+        """Write a run, atomically: arrays first, so a record on disk always has its arrays if it was saved with them.
+
+        Parameters
+        ----------
+        record : dict
+            The run's record (with its ``key`` and checksum).
+        arrays : dict of str to ndarray, or None
+            Its per-sample arrays (:data:`etzd.results.ARRAY_FIELDS`), or None (not kept).
+        """
         json_path, npz_path = self.paths(record["key"])
         if arrays is not None:
             with atomic_path(npz_path) as tmp, open(tmp, "wb") as handle:
