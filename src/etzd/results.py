@@ -252,11 +252,19 @@ class SimulationResult:
         -------
         dict
             ``{"params", "metrics"}`` and, for a run made from a :class:`etzd.RunConfig`, its
-            ``"config"`` (what ``etzd animate`` re-runs).
+            ``"config"`` (what ``etzd animate`` re-runs), with its files named unambiguously: by
+            absolute path in ``"config"``, and by content in ``"inputs"`` (``{"task": "csv:<sha256>"}``,
+            ``{"platform": <sha256>}``), so that a re-run of an edited file is refused, not silently
+            another run.
         """
         out: dict[str, Any] = {"params": self.params, "metrics": self.metrics}
         if self.config is not None:
-            out["config"] = self.config.to_dict()
+            config = self.config.resolved()
+            out["config"] = config.to_dict()
+            identity = config.identity()
+            inputs = {k: identity[k] for k in ("task", "platform") if identity.get(k) != out["config"].get(k)}
+            if inputs:
+                out["inputs"] = inputs
         return out
 
     def to_json(self, path: str | os.PathLike | None = None) -> str:

@@ -138,6 +138,8 @@ def _run_from_file(path: str):
 
     try:
         record = json.loads(read_bounded(path, "a run's JSON file", ConfigError))
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deeply to be a run's JSON") from None
     except ValueError as exc:
         if isinstance(exc, EtzdError):
             raise
@@ -146,7 +148,17 @@ def _run_from_file(path: str):
         raise ConfigError(
             f"{path}: holds no run configuration ('config'); write runs with etzd run --out or etzd sweep"
         )
-    return RunConfig.from_dict(record["config"], source=path)
+    config = RunConfig.from_dict(record["config"], source=path)
+    inputs = record.get("inputs")
+    if isinstance(inputs, dict):  # the run's files by content, when saved: an edited file is another run
+        now = config.identity()
+        for name in sorted(inputs):
+            if now.get(name) != inputs[name]:
+                raise ConfigError(
+                    f"{path}: its {name} file {record['config'].get(name)} has changed since the run was "
+                    f"saved (content {str(inputs[name])[:24]} then, {str(now.get(name))[:24]} now)"
+                )
+    return config
 
 
 def animate(args: argparse.Namespace) -> int:
