@@ -165,3 +165,33 @@ def test_a_file_named_like_a_builtin_task_does_not_replace_it(tmp_path, monkeypa
     assert config.resolved().task == "rhomboid" and config.resolved().duration == 0.05
     assert RunConfig("./rhomboid", "zd", lam=50.0).resolved().task == str(tmp_path / "rhomboid")
     covered("a file named like a built-in task")
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["run", "--task", "rhomboid", "--controller", "zd", "--duration", "0.05"],
+        [
+            "sweep",
+            "--task",
+            "rhomboid",
+            "--controller",
+            "zd",
+            "--param",
+            "lambda",
+            "--values",
+            "10,20",
+            "--duration",
+            "0.05",
+        ],
+    ],
+    ids=["run", "sweep"],
+)
+def test_an_out_that_is_a_file_is_refused_before_the_work(command, tmp_path, capsys):
+    target = tmp_path / "plain"
+    target.write_text("kept")
+    assert main([*command, "--quiet", "--out", str(target)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and f"{target}: is a regular file, not a folder" in err
+    assert target.read_text() == "kept"
+    covered(f"{command[0]} --out a file")

@@ -88,17 +88,21 @@ def _metrics_table(metrics: dict) -> str:
 
 def _stem(args: argparse.Namespace, config) -> Path:
     """``OUT/<name>``: ``--name``, else ``<task>_<controller>``; refuses to replace another run's files."""
+    from .._io import check_output_folder, file_stem, safe_stem
     from ..config import load_task
 
-    out = Path(args.out)
-    stem = out / (args.name or f"{load_task(config.task).name}_{config.controller}")
+    out = check_output_folder(args.out)  # before the run: a bad --out is refused first
+    name = (
+        file_stem(args.name, "--name") if args.name else safe_stem(f"{load_task(config.task).name}_{config.controller}")
+    )
+    stem = out / name
     existing = Path(f"{stem}.json")
     if existing.exists() and not args.overwrite:
         try:
             saved = json.loads(existing.read_text(encoding="utf-8")).get("config")
         except (OSError, ValueError, AttributeError):
             saved = None
-        if saved != json.loads(json.dumps(config.to_dict())):
+        if saved != json.loads(json.dumps(config.resolved().to_dict())):  # summary() saves it resolved
             raise EtzdError(
                 f"--out: {existing} holds another run; give this one its own --name STEM (or --overwrite to replace it)"
             )

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .._io import file_stem, safe_stem
+from .._io import check_output_folder, file_stem, safe_stem
 from ..config import RunConfig, _is_file_task, load_platform, load_task
 from ..errors import EtzdError
 from ..plotting import plot_sweep
@@ -226,6 +226,7 @@ def run_sweep(
     out = Path(out)
     task = Path(specs[0].task).stem if _is_file_task(specs[0].task) else specs[0].task
     name = file_stem(name, "name") if name is not None else safe_stem(f"sweep_{task}_{param or 'point'}")
+    check_output_folder(out)  # before the runs: a bad --out is refused first
     runner = Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor, chunk=chunk)
     table = study.run_on(runner, label=name)
     extra = () if param is None or param in CSV_COLUMNS else (param,)

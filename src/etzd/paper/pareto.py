@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .. import defaults
-from .._io import atomic_write_text
+from .._io import atomic_write_text, check_output_folder
 from ..batch.runner import Runner
 from ..batch.sweep import check_configs
 from ..batch.table import rows_to_csv, rows_to_dataframe, table_repr
@@ -373,7 +373,7 @@ def pareto_study(
     name = Path(task).stem if task.endswith(".csv") else task
     stem = stem or f"pareto-{name}" + ("" if sensor is None else "-noisy")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_output_folder(out)
     simulated, recalled = runner.simulated, runner.recalled
     records = runner.metrics(configs, label=stem)
     if records[0]["error"] is not None:

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .._io import atomic_write_text
+from .._io import atomic_write_text, check_output_folder
 from ..batch.runner import Runner
 from .context import Context, make_context
 from .registry import get, names
@@ -69,7 +69,7 @@ def run_one(name: str, ctx: Context) -> dict:
         The summary.
     """
     exp = get(name)
-    ctx.out.mkdir(parents=True, exist_ok=True)
+    check_output_folder(ctx.out)
     local = replace(ctx, files=[])
     body = exp.func(local)
     summary = {
