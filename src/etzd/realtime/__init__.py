@@ -1,0 +1,30 @@
+"""The control loop off the simulator: a real-time runner, a drive interface, a signed UDP link.
+
+:func:`run_realtime` runs the simulator's loop at a fixed period on a clock against a
+:class:`HardwareInterface`: :class:`SimulatedHexapod` in process, or :class:`UdpHexapod`, the
+client of a drive served by :class:`DriveServer` (``etzd serve``).  Packets are signed with
+HMAC-SHA256 (:mod:`etzd.realtime.codec`; the key file: :mod:`etzd.realtime.keys`).  Nothing here
+is imported by ``import etzd``.
+"""
+
+from .clock import SimulatedClock, WallClock
+from .interface import HardwareError, HardwareInterface, Measurement, Session, SimulatedHexapod
+from .keys import new_key, read_key
+from .runner import RealtimeError, run_realtime
+from .timing import RealtimeResult, RealtimeTiming
+
+__all__ = [
+    "run_realtime",
+    "RealtimeError",
+    "RealtimeResult",
+    "RealtimeTiming",
+    "HardwareInterface",
+    "HardwareError",
+    "Measurement",
+    "Session",
+    "SimulatedHexapod",
+    "WallClock",
+    "SimulatedClock",
+    "read_key",
+    "new_key",
+]

@@ -1,0 +1,75 @@
+"""Clocks of the real-time loop: the wall clock (sleep, then spin) and an ideal simulated one.
+
+Both count integer nanoseconds.  :meth:`WallClock.wait_until` sleeps until ``spin`` before the
+deadline and spins on :func:`time.perf_counter_ns` (``CLOCK_MONOTONIC`` on Linux) for the rest:
+a sleep alone wakes tens of microseconds late on a loaded machine.  :class:`SimulatedClock`
+returns at every deadline exactly, so a run on it has no jitter and no misses (the clock of the
+tests that compare a real-time run with :func:`etzd.simulate`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import sys
+import time
+
+__all__ = ["WallClock", "SimulatedClock", "DEFAULT_SPIN_NS"]
+
+DEFAULT_SPIN_NS = 200_000
+_PR_SET_TIMERSLACK = 29
+
+
+def _tighten_timer_slack() -> None:
+    """Ask Linux for 1 ns of timer slack (default 50 us), so that a sleep wakes closer to its time."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_TIMERSLACK, 1, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - no prctl in this libc
+        pass
+
+
+class WallClock:
+    """The monotonic wall clock, in ns.
+
+    Parameters
+    ----------
+    spin_ns : int
+        How long before a deadline :meth:`wait_until` stops sleeping and spins, ns.
+    """
+
+    ideal = False
+
+    def __init__(self, spin_ns: int = DEFAULT_SPIN_NS) -> None:
+        self.spin_ns = int(spin_ns)
+        _tighten_timer_slack()
+
+    @staticmethod
+    def now() -> int:
+        return time.perf_counter_ns()
+
+    def wait_until(self, deadline: int) -> int:
+        """Return at ``deadline`` (ns) or as soon after it as the machine allows; the time woken."""
+        now = time.perf_counter_ns()
+        remaining = deadline - now
+        if remaining > self.spin_ns:
+            time.sleep((remaining - self.spin_ns) * 1e-9)
+        while now < deadline:
+            now = time.perf_counter_ns()
+        return now
+
+
+class SimulatedClock:
+    """An ideal clock: :meth:`wait_until` advances it to the deadline at once."""
+
+    ideal = True
+
+    def __init__(self, start: int = 0) -> None:
+        self._now = int(start)
+
+    def now(self) -> int:
+        return self._now
+
+    def wait_until(self, deadline: int) -> int:
+        self._now = max(self._now, int(deadline))
+        return self._now

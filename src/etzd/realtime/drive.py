@@ -1,0 +1,131 @@
+"""The drive side of the loop: the hold and the plant stepped one period at a time.
+
+:class:`Drive` is what the in-process hexapod (:class:`etzd.realtime.SimulatedHexapod`) and the
+server (``etzd serve``) both run: at step ``j`` the hold kernel of :mod:`etzd._core.actuators`
+turns the last command received into leg velocities within the speed and stroke limits, and the
+plant kernel advances one period -- the simulator's actuator and plant stages, called one step
+at a time.  The hold sees in its signals only what a drive knows: ``t_j``, ``tau`` and the leg
+lengths.  :meth:`Drive.stop_step` ramps the leg velocities linearly to zero (the watchdog, and
+the end of the path) through the zero-order hold, so the limits still hold while stopping.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._core import actuators as hold_kernels
+from .._core import layout as L
+from .._core.jit import ensure_compiled
+from ..actuators import Hold, get_actuator
+from ..errors import EtzdError
+from ..plants import get_plant
+
+__all__ = ["Drive"]
+
+
+class Drive:
+    """A hold and a plant at the pose ``pose0``, stepped by :meth:`step`.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    plant : str or Plant
+        ``"legs"``, ``"pose"``, ``"mujoco"`` or a :class:`etzd.plants.Plant`.
+    hold : str
+        ``"zoh"``, ``"ideal"``, ``"foh"`` or ``"feedforward"``.
+    tau : float
+        The period, s.
+    samples : int
+        Steps of the session; the feed-forward hold plays ``leg_rates`` for these.
+    leg_rates : ndarray (samples * 6,), optional
+        The path's leg rates ``l_dot_d(t_j)``, m/s (the feed-forward hold's upload).
+    pose0 : ndarray (6,), optional
+        The initial pose (home by default).
+    jacobian : int
+        The ``"pose"`` plant's Jacobian kind (``layout.KIND_*``).
+    ramp_steps : int
+        Periods over which :meth:`stop_step` ramps the leg velocities to zero.
+    """
+
+    def __init__(self, platform, plant, hold: str, tau: float, samples: int, leg_rates=None, pose0=None,
+                 jacobian: int = L.KIND_EXACT, ramp_steps: int = 1) -> None:  # fmt: skip
+        self.ramp_steps = max(int(ramp_steps), 1)
+        self.tau = float(tau)
+        self.samples = int(samples)
+        self.actuator = get_actuator(hold)
+        limits = Hold.params(self.actuator, platform, self.tau)
+        if self.actuator.name == "feedforward":
+            rates = np.ascontiguousarray(leg_rates, float).ravel()
+            if rates.size != 6 * self.samples:
+                raise EtzdError(f"feedforward: {rates.size // 6} rows of leg rates for {self.samples} samples")
+            self.params = np.concatenate([limits, rates])
+        else:
+            self.params = limits
+        self.stop_params = limits.copy()
+        self.kernel = ensure_compiled(self.actuator.kernel_function)
+        self.stop_kernel = ensure_compiled(hold_kernels.hold)
+        self.state = self.actuator.new_state()
+        self.stop_state = np.zeros(L.AST_LINE)
+        plant = get_plant(plant)
+        self.plant_name = plant.name
+        pp, ps, out = plant.init(platform, np.zeros(6) if pose0 is None else np.asarray(pose0, float), jacobian)
+        self.plant_params = np.ascontiguousarray(pp, float)
+        self.plant_state = np.ascontiguousarray(ps, float)
+        self.advance = ensure_compiled(plant.advance)
+        self.out = np.ascontiguousarray(out, float)
+        self.sig = np.zeros(L.SIG_SIZE)
+        self.sig[L.SIG_TAU] = self.tau
+        self.command = np.zeros(6)
+        self.applied = np.zeros(6)
+        self.flags = 0
+        self.step_index = 0  # steps taken: the output is the state at t_(step_index)
+        self._stop_from = None
+
+    def _signals(self) -> None:
+        self.sig[L.SIG_T] = self.step_index * self.tau
+        self.sig[L.SIG_LENGTHS : L.SIG_LENGTHS + 6] = self.out[L.OUT_LENGTHS : L.OUT_LENGTHS + 6]
+
+    def _advance(self) -> int:
+        status = self.advance(self.plant_params, self.plant_state, self.step_index, self.applied, self.tau, self.out)
+        self.step_index += 1
+        return int(status)
+
+    def step(self, command=None) -> int:
+        """One period with the hold: ``command`` (6,) is a new update (None: hold the last); a status.
+
+        Past the session's samples, or once :meth:`stop_step` ran, the drive stops instead.
+        """
+        if self.step_index >= self.samples or self._stop_from is not None:
+            return self.stop_step()
+        self._signals()
+        fresh = command is not None
+        if fresh:
+            self.command[:] = command
+        flags = int(self.kernel(self.params, self.state, self.step_index, self.sig, self.command, fresh, self.applied))
+        if flags < 0:
+            return L.STATUS_ACTUATOR
+        self.flags = flags
+        return self._advance()
+
+    def stop_step(self) -> int:
+        """One period of stopping: at the ``i``-th step since stopping began, the velocities the legs
+        had then, scaled by ``1 - i / ramp_steps`` (zero from ``ramp_steps`` on), within the limits."""
+        if self._stop_from is None:
+            self._stop_from = (self.step_index, self.applied.copy())
+        start, velocities = self._stop_from
+        self._signals()
+        i = self.step_index - start + 1
+        command = velocities * max(0.0, 1.0 - i / self.ramp_steps)
+        self.flags = int(self.stop_kernel(self.stop_params, self.stop_state, self.step_index, self.sig, command, True,
+                                          self.applied))  # fmt: skip
+        return self._advance()
+
+    @property
+    def stopping(self) -> bool:
+        """Stopping began (the watchdog, the end of the path): no command is applied any more."""
+        return self._stop_from is not None
+
+    @property
+    def stopped(self) -> bool:
+        """The legs stand still: the last applied velocities are all zero."""
+        return not np.any(self.applied)

@@ -1,0 +1,232 @@
+"""The real-time runner: the simulator's loop on a clock, its actuator and plant a hardware interface.
+
+:func:`run_realtime` runs :func:`etzd._core.loop.run_loop` -- the simulator's one loop, through
+its Python definition, which calls the same compiled measurement, trigger and law kernels --
+with two Python stages in place of the actuator and the plant:
+
+* the *link* (actuator stage): on an update ``hardware.write(k, u)``, otherwise ``hardware.idle(k)``;
+* the *clock* (plant stage): wait for ``t_(k+1)`` (sleep, then spin), then ``hardware.read(...)``
+  into the loop's plant output, which the loop measures at the next sample.
+
+So the measurement step, the trigger, the law and the event rule are the simulator's own, and
+any stage the loop runs between the measurement and the trigger (a state estimator) runs here
+too.  The drive applies the hold and the limits; what it applied comes back with its next
+reading and replaces the loop's record of the applied input.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import defaults
+from .._core import layout as L
+from .._core.jit import ensure_compiled
+from .._core.loop import run_loop
+from .._setup import no_noise, resolve_task, run_params, task_arrays
+from .._validate import MAX_TIME, positive_number, sample_count
+from ..actuators import get_actuator
+from ..controllers import Controller
+from ..errors import EtzdError, SimulationError
+from ..geometry import StewartPlatform
+from ..kinematics import JACOBIAN_KINDS
+from .clock import WallClock
+from .codec import HOLD_CODES
+from .interface import DriveLog, HardwareError, HardwareInterface, Measurement, Session
+from .timing import RealtimeResult, RealtimeTiming
+
+__all__ = ["run_realtime", "RealtimeError"]
+
+
+class RealtimeError(SimulationError):
+    """A real-time run ended early (the drive is gone or stopped); ``result`` keeps its samples."""
+
+
+class _Record:
+    """What the runner's two Python stages write each period (preallocated)."""
+
+    def __init__(self, n: int) -> None:
+        self.wake = np.zeros(n + 1, dtype=np.int64)  # ns, on the runner's clock
+        self.done = np.zeros(n, dtype=np.int64)  # end of sample k's work, ns
+        self.step = np.full(n + 1, -1, dtype=np.int64)  # the drive's step read at sample k
+
+    def take(self, measurement: Measurement, k: int, out: np.ndarray) -> None:
+        out[:] = measurement.out
+        self.step[k] = measurement.step
+
+
+def _check(platform, controller, hardware, tau, duration, jacobian, task):
+    if not isinstance(platform, StewartPlatform):
+        raise EtzdError(f"platform: expected a StewartPlatform, got {type(platform).__name__}")
+    if not isinstance(controller, Controller):
+        raise EtzdError(f"controller: expected an etzd controller (ZD, ETZD, ...), got {controller!r}")
+    if not isinstance(hardware, HardwareInterface):
+        raise EtzdError(f"hardware: expected an etzd.realtime hardware interface, got {hardware!r}")
+    tau = positive_number("tau", tau)
+    duration = positive_number("duration", task.duration if duration is None else duration, maximum=MAX_TIME, unit="s")
+    if tau * controller.lam >= 2.0:
+        raise EtzdError(f"tau * lambda = {tau * controller.lam:g} >= 2: the sampled ZD loop is unstable")
+    if jacobian not in JACOBIAN_KINDS:
+        raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {jacobian!r}")
+    n = sample_count(duration, tau)
+    if n < 1:
+        raise EtzdError(f"duration {duration:g} s is shorter than one control period {tau:g} s")
+    return tau, duration, n
+
+
+def run_realtime(
+    platform: StewartPlatform,
+    task,
+    controller: Controller,
+    hardware: HardwareInterface,
+    tau: float = defaults.TAU,
+    duration: float | None = None,
+    actuator: str = defaults.ACTUATOR,
+    jacobian: str = defaults.JACOBIAN,
+    clock=None,
+    trigger_input: str = "held",
+    lead: float = 0.05,
+    check_task: bool = True,
+) -> RealtimeResult:
+    """Run the control loop against a drive at a fixed period on a clock.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+    task : Task or str
+    controller : Controller
+    hardware : HardwareInterface
+        :class:`etzd.realtime.SimulatedHexapod` (in-process) or :class:`etzd.realtime.UdpHexapod`.
+    tau : float
+        Control period, s.
+    duration : float, optional
+        Run time, s (the task's by default); ``N = round(duration / tau)`` samples.
+    actuator : {"zoh", "ideal", "foh", "feedforward"}
+        The hold the drive applies (its channel is the network: no simulated delay or loss).
+    jacobian : {"exact", "paper"}
+        The law's Jacobian.
+    clock : WallClock or SimulatedClock, optional
+        A :class:`etzd.realtime.WallClock` by default.
+    trigger_input : {"held", "new"}
+        As in :func:`etzd.simulate`.
+    lead : float
+        Time from ``start`` to ``t_0``, s (the drive's set-up margin).
+    check_task : bool
+        Check the path against the workspace first (as :func:`etzd.simulate`).
+
+    Returns
+    -------
+    RealtimeResult
+        The simulator's result (arrays, metrics) plus ``timing`` (:class:`RealtimeTiming`).
+
+    Raises
+    ------
+    EtzdError
+        On bad arguments, before anything is sent.
+    RealtimeError
+        When the drive stops answering or stops its legs; ``exc.result`` keeps the samples so far.
+    """
+    task = resolve_task(task)
+    tau, duration, n = _check(platform, controller, hardware, tau, duration, jacobian, task)
+    if trigger_input not in ("held", "new"):
+        raise EtzdError(f"trigger_input: expected held or new, got {trigger_input!r}")
+    actuator = get_actuator(actuator)
+    if actuator.name not in HOLD_CODES or getattr(actuator, "delay", 0) or getattr(actuator, "loss", 0.0):
+        raise EtzdError(f"actuator: a real-time run takes one of {', '.join(HOLD_CODES)} without a simulated channel")
+    kind = JACOBIAN_KINDS[jacobian]
+    pose_d, twist_d = task_arrays(platform, task, tau, n, check_task)
+    act_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
+    leg_rates = act_params[L.ACT_FF :] if actuator.name == "feedforward" else None
+    clock = WallClock() if clock is None else clock
+    tau_ns = round(tau * 1e9)
+
+    trigger = controller.trigger
+    options = np.zeros(L.OPT_SIZE, dtype=np.int64)
+    options[L.OPT_TWIST] = L.TWIST_IDEAL
+    options[L.OPT_NEEDS_U_NEW] = bool(trigger.needs_command)
+    options[L.OPT_TRIGGER_NEW] = trigger_input == "new"
+    options[L.OPT_MIN_INTERVAL] = trigger.min_interval
+    options[L.OPT_MAX_INTERVAL] = trigger.max_interval
+    law = np.zeros(L.LAW_SIZE)
+    law[L.LAW_LAMBDA], law[L.LAW_KIND], law[L.LAW_TAU] = controller.lam, kind, tau
+    controller.reset()
+    rec = np.zeros((n, L.REC_SIZE))
+    flags = np.zeros(n, dtype=np.int64)
+    status = np.zeros(2, dtype=np.int64)
+    log = _Record(n)
+    measurement = Measurement()
+
+    def link(ap, ast, k, sig, command, fresh, applied):
+        if fresh:
+            hardware.write(k, command)
+        else:
+            hardware.idle(k)
+        applied[:] = command  # replaced by what the drive reports it applied
+        return 0
+
+    def wait_and_read(pp, pst, k, applied, tau_, out):
+        log.done[k] = clock.now()
+        log.wake[k + 1] = clock.wait_until(t0 + (k + 1) * tau_ns)
+        hardware.read(measurement)
+        log.take(measurement, k + 1, out)
+        return L.STATUS_OK
+
+    hardware.log = DriveLog(n)
+    hardware.open(Session(platform, tau, n, actuator.name, leg_rates, kind))
+    t0 = clock.now() + round(lead * 1e9)
+    hardware.start(t0)
+    log.wake[0] = clock.wait_until(t0)
+    out0 = np.zeros(L.OUT_SIZE)
+    hardware.read(measurement)
+    log.take(measurement, 0, out0)
+    pose0 = out0[L.OUT_POSE : L.OUT_POSE + 6].copy()
+    params = run_params(task, controller, _Named(hardware.plant_name), actuator, jacobian, tau, duration, n, pose0,
+                        None, platform)  # fmt: skip
+    params["hardware"] = hardware.name
+    if trigger_input != "held":
+        params["trigger_input"] = trigger_input
+    failure = None
+    try:
+        rows = run_loop.py_func(
+            ensure_compiled(trigger.kernel_function), link, wait_and_read,
+            np.ascontiguousarray(trigger.params, float), controller.state, act_params, np.zeros(1), np.zeros(1),
+            np.zeros(1), platform.model.copy(), law, pose_d, twist_d, no_noise(n), options, out0, rec, flags, status,
+        )  # fmt: skip
+        hardware.stop(n - 1)
+    except HardwareError as exc:
+        rows, failure = int(status[1]), exc
+    result = _result(rec[:rows], flags[:rows], pose_d[:rows], twist_d[:rows], tau, params, log, hardware, clock, t0)
+    result.platform = platform
+    if failure is not None:
+        raise RealtimeError(
+            f"the run stopped at step {rows} (t = {rows * tau:.6g} s): {failure}; {rows} samples kept",
+            result=result,
+            step=rows,
+        ) from None
+    if int(status[0]) != L.STATUS_OK:  # pragma: no cover - the loop's own failures (a non-finite command)
+        raise RealtimeError(f"the run stopped at step {int(status[1])}: {L.STATUS_MESSAGES[int(status[0])]}",
+                            result=result, step=int(status[1]))  # fmt: skip
+    return result
+
+
+class _Named:
+    """The plant's name for :func:`run_params` (the drive owns the plant)."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+
+def _result(rec, flags, pose_d, twist_d, tau, params, log, hardware, clock, t0) -> RealtimeResult:
+    """The loop's record with the drive's own rows (true pose, leg lengths, applied velocities and
+    limit flags at each of its steps) where the drive reported them, and the timing."""
+    rows = rec.shape[0]
+    drive = hardware.log
+    seen = ~np.isnan(drive.pose[:rows, 0])
+    rec[seen, L.REC_POSE : L.REC_POSE + 6] = drive.pose[:rows][seen]
+    rec[seen, L.REC_LENGTHS : L.REC_LENGTHS + 6] = drive.lengths[:rows][seen]
+    applied = ~np.isnan(drive.applied[:rows, 0])
+    rec[applied, L.REC_U_APPLIED : L.REC_U_APPLIED + 6] = drive.applied[:rows][applied]
+    flags[:] = (flags & L.FLAG_UPDATED) | drive.flags[:rows]
+    result = RealtimeResult.from_record(rec, flags, pose_d, twist_d, tau, params)
+    unseen = {"drive_rows_unseen": int(rows - seen.sum()), "applied_unknown": int(rows - applied.sum())}
+    result.timing = RealtimeTiming.from_log(log, rows, round(tau * 1e9), t0, hardware, clock, unseen)
+    return result

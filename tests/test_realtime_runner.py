@@ -1,0 +1,100 @@
+"""The real-time runner against the in-process hexapod: on an ideal clock it is the simulator."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import etzd
+from etzd.errors import EtzdError
+from etzd.realtime import (
+    HardwareError,
+    RealtimeError,
+    SimulatedClock,
+    SimulatedHexapod,
+    WallClock,
+    run_realtime,
+)
+
+PLATFORM = etzd.StewartPlatform.default()
+ARRAYS = ("pose_actual", "pose_measured", "u", "u_applied", "updated", "J", "leg_lengths", "flags")
+CASES = [
+    ("zd", etzd.ZD(50), "zoh", "legs"),
+    ("etzd", etzd.ETZD(50, 15), "foh", "legs"),
+    ("threshold", etzd.ThresholdZD(50), "feedforward", "legs"),
+    ("mixed", etzd.MixedZD(50, 0.05, 1e-4), "zoh", "pose"),
+    ("etzd-ideal", etzd.ETZD(100, 25), "ideal", "pose"),
+]
+
+
+@pytest.mark.parametrize(("name", "controller", "hold", "plant"), CASES, ids=[c[0] for c in CASES])
+def test_ideal_clock_equals_simulate(name, controller, hold, plant):
+    task = "ellipse" if hold == "ideal" else "rhomboid"
+    ref = etzd.simulate(PLATFORM, task, controller, duration=0.4, plant=plant, actuator=hold)
+    clock = SimulatedClock()
+    got = run_realtime(PLATFORM, task, controller, SimulatedHexapod(clock, plant), duration=0.4, actuator=hold,
+                       clock=clock)  # fmt: skip
+    for field in ARRAYS:
+        np.testing.assert_array_equal(getattr(got, field), getattr(ref, field), err_msg=field)
+    assert got.metrics == ref.metrics
+    timing = got.timing.summary()
+    assert timing["deadline_misses"] == 0 and timing["jitter_max_us"] == 0.0 and timing["stale_readings"] == 0
+    assert timing["packets_sent"] == ref.update_count == timing["drive"]["updates_received"]
+    assert timing["drive_rows_unseen"] == 0 and timing["applied_unknown"] == 0
+
+
+def test_a_wrong_sign_would_show():
+    """The comparison above can fail: a drive that applies the negated command differs at once."""
+    clock = SimulatedClock()
+
+    class Backwards(SimulatedHexapod):
+        def write(self, k, command):
+            super().write(k, -command)
+
+    ref = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=0.05, plant="legs")
+    got = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), Backwards(clock), duration=0.05, clock=clock)
+    assert not np.allclose(got.pose_actual[2:], ref.pose_actual[2:], atol=1e-9)
+    assert got.metrics["MAPE"] > 5 * ref.metrics["MAPE"]
+
+
+def test_wall_clock_run_counts_packets_and_times_periods():
+    clock = WallClock()
+    result = run_realtime(PLATFORM, "rhomboid", etzd.ETZD(50, 15), SimulatedHexapod(clock), duration=0.1, clock=clock)
+    timing = result.timing.summary()
+    assert timing["clock"] == "wall" and timing["periods"] == 200 == len(result)
+    assert timing["packets_sent"] == result.update_count == timing["drive"]["updates_received"]
+    assert timing["compute_p50_us"] > 0.0 and timing["jitter_p50_us"] >= 0.0
+    assert result.timing.jitter.shape == result.timing.compute.shape == (200,)
+    assert "timing" in result.summary() and result.params["hardware"] == "in-process"
+
+
+def test_a_lost_drive_ends_the_run_with_its_samples():
+    clock = SimulatedClock()
+
+    class Dying(SimulatedHexapod):
+        def read(self, measurement):
+            if self.drive.step_index >= 30:
+                raise HardwareError("the drive stopped answering")
+            super().read(measurement)
+
+    with pytest.raises(RealtimeError, match="stopped at step 30 .*stopped answering; 30 samples kept") as info:
+        run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), Dying(clock), duration=0.1, clock=clock)
+    assert len(info.value.result) == 30 and info.value.step == 30
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"tau": -1.0}, "tau"),
+        ({"actuator": etzd.Hold(delay=2)}, "without a simulated channel"),
+        ({"jacobian": "wrong"}, "jacobian"),
+        ({"trigger_input": "later"}, "trigger_input"),
+        ({"hardware": object()}, "hardware"),
+    ],
+)
+def test_bad_arguments_are_one_line_errors(kwargs, message):
+    clock = SimulatedClock()
+    args = {"hardware": SimulatedHexapod(clock), "duration": 0.01, "clock": clock, **kwargs}
+    hardware = args.pop("hardware")
+    with pytest.raises(EtzdError, match=message):
+        run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), hardware, **args)
