@@ -456,6 +456,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reproduce_parser(sub)
     _add_pareto_parser(sub)
     _add_model_parsers(sub)
+    from .realtime.cli import add_parsers as add_realtime_parsers  # serve, control
+
+    add_realtime_parsers(sub)
     return parser
 
 

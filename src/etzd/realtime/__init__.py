@@ -7,10 +7,12 @@ HMAC-SHA256 (:mod:`etzd.realtime.codec`; the key file: :mod:`etzd.realtime.keys`
 is imported by ``import etzd``.
 """
 
+from .client import UdpHexapod
 from .clock import SimulatedClock, WallClock
 from .interface import HardwareError, HardwareInterface, Measurement, Session, SimulatedHexapod
 from .keys import new_key, read_key
 from .runner import RealtimeError, run_realtime
+from .server import DriveServer
 from .timing import RealtimeResult, RealtimeTiming
 
 __all__ = [
@@ -23,6 +25,8 @@ __all__ = [
     "Measurement",
     "Session",
     "SimulatedHexapod",
+    "UdpHexapod",
+    "DriveServer",
     "WallClock",
     "SimulatedClock",
     "read_key",

@@ -9,11 +9,13 @@ tests that compare a real-time run with :func:`etzd.simulate`).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
+import gc
 import sys
 import time
 
-__all__ = ["WallClock", "SimulatedClock", "DEFAULT_SPIN_NS"]
+__all__ = ["WallClock", "SimulatedClock", "DEFAULT_SPIN_NS", "collector_paused"]
 
 DEFAULT_SPIN_NS = 200_000
 _PR_SET_TIMERSLACK = 29
@@ -73,3 +75,21 @@ class SimulatedClock:
     def wait_until(self, deadline: int) -> int:
         self._now = max(self._now, int(deadline))
         return self._now
+
+
+@contextlib.contextmanager
+def collector_paused():
+    """Python's cyclic garbage collector off for the block (a full collection can take milliseconds,
+    a period's worth several times over); what is alive before it is frozen out of later collections,
+    and one collection runs after it."""
+    was_enabled = gc.isenabled()
+    gc.collect()
+    gc.freeze()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+        if was_enabled:
+            gc.enable()
+        gc.collect()

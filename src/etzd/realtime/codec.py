@@ -11,7 +11,7 @@ kind, and a 32-byte HMAC-SHA256 tag over header and payload with the key both si
     8       4     session (u32): chosen at random by the drive for each session (in a HELLO: the
                   controller's random nonce, which the ACK echoes)
     12      8     sequence number (u64): strictly increasing per sender and session
-    20      8     time stamp (f64): the sender's monotonic clock, s
+    20      8     time stamp (f64): when it was sent, on the sender's monotonic clock, s
     28      P     payload (PAYLOADS[kind])
     28 + P  32    HMAC-SHA256(key, bytes 0 .. 28 + P)
 
@@ -92,32 +92,40 @@ PAYLOADS = {
     HELLO: struct.Struct("<dIB3x8s"),
     # chunk index, rows used, 2 pad, FF_ROWS x 6 leg rates (m/s)
     FF_CHUNK: struct.Struct(f"<IH2x{6 * FF_ROWS}d"),
-    # lead (s): the controller's t_0 is this long after it sent START
+    # t_0 on the controller's clock (the clock of the time stamps), s
     START: struct.Struct("<d"),
     # sample k, 4 pad, the command u (6 leg velocities, m/s)
     UPDATE: struct.Struct("<I4x6d"),
     HEARTBEAT: struct.Struct("<I4x"),
     STOP: struct.Struct("<I4x"),
-    # status (ACK_*), 3 pad, FF chunks expected, watchdog (s), the HELLO's session field echoed, 4 pad
-    ACK: struct.Struct("<B3xIdI4x"),
+    # status (ACK_*), 3 pad, FF chunks expected, watchdog (s), the HELLO's session field echoed, 4 pad,
+    # the drive's plant name (ASCII, NUL-padded)
+    ACK: struct.Struct("<B3xIdI4x16s"),
     # step j, drive state (DRIVE_*), flags of step j - 1 (layout.FLAG_*), 2 pad, updates received,
     # packets rejected; pose (6), twist (6), leg lengths (6) at step j; leg velocities applied
     # over step j - 1 (6)
     TELEMETRY: struct.Struct("<IBBxxII24d"),
-    # steps, updates received, deadline misses, 4 pad, p99 and max wake-up jitter (s),
-    # then one u32 counter per REASONS entry
-    STATS: struct.Struct(f"<III4xdd{len(REASONS)}I"),
+    # steps, updates received, deadline misses, late updates (applied at a later step than their
+    # sample), p99 and max wake-up jitter (s), then one u32 counter per REASONS entry
+    STATS: struct.Struct(f"<IIIIdd{len(REASONS)}I"),
 }
 
 HOLD_CODES = {"zoh": 0, "ideal": 1, "foh": 2, "feedforward": 3}
-ACK_OK, ACK_BUSY, ACK_PLATFORM, ACK_HOLD, ACK_TAU = 0, 1, 2, 3, 4
+ACK_OK, ACK_BUSY, ACK_PLATFORM, ACK_HOLD, ACK_TAU, ACK_UPLOAD = 0, 1, 2, 3, 4, 5
 ACK_MESSAGES = {
     ACK_BUSY: "the drive is busy with another session",
     ACK_PLATFORM: "the drive has another platform (geometry or limits) than the controller",
     ACK_HOLD: "the drive does not know that hold",
     ACK_TAU: "the drive refuses that control period or sample count",
+    ACK_UPLOAD: "the drive did not receive the whole feed-forward upload",
 }
 DRIVE_READY, DRIVE_RUNNING, DRIVE_FINISHED, DRIVE_WATCHDOG, DRIVE_FAULT = 0, 1, 2, 3, 4
+
+
+def platform_digest(platform) -> bytes:
+    """8 bytes of SHA-256 over the platform's model vector and leg speed limit (HELLO's check)."""
+    data = struct.pack(f"<{len(platform.model)}dd", *platform.model, float(platform.max_leg_speed))
+    return hashlib.sha256(data).digest()[:8]
 
 
 def packet_size(kind: int) -> int:
@@ -230,6 +238,11 @@ class Receiver:
 
     def reject(self, reason: str) -> None:
         self.counts[_REASON_INDEX[reason]] += 1
+
+    def refuse(self, reason: str) -> None:
+        """Count a packet :meth:`accept` let through as rejected after all (its content is wrong)."""
+        self.accepted -= 1
+        self.reject(reason)
 
     @property
     def rejected(self) -> int:

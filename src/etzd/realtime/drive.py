@@ -55,10 +55,9 @@ class Drive:
         self.actuator = get_actuator(hold)
         limits = Hold.params(self.actuator, platform, self.tau)
         if self.actuator.name == "feedforward":
-            rates = np.ascontiguousarray(leg_rates, float).ravel()
-            if rates.size != 6 * self.samples:
-                raise EtzdError(f"feedforward: {rates.size // 6} rows of leg rates for {self.samples} samples")
-            self.params = np.concatenate([limits, rates])
+            self.params = np.concatenate([limits, np.zeros(6 * self.samples)])
+            if leg_rates is not None:
+                self.set_leg_rates(leg_rates)
         else:
             self.params = limits
         self.stop_params = limits.copy()
@@ -80,6 +79,13 @@ class Drive:
         self.flags = 0
         self.step_index = 0  # steps taken: the output is the state at t_(step_index)
         self._stop_from = None
+
+    def set_leg_rates(self, leg_rates) -> None:
+        """The feed-forward hold's path, ``l_dot_d(t_j)`` for every step: (samples * 6,) or (samples, 6), m/s."""
+        rates = np.ascontiguousarray(leg_rates, float).ravel()
+        if rates.size != 6 * self.samples:
+            raise EtzdError(f"feedforward: {rates.size // 6} rows of leg rates for {self.samples} samples")
+        self.params[L.ACT_FF :] = rates
 
     def _signals(self) -> None:
         self.sig[L.SIG_T] = self.step_index * self.tau

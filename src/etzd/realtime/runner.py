@@ -29,7 +29,7 @@ from ..controllers import Controller
 from ..errors import EtzdError, SimulationError
 from ..geometry import StewartPlatform
 from ..kinematics import JACOBIAN_KINDS
-from .clock import WallClock
+from .clock import WallClock, collector_paused
 from .codec import HOLD_CODES
 from .interface import DriveLog, HardwareError, HardwareInterface, Measurement, Session
 from .timing import RealtimeResult, RealtimeTiming
@@ -170,30 +170,33 @@ def run_realtime(
         log.take(measurement, k + 1, out)
         return L.STATUS_OK
 
+    _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, np.zeros(L.OUT_SIZE))
     hardware.log = DriveLog(n)
     hardware.open(Session(platform, tau, n, actuator.name, leg_rates, kind))
-    t0 = clock.now() + round(lead * 1e9)
-    hardware.start(t0)
-    log.wake[0] = clock.wait_until(t0)
-    out0 = np.zeros(L.OUT_SIZE)
-    hardware.read(measurement)
-    log.take(measurement, 0, out0)
-    pose0 = out0[L.OUT_POSE : L.OUT_POSE + 6].copy()
-    params = run_params(task, controller, _Named(hardware.plant_name), actuator, jacobian, tau, duration, n, pose0,
-                        None, platform)  # fmt: skip
+    params = run_params(task, controller, _Named(hardware.plant_name), actuator, jacobian, tau, duration, n,
+                        np.zeros(6), None, platform)  # fmt: skip
     params["hardware"] = hardware.name
     if trigger_input != "held":
         params["trigger_input"] = trigger_input
+    out0 = np.zeros(L.OUT_SIZE)
     failure = None
-    try:
-        rows = run_loop.py_func(
-            ensure_compiled(trigger.kernel_function), link, wait_and_read,
-            np.ascontiguousarray(trigger.params, float), controller.state, act_params, np.zeros(1), np.zeros(1),
-            np.zeros(1), platform.model.copy(), law, pose_d, twist_d, no_noise(n), options, out0, rec, flags, status,
-        )  # fmt: skip
-        hardware.stop(n - 1)
-    except HardwareError as exc:
-        rows, failure = int(status[1]), exc
+    with collector_paused():
+        t0 = clock.now() + round(lead * 1e9)
+        hardware.start(t0)
+        log.wake[0] = clock.wait_until(t0)
+        hardware.read(measurement)
+        log.take(measurement, 0, out0)
+        try:
+            rows = run_loop.py_func(
+                ensure_compiled(trigger.kernel_function), link, wait_and_read,
+                np.ascontiguousarray(trigger.params, float), controller.state, act_params, np.zeros(1), np.zeros(1),
+                np.zeros(1), platform.model.copy(), law, pose_d, twist_d, no_noise(n), options, out0, rec, flags,
+                status,
+            )  # fmt: skip
+            hardware.stop(n - 1)
+        except HardwareError as exc:
+            rows, failure = int(status[1]), exc
+    params["initial_pose"] = out0[L.OUT_POSE : L.OUT_POSE + 6].tolist()
     result = _result(rec[:rows], flags[:rows], pose_d[:rows], twist_d[:rows], tau, params, log, hardware, clock, t0)
     result.platform = platform
     if failure is not None:
@@ -206,6 +209,24 @@ def run_realtime(
         raise RealtimeError(f"the run stopped at step {int(status[1])}: {L.STATUS_MESSAGES[int(status[0])]}",
                             result=result, step=int(status[1]))  # fmt: skip
     return result
+
+
+def _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, out0) -> None:
+    """Two samples of the loop on throw-away arrays of the run's types, so that every compiled
+    helper it calls is loaded (or compiled) before the first period, not in it."""
+    rows = min(2, pose_d.shape[0])
+    noise = np.zeros((rows, L.NOISE_SIZE))
+    noise.setflags(write=False)
+
+    def quiet(*args):
+        return 0
+
+    run_loop.py_func(
+        ensure_compiled(trigger.kernel_function), quiet, quiet, np.ascontiguousarray(trigger.params, float),
+        controller.state.copy(), act_params, np.zeros(1), np.zeros(1), np.zeros(1), platform.model.copy(), law,
+        pose_d[:rows], twist_d[:rows], noise, options, out0, np.zeros((rows, L.REC_SIZE)),
+        np.zeros(rows, dtype=np.int64), np.zeros(2, dtype=np.int64),
+    )  # fmt: skip
 
 
 class _Named:

@@ -6,7 +6,7 @@ Per sample ``k`` (``N`` samples; the clock's ``t_k = t_0 + k tau``):
 * compute time: from that wake-up to the end of sample ``k``'s work (read, measurement, trigger,
   law, write), s;
 * a deadline miss: sample ``k``'s work ended after ``t_(k+1)``;
-* a stale reading: the drive's step read at sample ``k`` is not ``k`` (its telemetry was late).
+* the lag: ``k`` minus the drive's step read at sample ``k`` (a stale reading: not 0).
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ class RealtimeTiming:
         Compute time of each sample, s.
     missed : ndarray of bool (N,)
         Deadline misses.
-    stale : ndarray of bool (N,)
-        Samples whose reading was not of the drive's matching step.
+    lag : ndarray of int (N,)
+        ``k`` minus the drive's step read at sample ``k`` (0: the matching step; 1: the step before).
     counts : dict
         ``packets_sent`` (update packets), ``other_packets``, ``bytes_sent`` (every byte sent),
         ``drive_rows_unseen`` and ``applied_unknown`` (rows whose true pose, or applied velocities,
@@ -51,7 +51,7 @@ class RealtimeTiming:
     jitter: np.ndarray
     compute: np.ndarray
     missed: np.ndarray
-    stale: np.ndarray
+    lag: np.ndarray
     counts: dict = field(default_factory=dict)
 
     @classmethod
@@ -71,7 +71,7 @@ class RealtimeTiming:
             jitter=(wake - due) * 1e-9,
             compute=np.maximum(done - wake, 0) * 1e-9,
             missed=done > due + tau_ns,
-            stale=log.step[:rows] != np.arange(rows),
+            lag=np.arange(rows) - log.step[:rows],
             counts=counts,
         )
 
@@ -88,20 +88,20 @@ class RealtimeTiming:
             "compute_p50_us": _us(self.compute, 50),
             "compute_p99_us": _us(self.compute, 99),
             "compute_max_us": _us(self.compute, 100),
-            "stale_readings": int(self.stale.sum()),
+            "stale_readings": int(np.count_nonzero(self.lag)),
             **self.counts,
         }
 
     def to_csv(self, path: str | os.PathLike) -> Path:
-        """One row per sample: ``k, jitter_us, compute_us, missed, stale``."""
+        """One row per sample: ``k, jitter_us, compute_us, missed, lag``."""
         cols = {
             "k": np.arange(self.missed.size),
             "jitter_us": self.jitter * 1e6,
             "compute_us": self.compute * 1e6,
             "missed": self.missed.astype(np.int64),
-            "stale": self.stale.astype(np.int64),
+            "lag": self.lag,
         }
-        return write_csv(path, cols, int_columns=("k", "missed", "stale"))
+        return write_csv(path, cols, int_columns=("k", "missed", "lag"))
 
     def plot(self, path: str | os.PathLike, tau: float) -> Path:
         """The timing figure: the wake-up jitter histogram and the compute time per period."""

@@ -1,0 +1,189 @@
+"""``etzd serve`` (the drive side) and ``etzd control`` (the controller side) of the UDP link.
+
+:func:`add_parsers` adds both to the ``etzd`` command line; the handlers import the real-time
+package only when they run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+__all__ = ["add_parsers"]
+
+
+def _rt_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--key", required=True, metavar="FILE", help="the shared key file (hex, mode 600)")
+    parser.add_argument("--platform", metavar="TOML", help="platform file (default: the built-in default)")
+    parser.add_argument(
+        "--rt-priority",
+        type=int,
+        default=0,
+        metavar="N",
+        help="run under SCHED_FIFO at priority N (1-99; needs the privilege; default: 0, normal scheduling)",
+    )
+    parser.add_argument(
+        "--spin", type=float, default=200.0, metavar="US", help="spin this long before each period, us (default: 200)"
+    )
+
+
+def add_parsers(sub) -> None:
+    """Add ``serve`` and ``control`` to the ``etzd`` subcommands."""
+    from ..actuators import ACTUATORS
+    from ..controllers import CONTROLLERS
+    from ..plants import PLANTS
+
+    serve = sub.add_parser("serve", help="serve a drive (the hexapod side) over UDP, signed packets, a watchdog")
+    serve.add_argument("--plant", default="legs", choices=[p for p in PLANTS.names() if p in ("legs", "mujoco")])
+    serve.add_argument("--bind", required=True, metavar="HOST:PORT", help="address to listen on (port 0: any free)")
+    serve.add_argument(
+        "--watchdog", type=float, default=50.0, metavar="MS", help="legs still this long after the last valid packet"
+    )
+    serve.add_argument("--sessions", type=int, default=0, metavar="N", help="exit after N sessions (default: serve on)")
+    serve.add_argument("--new-key", action="store_true", help="write a fresh random key to --key FILE and exit")
+    _rt_options(serve)
+    serve.set_defaults(func=_cmd_serve)
+
+    control = sub.add_parser("control", help="run the controller against a drive served by 'etzd serve'")
+    control.add_argument("--connect", required=True, metavar="HOST:PORT", help="the drive's address")
+    control.add_argument("--task", required=True, help="task name (see 'etzd tasks') or a CSV file")
+    control.add_argument("--controller", default="etzd", help=f"{', '.join(CONTROLLERS.names())} (default: etzd)")
+    control.add_argument("--lambda", dest="lam", type=float, default=50.0, help="ZD rate lambda, 1/s (default: 50)")
+    control.add_argument("--gamma", type=float, default=None, help="ETZD trigger gamma, 1/s (required for etzd)")
+    control.add_argument("--actuator", default="zoh", choices=[a for a in ACTUATORS.names()], help="the drive's hold")
+    control.add_argument("--jacobian", default="exact", choices=["exact", "paper"], help="the law's Jacobian")
+    control.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: %(default)s)")
+    control.add_argument("--duration", type=float, default=None, help="run time, s (default: the task's, 8)")
+    control.add_argument("--out", metavar="DIR", help="write the CSV, JSON, figures and the timing figure here")
+    control.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    _rt_options(control)
+    control.set_defaults(func=_cmd_control)
+
+
+def _scheduling(args: argparse.Namespace):
+    from ..errors import EtzdError
+    from .clock import WallClock
+
+    if args.rt_priority:
+        if not 1 <= args.rt_priority <= 99:
+            raise EtzdError(f"--rt-priority: expected 1 to 99, got {args.rt_priority}")
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
+        except (OSError, AttributeError) as exc:
+            raise EtzdError(f"--rt-priority {args.rt_priority}: SCHED_FIFO refused ({exc})") from None
+    if not 0.0 <= args.spin <= 1e6:
+        raise EtzdError(f"--spin: expected 0 to 1e6 us, got {args.spin:g}")
+    return WallClock(round(args.spin * 1e3))
+
+
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from ..config import load_platform
+    from ..errors import EtzdError
+    from .client import parse_address
+    from .keys import new_key, read_key
+    from .server import DriveServer
+
+    if args.new_key:
+        print(f"wrote a new key to {new_key(args.key)}")
+        return 0
+    if not args.watchdog > 0:
+        raise EtzdError(f"--watchdog: expected a positive number of ms, got {args.watchdog:g}")
+    if args.sessions < 0:
+        raise EtzdError(f"--sessions: expected 0 or more, got {args.sessions}")
+    key = read_key(args.key)
+    bind = parse_address(args.bind, "--bind")
+    clock = _scheduling(args)
+    try:
+        server = DriveServer(load_platform(args.platform), key, bind, args.plant, args.watchdog * 1e-3, clock,
+                             log=lambda line: print(f"etzd serve: {line}", flush=True))  # fmt: skip
+    except OSError as exc:
+        raise EtzdError(f"--bind {args.bind}: {exc.strerror or exc}") from None
+    host, port = server.address
+    print(f"etzd serve: listening on {host}:{port} (plant {args.plant}, watchdog {args.watchdog:g} ms)", flush=True)
+    try:
+        server.serve(args.sessions)
+    finally:
+        server.close()
+    return 0
+
+
+def _cmd_control(args: argparse.Namespace) -> int:
+    from ..config import RunConfig, load_platform, load_task
+    from .client import UdpHexapod
+    from .keys import read_key
+    from .runner import RealtimeError, run_realtime
+
+    key = read_key(args.key)
+    hardware = UdpHexapod(args.connect, key)
+    config = RunConfig(
+        args.task,
+        controller=args.controller,
+        lam=args.lam,
+        gamma=args.gamma,
+        actuator=args.actuator,
+        jacobian=args.jacobian,
+        tau=args.tau,
+        duration=args.duration,
+        platform=args.platform,
+    )
+    clock = _scheduling(args)
+    failure = None
+    try:
+        result = run_realtime(load_platform(args.platform), load_task(config.task), config.build_controller(),
+                              hardware, tau=config.tau, duration=config.duration, actuator=config.actuator,
+                              jacobian=config.jacobian, clock=clock)  # fmt: skip
+    except RealtimeError as exc:
+        failure, result = exc, exc.result
+    finally:
+        hardware.close()
+    result.config = _offline_config(config, hardware.plant_name)
+    written = _write(result, config, args.out) if args.out is not None and len(result) else None
+    if failure is not None:
+        kept = f"; written to {written}" if written else ""
+        print(f"etzd: error: {failure}{kept}", file=sys.stderr)
+        return 1
+    _report(result, config, args, written)
+    return 0
+
+
+def _offline_config(config, plant: str):
+    """The same run simulated offline (``etzd animate`` re-runs it), or None for an unknown plant."""
+    from dataclasses import replace
+
+    from ..errors import EtzdError
+
+    try:
+        return replace(config, plant=plant)
+    except EtzdError:
+        return None
+
+
+def _write(result, config, out: str) -> Path:
+    from ..config import load_task
+
+    stem = Path(out) / f"{load_task(config.task).name}_{config.controller}"
+    result.to_csv(f"{stem}.csv")
+    result.to_json(f"{stem}.json")
+    result.plot(str(stem))
+    result.timing.to_csv(f"{stem}_timing.csv")
+    result.timing.plot(f"{stem}_timing.png", result.tau)
+    return Path(out)
+
+
+def _report(result, config, args, written) -> None:
+    timing = result.timing.summary()
+    if args.json:
+        print(json.dumps({**result.metrics, "timing": timing, "params": result.params}, allow_nan=False))
+        return
+    print(f"{result.label} on {result.task_name!r} over UDP to {args.connect}: {len(result)} samples of "
+          f"{config.tau:g} s, hold {config.actuator!r}, drive plant {result.params['plant']!r}")  # fmt: skip
+    print(f"  updates {result.update_count} (packets sent {timing['packets_sent']}, drive received "
+          f"{timing['drive'].get('updates_received', '?')}), MAPE {result.metrics['MAPE']:.3e} m, "
+          f"MAOE {result.metrics['MAOE']:.3e} rad")  # fmt: skip
+    print(f"  deadline misses {timing['deadline_misses']} ({100 * timing['miss_fraction']:.2f}%), wake-up jitter "
+          f"p99 {timing['jitter_p99_us']:.1f} us, compute p99 {timing['compute_p99_us']:.1f} us")  # fmt: skip
+    if written is not None:
+        print(f"wrote {written}: CSV, JSON, figures and the timing figure")

@@ -1,0 +1,372 @@
+"""The drive side as a UDP server (``etzd serve``): its own clock, the hold, the limits, a watchdog.
+
+One session at a time, in three states:
+
+1. *idle*: a HELLO (period, samples, hold, the platform's digest) is answered by an ACK with a
+   fresh random session number and the watchdog time, or refused with the reason;
+2. *set-up*: the feed-forward hold's leg rates arrive in FF_CHUNK packets, then START;
+3. *running*: every period ``tau`` on its own clock, at ``t'_j``, half a period after the
+   controller's ``t_j`` (START names ``t_0`` on the controller's clock; the offset between the two
+   clocks is the least ``arrival - stamp`` of the session's packets, so that an update sent at
+   ``t_j`` is applied at step ``j``), it takes the packets that arrived, applies the newest update
+   through the hold (speed and stroke limits enforced here), steps the plant and sends a TELEMETRY
+   packet.  Between steps it sleeps, then spins taking datagrams as they arrive.
+
+Every datagram is checked (:class:`etzd.realtime.codec.Receiver`): a bad one is counted by its
+reason and dropped; at most :data:`MAX_PER_PERIOD` are taken per period, so that a flood delays no
+step.  The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities
+are ramped linearly to zero over the other half -- they stand still at most ``watchdog`` after the
+last valid packet -- and the session ends (it is not resumed).  The session ends after STOP too,
+with a STATS packet (the drive's counts) to the controller.
+"""
+
+from __future__ import annotations
+
+import json
+import secrets
+import socket
+import time
+
+import numpy as np
+
+from .._core import layout as L
+from .clock import WallClock, collector_paused
+from .codec import (
+    ACK,
+    ACK_HOLD,
+    ACK_OK,
+    ACK_PLATFORM,
+    ACK_TAU,
+    ACK_UPLOAD,
+    DRIVE_FAULT,
+    DRIVE_FINISHED,
+    DRIVE_RUNNING,
+    DRIVE_WATCHDOG,
+    FF_CHUNK,
+    FF_ROWS,
+    HEARTBEAT,
+    HELLO,
+    HOLD_CODES,
+    MAX_DATAGRAM,
+    START,
+    STATS,
+    STOP,
+    TELEMETRY,
+    TO_DRIVE,
+    UPDATE,
+    Codec,
+    Receiver,
+    platform_digest,
+)
+from .drive import Drive
+
+__all__ = ["DriveServer", "MAX_PER_PERIOD"]
+
+MAX_PER_PERIOD = 1024  # datagrams taken per period
+MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
+OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
+SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
+_HOLDS = {code: name for name, code in HOLD_CODES.items()}
+
+
+def _socket(bind: tuple[str, int]) -> socket.socket:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    for option in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
+        if option is None:
+            continue
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, option, 8 << 20)
+            break
+        except OSError:
+            continue
+    sock.bind(bind)
+    sock.setblocking(False)
+    return sock
+
+
+class _Session:
+    """One session's state on the drive."""
+
+    def __init__(self, number: int, peer, tau: float, samples: int, hold: str) -> None:
+        self.number, self.peer, self.tau, self.samples, self.hold = number, peer, tau, samples, hold
+        self.leg_rates = np.zeros(samples * 6) if hold == "feedforward" else None
+        self.chunks = -(-samples // FF_ROWS) if hold == "feedforward" else 0
+        self.have = np.zeros(self.chunks, dtype=bool)
+        self.seq = 0
+        self.updates = 0
+        self.late = 0  # updates of sample k applied at a step after k
+        self.stamp_offset = 0  # ns: this clock minus the controller's, plus the least transit time
+        self.t0 = 0  # the controller's t_0 on the controller's clock, ns
+        self.drive: Drive | None = None
+        self.last_valid = time.monotonic()
+
+
+class DriveServer:
+    """A drive served over UDP.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+        The drive's platform: its limits are enforced here, and a controller with another one is refused.
+    key : bytes
+        The shared key (:func:`etzd.realtime.read_key`).
+    bind : (str, int)
+        Address to listen on (port 0: any free port; :attr:`address` tells which).
+    plant : str
+        ``"legs"`` or ``"mujoco"`` (or any registered plant).
+    watchdog : float
+        s: the legs stand still at most this long after the last valid packet.
+    clock : WallClock, optional
+    log : callable, optional
+        Called with one line of text per event (``print`` by default).
+    """
+
+    def __init__(self, platform, key: bytes, bind=("127.0.0.1", 0), plant: str = "legs", watchdog: float = 0.05,
+                 clock=None, log=print) -> None:  # fmt: skip
+        self.platform = platform
+        self.codec = Codec(key)
+        self.receiver = Receiver(self.codec, TO_DRIVE, open_kinds=frozenset({HELLO}))
+        self.plant = plant
+        self.plant_name = str(getattr(plant, "name", plant)).encode("ascii", "replace")[:16]
+        self.watchdog = float(watchdog)
+        self.clock = WallClock() if clock is None else clock
+        self.log = log
+        self.digest = platform_digest(platform)
+        self.sock = _socket(bind)
+        self.address = self.sock.getsockname()
+        self.session: _Session | None = None
+        self.summaries: list[dict] = []
+        self._inbox: list = []
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Load every hold's kernels and the plant's before the first session's first period."""
+        for hold in HOLD_CODES:
+            drive = Drive(self.platform, self.plant, hold, 5e-4, 2, np.zeros(12))
+            drive.step(np.zeros(6))
+            drive.step()
+            drive.stop_step()
+
+    def close(self) -> None:
+        self.sock.close()
+
+    # ------------------------------------------------------------------ packets
+
+    def _send(self, kind: int, *fields) -> None:
+        session = self.session
+        session.seq += 1
+        data = self.codec.encode(kind, session.number, session.seq, time.perf_counter_ns() * 1e-9, *fields)
+        try:
+            self.sock.sendto(data, session.peer)
+        except OSError:  # the controller's port is gone: the watchdog ends the session
+            pass
+
+    def _poll(self, now: int, limit: int = MAX_PER_PERIOD) -> None:
+        """Move up to ``limit`` waiting datagrams into the inbox, stamped with their arrival ``now`` (ns)."""
+        inbox = self._inbox
+        for _ in range(limit - len(inbox)):
+            try:
+                data, sender = self.sock.recvfrom(MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:  # an ICMP error of an earlier send
+                continue
+            inbox.append((data, sender, now))
+
+    def _packets(self, limit: int):
+        """Up to ``limit`` accepted packets (the inbox, then the socket), with their senders and arrivals."""
+        self._poll(self.clock.now(), limit)
+        inbox, self._inbox = self._inbox, []
+        for data, sender, arrival in inbox:
+            packet = self.receiver.accept(data)
+            if packet is None:
+                continue
+            if packet.kind != HELLO and self.session is not None and sender != self.session.peer:
+                self.receiver.refuse("sender")
+                continue
+            yield packet, sender, arrival
+
+    def _wait_polling(self, due: int) -> int:
+        """Sleep, then spin until ``due`` (ns) taking datagrams as they arrive; the time woken."""
+        remaining = due - self.clock.now()
+        if remaining > self.clock.spin_ns:
+            time.sleep((remaining - self.clock.spin_ns) * 1e-9)
+        while True:
+            now = self.clock.now()
+            if now >= due:
+                return now
+            self._poll(now)
+
+    def _hello(self, packet, sender) -> None:
+        tau, samples, hold_code, digest = packet.fields
+        if self.session is not None:
+            self.receiver.refuse("state")
+            return
+        status = ACK_OK
+        if digest != self.digest:
+            status = ACK_PLATFORM
+        elif hold_code not in _HOLDS:
+            status = ACK_HOLD
+        elif not (1e-5 <= tau <= 1.0 and 1 <= samples <= MAX_SAMPLES):
+            status = ACK_TAU
+        number = secrets.randbelow(2**32 - 1) + 1
+        session = _Session(number, sender, tau, samples, _HOLDS.get(hold_code, "zoh"))
+        self.session = session
+        if status == ACK_OK:  # built before the ACK, so that the drive waits for START idle
+            half = max(int(round(self.watchdog / 2 / tau)), 1)
+            session.drive = Drive(self.platform, self.plant, session.hold, tau, samples, ramp_steps=half)
+        self._send(ACK, status, session.chunks, self.watchdog, packet.session, self.plant_name)
+        if status != ACK_OK:
+            self.log(f"refused a session from {sender[0]}:{sender[1]}: ACK status {status}")
+            self.session = None
+            return
+        self.receiver.reset(number)
+        self.log(f"session {number:08x} from {sender[0]}:{sender[1]}: tau {tau:g} s, {samples} samples, "
+                 f"hold {session.hold}")  # fmt: skip
+
+    def _chunk(self, packet) -> None:
+        index, rows, *values = packet.fields
+        session = self.session
+        first = index * FF_ROWS
+        if session.hold != "feedforward" or index >= session.chunks or rows != min(FF_ROWS, session.samples - first):
+            self.receiver.refuse("value")
+            return
+        session.leg_rates[6 * first : 6 * (first + rows)] = values[: 6 * rows]
+        session.have[index] = True
+
+    # ------------------------------------------------------------------ states
+
+    def serve(self, sessions: int = 0) -> None:
+        """Serve sessions until ``sessions`` have run (0: until interrupted)."""
+        done = 0
+        while sessions <= 0 or done < sessions:
+            with collector_paused():  # collected before a session, not in one
+                start = self._wait_for_start()
+                if start is not None:
+                    self._run(start)
+                    done += 1
+
+    def _wait_for_start(self):
+        """Idle and set-up: the controller's t_0 on this clock (ns) from START, or None when the set-up lapsed."""
+        import select
+
+        while True:
+            select.select([self.sock], [], [], 0.2)
+            now = time.monotonic()
+            for packet, sender, arrival in self._packets(MAX_PER_PERIOD):
+                if packet.kind == HELLO:
+                    self._hello(packet, sender)
+                    continue
+                self.session.last_valid = now
+                if packet.kind == FF_CHUNK:
+                    self._chunk(packet)
+                elif packet.kind == START:
+                    missing = int((~self.session.have).sum())
+                    if missing:
+                        self._send(ACK, ACK_UPLOAD, missing, self.watchdog, 0, self.plant_name)
+                        self.log(f"session {self.session.number:08x}: START with {missing} chunks missing")
+                        self.session = None
+                        return None
+                    # the controller's t_0 on this clock: its own, plus the offset this packet shows
+                    self.session.stamp_offset = arrival - round(packet.stamp * 1e9)
+                    return packet.fields[0] * 1e9 + self.session.stamp_offset
+                else:
+                    self.receiver.refuse("state")
+            if self.session is not None and now - self.session.last_valid > SETUP_TIMEOUT:
+                self.log(f"session {self.session.number:08x}: no START; back to idle")
+                self.session = None
+
+    def _run(self, start: float) -> None:
+        session = self.session
+        tau_ns = round(session.tau * 1e9)
+        drive = session.drive
+        half = drive.ramp_steps
+        if session.hold == "feedforward":
+            drive.set_leg_rates(session.leg_rates)
+        # t'_j = t_j + tau / 2 on this clock; the offset between the clocks (plus the least transit
+        # time) is the least of (arrival - stamp) over the session's packets, let rise by OFFSET_LEAK
+        # per period so that it follows a clock running at another rate
+        session.t0 = round(start) - session.stamp_offset
+        self._telemetry(drive, DRIVE_RUNNING)
+        jitter = []
+        misses = 0
+        state = DRIVE_RUNNING
+        stop_at = None  # the step by which the legs stand still, once stopping began
+        j = 0
+        previous = -(1 << 62)
+        while stop_at is None or drive.step_index < stop_at:
+            due = max(session.t0 + session.stamp_offset + j * tau_ns + tau_ns // 2, previous + tau_ns // 2)
+            previous = due
+            woke = self._wait_polling(due)
+            jitter.append(woke - due)
+            if j == 0:  # the watchdog counts from t'_0
+                session.last_valid = time.monotonic()
+            state, command = self._take(session, state, j)
+            session.stamp_offset += OFFSET_LEAK
+            if state != DRIVE_RUNNING or drive.stopping:
+                stop_at = drive.step_index + half if stop_at is None else stop_at
+                status = drive.stop_step()
+            else:
+                status = drive.step(None if command is None else np.asarray(command))
+            if status != L.STATUS_OK:
+                self.log(f"session {session.number:08x}: plant stopped at step {j}: {L.STATUS_MESSAGES[status]}")
+                state, stop_at = DRIVE_FAULT, drive.step_index
+            self._telemetry(drive, state)
+            if self.clock.now() > due + tau_ns:
+                misses += 1
+            j += 1
+            if state == DRIVE_RUNNING and stop_at is not None:
+                stop_at = max(stop_at, drive.step_index + 1)  # past the path: still until STOP or the watchdog
+        self._finish(drive, state, np.asarray(jitter) * 1e-9, misses)
+
+    def _take(self, session: _Session, state: int, j: int):
+        """This period's packets: the newest update, STOP, the watchdog; the drive's state and command."""
+        command = None
+        for packet, _, arrival in self._packets(MAX_PER_PERIOD):
+            session.last_valid = time.monotonic()
+            session.stamp_offset = min(session.stamp_offset, arrival - round(packet.stamp * 1e9))
+            if packet.kind == UPDATE and state == DRIVE_RUNNING:
+                command = packet.fields[1:]
+                session.updates += 1
+                session.late += packet.fields[0] < j
+            elif packet.kind == STOP and state == DRIVE_RUNNING:
+                state = DRIVE_FINISHED
+            elif packet.kind != HEARTBEAT:
+                self.receiver.refuse("state")
+        silent = time.monotonic() - session.last_valid
+        if state == DRIVE_RUNNING and silent > self.watchdog / 2:
+            state = DRIVE_WATCHDOG
+            self.log(f"session {session.number:08x}: watchdog at step {j} ({silent * 1e3:.1f} ms silent)")
+        return state, command
+
+    def _telemetry(self, drive: Drive, state: int) -> None:
+        out = drive.out
+        self._send(TELEMETRY, drive.step_index, state, drive.flags, self.session.updates, self.receiver.rejected,
+                   *out[L.OUT_POSE : L.OUT_POSE + 6], *out[L.OUT_TWIST : L.OUT_TWIST + 6],
+                   *out[L.OUT_LENGTHS : L.OUT_LENGTHS + 6], *drive.applied)  # fmt: skip
+
+    def _finish(self, drive: Drive, state: int, jitter: np.ndarray, misses: int) -> None:
+        session = self.session
+        p99 = float(np.percentile(jitter, 99)) if jitter.size else 0.0
+        peak = float(jitter.max()) if jitter.size else 0.0
+        self._send(STATS, drive.step_index, session.updates, misses, session.late, p99, peak, *self.receiver.counts)
+        lengths = drive.out[L.OUT_LENGTHS : L.OUT_LENGTHS + 6]
+        summary = {
+            "session": f"{session.number:08x}",
+            "end": "watchdog" if state == DRIVE_WATCHDOG else "stop",
+            "steps": drive.step_index,
+            "updates_received": session.updates,
+            "late_updates": session.late,
+            "deadline_misses": misses,
+            "jitter_p99_us": p99 * 1e6,
+            "jitter_max_us": peak * 1e6,
+            "legs_still": bool(not np.any(drive.applied)),
+            "within_stroke": bool(
+                np.all(lengths >= self.platform.min_leg_length) and np.all(lengths <= self.platform.max_leg_length)
+            ),  # fmt: skip
+            "rejected": self.receiver.rejection_counts(),
+        }
+        self.summaries.append(summary)
+        self.log("session summary " + json.dumps(summary))
+        self.session = None
+        self.receiver.reset(0)
