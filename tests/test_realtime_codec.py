@@ -50,7 +50,7 @@ def _fields(payload):
     """A distinct value for every field of ``payload`` (of the field's type)."""
     zeros = payload.unpack(bytes(payload.size))
     return [
-        b"abcdefgh" if isinstance(z, bytes) else (i + 0.5 if isinstance(z, float) else i + 1)
+        bytes(range(65, 65 + len(z))) if isinstance(z, bytes) else (i + 0.5 if isinstance(z, float) else i + 1)
         for i, z in enumerate(zeros)
     ]
 
