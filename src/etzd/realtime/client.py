@@ -86,6 +86,7 @@ class UdpHexapod(HardwareInterface):
         self.watchdog = 0.0
         self.plant_name = "drive"
         self._latest = None
+        self.last_packet = b""
 
     def _where(self) -> str:
         return f"the drive at {self.address[0]}:{self.address[1]}"
@@ -100,6 +101,7 @@ class UdpHexapod(HardwareInterface):
         except OSError as exc:
             raise HardwareError(f"{self._where()}: {exc.strerror or exc}") from None
         self.last_sent = time.monotonic()
+        self.last_packet = data
         self.bytes_sent += len(data)
         return len(data)
 

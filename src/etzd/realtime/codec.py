@@ -82,7 +82,7 @@ REASONS = (
     "nonfinite",  # a NaN or infinite number in the payload
     "state",  # valid, but not expected now (an update before START, a second HELLO, ...)
     "value",  # a field out of range (an FF chunk index past the path, a bad hold code)
-    "sender",  # from another address than the session's controller
+    "sender",  # during a session, from another address than its controller's (checked first)
 )
 _REASON_INDEX = {name: i for i, name in enumerate(REASONS)}
 

@@ -12,8 +12,9 @@ One session at a time, in three states:
    through the hold (speed and stroke limits enforced here), steps the plant and sends a TELEMETRY
    packet.  Between steps it sleeps, then spins taking datagrams as they arrive.
 
-Every datagram is checked (:class:`etzd.realtime.codec.Receiver`): a bad one is counted by its
-reason and dropped; at most :data:`MAX_PER_PERIOD` are taken per period, so that a flood delays no
+Every datagram is checked: during a session one from another address than the controller's is
+dropped at once (reason ``sender``), the rest by :class:`etzd.realtime.codec.Receiver`; a bad one is
+counted by its reason and dropped; at most :data:`MAX_PER_PERIOD` are taken per period, so that a flood delays no
 step.  The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities
 are ramped linearly to zero over the other half -- they stand still at most ``watchdog`` after the
 last valid packet -- and the session ends (it is not resumed).  The session ends after STOP too,
@@ -62,7 +63,7 @@ from .drive import Drive
 
 __all__ = ["DriveServer", "MAX_PER_PERIOD"]
 
-MAX_PER_PERIOD = 1024  # datagrams taken per period
+MAX_PER_PERIOD = 128  # datagrams taken per period (256 000 a second at 2 kHz)
 MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
 OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
 SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
@@ -97,6 +98,7 @@ class _Session:
         self.late = 0  # updates of sample k applied at a step after k
         self.stamp_offset = 0  # ns: this clock minus the controller's, plus the least transit time
         self.t0 = 0  # the controller's t_0 on the controller's clock, ns
+        self.still_at = None  # when the legs stood still after stopping began (time.monotonic)
         self.drive: Drive | None = None
         self.last_valid = time.monotonic()
 
@@ -177,14 +179,14 @@ class DriveServer:
         """Up to ``limit`` accepted packets (the inbox, then the socket), with their senders and arrivals."""
         self._poll(self.clock.now(), limit)
         inbox, self._inbox = self._inbox, []
+        peer = None if self.session is None else self.session.peer
         for data, sender, arrival in inbox:
+            if peer is not None and sender != peer:  # first, and cheap: a flood costs no tag check
+                self.receiver.reject("sender")
+                continue
             packet = self.receiver.accept(data)
-            if packet is None:
-                continue
-            if packet.kind != HELLO and self.session is not None and sender != self.session.peer:
-                self.receiver.refuse("sender")
-                continue
-            yield packet, sender, arrival
+            if packet is not None:
+                yield packet, sender, arrival
 
     def _wait_polling(self, due: int) -> int:
         """Sleep, then spin until ``due`` (ns) taking datagrams as they arrive; the time woken."""
@@ -312,6 +314,8 @@ class DriveServer:
                 self.log(f"session {session.number:08x}: plant stopped at step {j}: {L.STATUS_MESSAGES[status]}")
                 state, stop_at = DRIVE_FAULT, drive.step_index
             self._telemetry(drive, state)
+            if drive.stopping and session.still_at is None and not np.any(drive.applied):
+                session.still_at = time.monotonic()
             if self.clock.now() > due + tau_ns:
                 misses += 1
             j += 1
@@ -361,6 +365,9 @@ class DriveServer:
             "jitter_p99_us": p99 * 1e6,
             "jitter_max_us": peak * 1e6,
             "legs_still": bool(not np.any(drive.applied)),
+            "still_ms_after_last_valid": None
+            if session.still_at is None
+            else max(session.still_at - session.last_valid, 0.0) * 1e3,
             "within_stroke": bool(
                 np.all(lengths >= self.platform.min_leg_length) and np.all(lengths <= self.platform.max_leg_length)
             ),  # fmt: skip

@@ -1,0 +1,165 @@
+"""The two processes end to end over 127.0.0.1: etzd serve and etzd control, the watchdog, kill -9,
+and the fuzz of bad packets with a flood.  Every process a test starts is killed by it; every wait
+is bounded.  Timing figures are the benchmark's (benchmarks/bench_realtime.py), not asserted here."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import etzd
+from etzd.realtime import read_key, run_realtime
+from etzd.realtime._fuzz import BAD_KINDS, FuzzingHexapod
+from etzd.realtime._procs import drive_process, read_line, session_summary
+from etzd.realtime.keys import new_key
+
+PLATFORM = etzd.StewartPlatform.default()
+CONTROL_TIMEOUT = 180  # s: a bound on a whole etzd control run (start-up included) on a loaded machine
+# ms: long enough that a loaded test machine's stalls do not trip it (the benchmark runs the default 50)
+WATCHDOG = "500"
+
+
+@pytest.fixture
+def key_file(tmp_path):
+    return new_key(tmp_path / "drive.key")
+
+
+def _control(port: int, key_file, *args: str) -> list[str]:
+    return [sys.executable, "-m", "etzd", "control", "--connect", f"127.0.0.1:{port}", "--key", str(key_file), *args]
+
+
+def test_serve_and_control_end_to_end(key_file, tmp_path):
+    out = tmp_path / "run"
+    with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
+        done = subprocess.run(
+            _control(port, key_file, "--task", "rhomboid", "--controller", "zd", "--duration", "0.5",
+                     "--out", str(out), "--json"),  # fmt: skip
+            capture_output=True, text=True, timeout=CONTROL_TIMEOUT,
+        )  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        summary = session_summary(server, 30)
+    report = json.loads(done.stdout)
+    assert report["timing"]["drive"]["updates_received"] == 1000
+    timing = report["timing"]
+    assert report["update_count"] == 1000 == timing["packets_sent"] == timing["drive"]["updates_received"]
+    assert summary["updates_received"] == 1000 and summary["end"] == "stop" and summary["legs_still"]
+    assert sum(summary["rejected"].values()) == 0
+    # a loaded machine's stalls cost millimetres (the legs hold their velocity meanwhile); a wrong sign
+    # or a lost loop diverges at 50/s and leaves the 0.16 m path entirely
+    assert report["MAPE"] < 0.03
+    for name in ("rhomboid_zd.csv", "rhomboid_zd.json", "rhomboid_zd_pose.png", "rhomboid_zd_errors.png",
+                 "rhomboid_zd_timing.png", "rhomboid_zd_timing.csv"):  # fmt: skip
+        assert (out / name).stat().st_size > 0, name
+    saved = json.loads((out / "rhomboid_zd.json").read_text())
+    assert saved["params"]["hardware"] == "udp" and saved["params"]["plant"] == "legs"
+    assert saved["config"]["plant"] == "legs" and "timing" in saved
+
+
+def test_feedforward_upload_and_rare_updates(key_file):
+    with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
+        hardware = etzd.realtime.UdpHexapod(("127.0.0.1", port), read_key(key_file))
+        try:
+            result = run_realtime(PLATFORM, "rhomboid", etzd.ThresholdZD(50, epsilon=2e-5), hardware,
+                                  duration=0.5, actuator="feedforward")  # fmt: skip
+        finally:
+            hardware.close()
+        summary = session_summary(server, 30)
+    timing = result.timing.summary()
+    assert result.update_count == timing["packets_sent"] == summary["updates_received"] < 1000
+    assert timing["other_packets"] >= 1 + 63 + 1  # HELLO, the 1000 rows in 63 chunks, START (and heartbeats)
+    assert sum(summary["rejected"].values()) == 0 and summary["end"] == "stop"
+
+
+def test_kill_9_of_the_controller_trips_the_watchdog(key_file):
+    with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
+        control = subprocess.Popen(
+            _control(port, key_file, "--task", "ellipse", "--controller", "zd", "--lambda", "100", "--duration", "8"),
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        try:
+            read_line(server, 120, "session ")
+            time.sleep(1.0)
+            control.send_signal(signal.SIGKILL)
+            control.wait(timeout=10)
+        finally:
+            control.kill()
+            control.wait(timeout=10)
+        watchdog = read_line(server, 30, "watchdog at step")
+        summary = session_summary(server, 30)
+    assert control.returncode == -signal.SIGKILL  # it was running when killed: the watchdog came after
+    assert "ms silent" in watchdog
+    assert summary["end"] == "watchdog" and summary["legs_still"] and summary["within_stroke"]
+    assert 0 < summary["steps"] < 16000
+
+
+def test_kill_9_of_the_server_ends_the_controller_with_one_line(key_file, tmp_path):
+    out = tmp_path / "run"
+    with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
+        control = subprocess.Popen(
+            _control(port, key_file, "--task", "rhomboid", "--controller", "zd", "--duration", "8", "--out", str(out)),
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        try:
+            read_line(server, 120, "session ")
+            time.sleep(1.0)
+            server.send_signal(signal.SIGKILL)
+            stdout, stderr = control.communicate(timeout=CONTROL_TIMEOUT)
+        finally:
+            control.kill()
+            control.wait(timeout=10)
+    lines = stderr.strip().splitlines()
+    assert control.returncode == 1 and len(lines) == 1, stderr
+    assert lines[0].startswith("etzd: error: the run stopped at step ") and "samples kept" in lines[0]
+    assert "not running" in lines[0] or "stopped answering" in lines[0]
+    rows = np.genfromtxt(out / "rhomboid_zd.csv", delimiter=",", names=True)
+    assert 0 < rows.size < 16000
+
+
+def test_a_drive_with_another_platform_or_key_is_refused(key_file, tmp_path):
+    other = new_key(tmp_path / "other.key")
+    with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
+        for key, message in ((other, "did not answer"), (key_file, "another platform")):
+            platform = PLATFORM if key == other else etzd.StewartPlatform.symmetric(stroke=0.15)
+            hardware = etzd.realtime.UdpHexapod(("127.0.0.1", port), read_key(key))
+            try:
+                with pytest.raises(etzd.realtime.HardwareError, match=message):
+                    run_realtime(platform, "rhomboid", etzd.ZD(50), hardware, duration=0.05)
+            finally:
+                hardware.close()
+
+
+def test_fuzz_and_flood_none_applied_every_one_counted(key_file):
+    with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
+        flood = subprocess.Popen(
+            [sys.executable, "-c", f"from etzd.realtime._fuzz import flood_main; flood_main('127.0.0.1', {port}, "
+             "1e5, 100_000, 1.0)"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+        )  # fmt: skip
+
+        def go():
+            flood.stdin.write("go\n")
+            flood.stdin.flush()
+
+        hardware = FuzzingHexapod(("127.0.0.1", port), read_key(key_file), on_start=go)
+        try:
+            read_line(flood, 60, "ready")
+            result = run_realtime(PLATFORM, "rhomboid", etzd.ETZD(50, 15), hardware, duration=3.0)
+            flooded = int(flood.communicate(timeout=60)[0].split()[0])
+        finally:
+            hardware.close()
+            flood.kill()
+            flood.wait(timeout=10)
+        summary = session_summary(server, 30)
+    assert len(BAD_KINDS) >= 20 and hardware.bad_sent >= 6000
+    assert set(hardware.expected) == {reason for _, reason in BAD_KINDS}
+    assert result.update_count == hardware.packets_sent == summary["updates_received"]  # no bad one applied
+    expected = dict(hardware.expected)
+    expected["sender"] = flooded  # the flood comes from another socket
+    assert {k: v for k, v in summary["rejected"].items() if v} == expected
+    assert flooded > 10_000 and summary["end"] == "stop"
