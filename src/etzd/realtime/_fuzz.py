@@ -146,6 +146,8 @@ def flood_main(host: str, port: int, rate: float, count: int, seconds: float) ->
     """Print ``ready``, wait for a line on stdin, flood, print the count sent and the seconds taken."""
     import sys
 
+    if hasattr(os, "sched_setscheduler"):  # a child of a SCHED_FIFO process inherits it: flood as others do
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     print("ready", flush=True)
     sys.stdin.readline()
     sent, taken = flood((host, port), rate, count, seconds)
@@ -170,7 +172,7 @@ def flood(address: tuple[str, int], rate: float, count: int, seconds: float) -> 
             now = time.perf_counter()
             if now >= end:
                 break
-            due = int((now - start) * rate) + 1
+            due = min(int((now - start) * rate) + 1, sent + 1000)  # a burst after a stall stays short
             while sent < min(due, count):
                 try:
                     sock.sendto(data, address)

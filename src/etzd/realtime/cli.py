@@ -53,6 +53,9 @@ def add_parsers(sub) -> None:
     control.add_argument("--controller", default="etzd", help=f"{', '.join(CONTROLLERS.names())} (default: etzd)")
     control.add_argument("--lambda", dest="lam", type=float, default=50.0, help="ZD rate lambda, 1/s (default: 50)")
     control.add_argument("--gamma", type=float, default=None, help="ETZD trigger gamma, 1/s (required for etzd)")
+    control.add_argument(
+        "--epsilon", type=float, default=None, help="the error floor of threshold and etzd-floor, m or rad"
+    )
     control.add_argument("--actuator", default="zoh", choices=[a for a in ACTUATORS.names()], help="the drive's hold")
     control.add_argument("--jacobian", default="exact", choices=["exact", "paper"], help="the law's Jacobian")
     control.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: %(default)s)")
@@ -128,6 +131,7 @@ def _cmd_control(args: argparse.Namespace) -> int:
         tau=args.tau,
         duration=args.duration,
         platform=args.platform,
+        options=() if args.epsilon is None else (("epsilon", args.epsilon),),
     )
     clock = _scheduling(args)
     failure = None

@@ -63,7 +63,7 @@ from .drive import Drive
 
 __all__ = ["DriveServer", "MAX_PER_PERIOD"]
 
-MAX_PER_PERIOD = 128  # datagrams taken per period (256 000 a second at 2 kHz)
+MAX_PER_PERIOD = 512  # datagrams read at a step, and kept from the controller between two
 MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
 OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
 SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
@@ -163,27 +163,33 @@ class DriveServer:
         except OSError:  # the controller's port is gone: the watchdog ends the session
             pass
 
-    def _poll(self, now: int, limit: int = MAX_PER_PERIOD) -> None:
-        """Move up to ``limit`` waiting datagrams into the inbox, stamped with their arrival ``now`` (ns)."""
+    def _poll(self, limit: int = MAX_PER_PERIOD) -> None:
+        """Read up to ``limit`` waiting datagrams: during a session one from another address is
+        dropped at once (cheap: a flood costs no tag check), the rest go to the inbox stamped with
+        the time they were read (ns; never before they arrived, as the clocks' offset needs)."""
         inbox = self._inbox
-        for _ in range(limit - len(inbox)):
+        now = self.clock.now
+        peer = None if self.session is None else self.session.peer
+        for _ in range(limit):
             try:
                 data, sender = self.sock.recvfrom(MAX_DATAGRAM)
             except (BlockingIOError, InterruptedError):
                 return
             except OSError:  # an ICMP error of an earlier send
                 continue
-            inbox.append((data, sender, now))
+            if peer is not None and sender != peer:
+                self.receiver.reject("sender")
+            elif len(inbox) < MAX_PER_PERIOD:
+                inbox.append((data, sender, now()))
+            else:
+                self.receiver.reject("state")  # more than a period can take from the controller itself
 
     def _packets(self, limit: int):
-        """Up to ``limit`` accepted packets (the inbox, then the socket), with their senders and arrivals."""
-        self._poll(self.clock.now(), limit)
+        """The accepted packets of the inbox and of up to ``limit`` more datagrams, with their
+        senders and arrival times."""
+        self._poll(limit)
         inbox, self._inbox = self._inbox, []
-        peer = None if self.session is None else self.session.peer
         for data, sender, arrival in inbox:
-            if peer is not None and sender != peer:  # first, and cheap: a flood costs no tag check
-                self.receiver.reject("sender")
-                continue
             packet = self.receiver.accept(data)
             if packet is not None:
                 yield packet, sender, arrival
@@ -197,7 +203,7 @@ class DriveServer:
             now = self.clock.now()
             if now >= due:
                 return now
-            self._poll(now)
+            self._poll()
 
     def _hello(self, packet, sender) -> None:
         tau, samples, hold_code, digest = packet.fields

@@ -1,0 +1,230 @@
+"""The real-time loop over UDP on 127.0.0.1 against its targets; prints figures, asserts nothing.
+
+Run: ``python benchmarks/bench_realtime.py [--duration 8] [--rt-priority N]`` (after ``pip install .``).
+``--rt-priority N`` runs both sides under SCHED_FIFO (needs the privilege); wall-clock figures
+depend on the machine's load, printed first.  The cases (tau = 0.5 ms, the rhomboid, plant legs):
+
+1. ZD over UDP (the controller in this process, ``etzd serve`` in a child): deadline misses, p99
+   wake-up jitter, compute time, update packets sent and received, tracking against
+   :func:`etzd.simulate` of the same configuration;
+2. threshold (epsilon 5e-6) + feed-forward: its packets against ZD's;
+3. the fuzzing client (24 kinds of bad packet, one per period) and a flood of 1e5 packets/s from
+   another socket for 2 s, during a ZD run: both loops' misses and jitter, bad packets counted;
+4. ``kill -9`` of ``etzd control`` mid-run: the time from the last valid packet to legs at rest
+   (watchdog 50 ms), the legs within their stroke;
+5. ``kill -9`` of ``etzd serve`` mid-run: the controller's exit, its one line, the samples kept.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import etzd
+from etzd.realtime import RealtimeError, UdpHexapod, WallClock, read_key, run_realtime
+from etzd.realtime._fuzz import BAD_KINDS, FuzzingHexapod
+from etzd.realtime._procs import drive_process, read_line, session_summary
+from etzd.realtime.keys import new_key
+
+PLATFORM = etzd.StewartPlatform.default()
+
+
+def cpu_seconds() -> tuple[float, float]:
+    """(this process, its waited-for children) user + system CPU seconds."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime, kids.ru_utime + kids.ru_stime
+
+
+def rt_args(priority: int) -> list[str]:
+    return ["--rt-priority", str(priority)] if priority else []
+
+
+def over_udp(key_file, priority, controller, actuator, duration, hardware_class=UdpHexapod, flood_seconds=0.0):
+    """One run against a child ``etzd serve``; (result, the drive's summary, flood count, cpu)."""
+    cpu0 = cpu_seconds()
+    flooded = 0
+    with drive_process(key_file, "--sessions", "1", *rt_args(priority)) as (server, port):
+        flood = None
+        kwargs = {}
+        if flood_seconds:
+            flood = subprocess.Popen(
+                [sys.executable, "-c", f"from etzd.realtime._fuzz import flood_main; flood_main('127.0.0.1', "
+                 f"{port}, 1e5, {int(1e5 * flood_seconds)}, {flood_seconds})"],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+            )  # fmt: skip
+            read_line(flood, 60, "ready")
+
+            def go():
+                flood.stdin.write("go\n")
+                flood.stdin.flush()
+
+            # mid-run: half a second after START
+            kwargs["on_start"] = lambda: threading.Timer(0.5, go).start()
+        hardware = hardware_class(("127.0.0.1", port), read_key(key_file), **kwargs)
+        try:
+            result = realtime_run(PLATFORM, "rhomboid", controller, hardware, duration=duration, actuator=actuator,
+                                  clock=WallClock())  # fmt: skip
+            if flood is not None:
+                flooded, taken = flood.communicate(timeout=60)[0].split()
+                flooded = (int(flooded), float(taken))
+        finally:
+            hardware.close()
+            if flood is not None:
+                flood.kill()
+                flood.wait(timeout=10)
+        summary = session_summary(server, 30)
+    cpu1 = cpu_seconds()
+    return result, summary, flooded, (cpu1[0] - cpu0[0], cpu1[1] - cpu0[1]), hardware
+
+
+def realtime_run(*args, **kwargs):
+    """:func:`run_realtime`, or the samples kept when it stopped early (said on stdout)."""
+    try:
+        return run_realtime(*args, **kwargs)
+    except RealtimeError as exc:
+        print(f"  the run stopped early: {exc}")
+        return exc.result
+
+
+def report_run(name, result, summary, offline, cpu):
+    t = result.timing.summary()
+    if len(result) < 2:
+        print(f"\n{name}: stopped after {len(result)} periods; no figures")
+        return
+    m = result.metrics
+    # the same configuration simulated offline over the same samples (all of them, unless the run stopped)
+    offline = etzd.simulate(PLATFORM, "rhomboid", offline[0], duration=len(result) * result.tau, actuator=offline[1])
+    o = offline.metrics
+    print(f"\n{name}: {len(result)} periods of {result.tau * 1e3:g} ms")
+    print(
+        f"  controller: deadline misses {t['deadline_misses']} ({100 * t['miss_fraction']:.2f}%), wake-up jitter "
+        f"p50 {t['jitter_p50_us']:.1f} / p99 {t['jitter_p99_us']:.1f} / max {t['jitter_max_us']:.0f} us, compute "
+        f"p50 {t['compute_p50_us']:.0f} / p99 {t['compute_p99_us']:.0f} us, stale readings {t['stale_readings']}"
+    )
+    print(
+        f"  drive:      deadline misses {summary['deadline_misses']} "
+        f"({100 * summary['deadline_misses'] / max(summary['steps'], 1):.2f}%), wake-up jitter p99 "
+        f"{summary['jitter_p99_us']:.1f} / max {summary['jitter_max_us']:.0f} us, late updates "
+        f"{summary['late_updates']}"
+    )
+    print(
+        f"  packets: updates {result.update_count}, update packets sent {t['packets_sent']}, received by the drive "
+        f"{summary['updates_received']}; other packets {t['other_packets']}, bytes sent {t['bytes_sent']}"
+    )
+    print(
+        f"  tracking: MAPE {m['MAPE']:.3e} m (offline {o['MAPE']:.3e}, x{m['MAPE'] / o['MAPE']:.2f}), "
+        f"MAOE {m['MAOE']:.3e} rad (offline {o['MAOE']:.3e}, x{m['MAOE'] / o['MAOE']:.2f}); offline updates "
+        f"{offline.update_count}"
+    )
+    print(f"  CPU: controller {cpu[0]:.2f} s, drive {cpu[1]:.2f} s (user + system)")
+
+
+def kill_controller(key_file, priority, tmp: Path) -> None:
+    with drive_process(key_file, "--sessions", "1", "--watchdog", "50", *rt_args(priority)) as (server, port):
+        control = subprocess.Popen(
+            [sys.executable, "-m", "etzd", "control", "--connect", f"127.0.0.1:{port}", "--key", str(key_file),
+             "--task", "ellipse", "--controller", "zd", "--lambda", "100", *rt_args(priority)],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        try:
+            read_line(server, 120, "session ")
+            time.sleep(2.0)
+            control.send_signal(signal.SIGKILL)
+            control.wait(timeout=10)
+        finally:
+            control.kill()
+            control.wait(timeout=10)
+        summary = session_summary(server, 30)
+    print(
+        f"\nkill -9 of etzd control (watchdog 50 ms): session end {summary['end']!r}, legs at rest "
+        f"{summary['still_ms_after_last_valid']:.1f} ms after the last valid packet, legs still "
+        f"{summary['legs_still']}, within stroke {summary['within_stroke']}, after {summary['steps']} steps"
+    )
+
+
+def kill_server(key_file, priority, tmp: Path) -> None:
+    out = tmp / "killed"
+    with drive_process(key_file, "--sessions", "1", *rt_args(priority)) as (server, port):
+        control = subprocess.Popen(
+            [sys.executable, "-m", "etzd", "control", "--connect", f"127.0.0.1:{port}", "--key", str(key_file),
+             "--task", "rhomboid", "--controller", "zd", "--out", str(out), *rt_args(priority)],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        try:
+            read_line(server, 120, "session ")
+            time.sleep(2.0)
+            killed = time.monotonic()
+            server.send_signal(signal.SIGKILL)
+            _, stderr = control.communicate(timeout=120)
+            ended = time.monotonic() - killed
+        finally:
+            control.kill()
+            control.wait(timeout=10)
+    rows = sum(1 for _ in open(out / "rhomboid_zd.csv")) - 1 if (out / "rhomboid_zd.csv").exists() else 0
+    lines = stderr.strip().splitlines()
+    print(
+        f"\nkill -9 of etzd serve: etzd control exited {control.returncode} {ended * 1e3:.0f} ms later (its "
+        f"exit includes writing the figures), {len(lines)} line on stderr, {rows} samples kept in {out.name}/:"
+    )
+    print(f"  {lines[0] if lines else '(none)'}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=8.0, help="s per run (default 8)")
+    parser.add_argument("--rt-priority", type=int, default=0, help="SCHED_FIFO priority of both sides (0: none)")
+    args = parser.parse_args()
+    if args.rt_priority:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
+    print(
+        f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores; "
+        f"SCHED_FIFO priority {args.rt_priority or 'none'}"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        key_file = new_key(tmp / "drive.key")
+        duration = args.duration
+        zd_offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration)
+        result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", duration)
+        report_run("ZD (lambda 50), zoh", result, summary, (etzd.ZD(50), "zoh"), cpu)
+        zd_packets = result.timing.counts["packets_sent"]
+
+        threshold = etzd.ThresholdZD(50, epsilon=5e-6)
+        offline = etzd.simulate(PLATFORM, "rhomboid", threshold, duration=duration, actuator="feedforward")
+        result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, threshold, "feedforward", duration)
+        report_run("threshold (epsilon 5e-6) + feedforward", result, summary, (threshold, "feedforward"), cpu)
+        packets = result.timing.counts["packets_sent"]
+        print(
+            f"  packets against ZD's: {packets} / {zd_packets} = {100 * packets / zd_packets:.2f}% "
+            f"(offline {100 * offline.update_count / zd_offline.update_count:.2f}%)"
+        )
+
+        result, summary, flooded, cpu, hardware = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", duration,
+                                                           FuzzingHexapod, flood_seconds=2.0)  # fmt: skip
+        report_run("ZD with the fuzzing client and a flood", result, summary, (etzd.ZD(50), "zoh"), cpu)
+        counted = sum(summary["rejected"].values())
+        nonzero = {k: v for k, v in summary["rejected"].items() if v}
+        expected = hardware.bad_sent + flooded[0]
+        print(
+            f"  bad packets: {hardware.bad_sent} of {len(BAD_KINDS)} kinds ({len(hardware.expected)} reasons) from the "
+            f"controller's socket, "
+            f"{flooded[0]} flooded in {flooded[1]:.2f} s ({flooded[0] / flooded[1]:.0f}/s); the drive counted "
+            f"{counted} of {expected}; per reason as expected: "
+            f"{nonzero == {**hardware.expected, 'sender': flooded[0]}}"
+        )
+
+        kill_controller(key_file, args.rt_priority, tmp)
+        kill_server(key_file, args.rt_priority, tmp)
+
+
+if __name__ == "__main__":
+    main()
