@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 
 import etzd
-from etzd.realtime import RealtimeError, UdpHexapod, WallClock, read_key, run_realtime
+from etzd.realtime import HardwareError, RealtimeError, UdpHexapod, WallClock, read_key, run_realtime
 from etzd.realtime._fuzz import BAD_KINDS, FuzzingHexapod
 from etzd.realtime._procs import drive_process, read_line, session_summary
 from etzd.realtime.keys import new_key
@@ -51,7 +51,7 @@ def rt_args(priority: int) -> list[str]:
 def over_udp(key_file, priority, controller, actuator, duration, hardware_class=UdpHexapod, flood_seconds=0.0):
     """One run against a child ``etzd serve``; (result, the drive's summary, flood count, cpu)."""
     cpu0 = cpu_seconds()
-    flooded = 0
+    flooded = (0, 1.0)
     with drive_process(key_file, "--sessions", "1", *rt_args(priority)) as (server, port):
         flood = None
         kwargs = {}
@@ -93,12 +93,15 @@ def realtime_run(*args, **kwargs):
     except RealtimeError as exc:
         print(f"  the run stopped early: {exc}")
         return exc.result
+    except HardwareError as exc:  # before the first sample
+        print(f"  the run did not start: {exc}")
+        return None
 
 
 def report_run(name, result, summary, offline, cpu):
     t = result.timing.summary()
-    if len(result) < 2:
-        print(f"\n{name}: stopped after {len(result)} periods; no figures")
+    if result is None or len(result) < 2:
+        print(f"\n{name}: stopped after {0 if result is None else len(result)} periods; no figures")
         return
     m = result.metrics
     # the same configuration simulated offline over the same samples (all of them, unless the run stopped)
@@ -196,15 +199,15 @@ def main() -> None:
         zd_offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration)
         result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", duration)
         report_run("ZD (lambda 50), zoh", result, summary, (etzd.ZD(50), "zoh"), cpu)
-        zd_packets = result.timing.counts["packets_sent"]
+        zd_packets = result.timing.counts["packets_sent"] if result is not None else 0
 
         threshold = etzd.ThresholdZD(50, epsilon=5e-6)
         offline = etzd.simulate(PLATFORM, "rhomboid", threshold, duration=duration, actuator="feedforward")
         result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, threshold, "feedforward", duration)
         report_run("threshold (epsilon 5e-6) + feedforward", result, summary, (threshold, "feedforward"), cpu)
-        packets = result.timing.counts["packets_sent"]
+        packets = result.timing.counts["packets_sent"] if result is not None else 0
         print(
-            f"  packets against ZD's: {packets} / {zd_packets} = {100 * packets / zd_packets:.2f}% "
+            f"  packets against ZD's: {packets} / {zd_packets} = {100 * packets / max(zd_packets, 1):.2f}% "
             f"(offline {100 * offline.update_count / zd_offline.update_count:.2f}%)"
         )
 
