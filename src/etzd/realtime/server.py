@@ -13,9 +13,10 @@ One session at a time, in three states:
    packet.  Between steps it sleeps, then spins taking datagrams as they arrive.
 
 Every datagram is checked: during a session one from another address than the controller's is
-dropped at once (reason ``sender``), the rest by :class:`etzd.realtime.codec.Receiver`; a bad one is
-counted by its reason and dropped; at most :data:`MAX_PER_PERIOD` are taken per period, so that a flood delays no
-step.  The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities
+dropped as it is read (reason ``sender``; no tag check), the rest by
+:class:`etzd.realtime.codec.Receiver`; a bad one is counted by its reason and dropped.  A step reads
+at most :data:`MAX_PER_PERIOD` datagrams, the spin before it the rest, so a flood delays no step
+by more than that.  The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities
 are ramped linearly to zero over the other half -- they stand still at most ``watchdog`` after the
 last valid packet -- and the session ends (it is not resumed).  The session ends after STOP too,
 with a STATS packet (the drive's counts) to the controller.

@@ -122,11 +122,12 @@ class RealtimeTiming:
         right.plot(k * tau, self.compute * 1e6, lw=0.5, color="tab:green", label="compute")
         right.axhline(tau * 1e6, color="tab:red", ls="--", label=f"period {tau * 1e6:g} us")
         misses = np.flatnonzero(self.missed)
-        right.plot(misses * tau, self.compute[misses] * 1e6, "rx", ms=4, label=f"misses ({misses.size})")
+        right.plot(misses * tau, self.compute[misses] * 1e6, "rx", ms=4,
+                   label=f"deadline misses ({misses.size}): woke late + compute > period")  # fmt: skip
         right.set_xlabel("t (s)")
         right.set_ylabel("compute time per period (us)")
         right.set_yscale("log")
-        right.legend(loc="upper right")
+        right.legend(loc="lower right", fontsize=8)
         fig.tight_layout()
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
