@@ -10,6 +10,7 @@ import pytest
 
 from etzd import _io, _validate, animation, geometry, tasks, triggers
 from etzd.batch import executor, store, values
+from etzd.realtime import server
 
 GUIDE = Path(__file__).resolve().parents[1] / "docs" / "guide" / "errors.md"
 
@@ -48,6 +49,7 @@ LIMITS = {
     "a task CSV; a run's JSON": _mib(tasks.MAX_TASK_FILE_BYTES),
     "a platform TOML": _mib(geometry.MAX_PLATFORM_FILE_BYTES),
     "a stored run's record (`runs/<key>.json`)": _mib(store._RECORD_BYTES),
+    "samples of an `etzd serve` session": f"{server.MAX_SAMPLES // 10**6} x 10^6",
 }
 
 

@@ -200,6 +200,9 @@ def build_parser() -> opt.Parser:
     _add_sweep(sub)
     _add_reproduce(sub)
     _add_pareto(sub)
+    from .realtime.cli import add_parsers as add_realtime_parsers  # serve, control
+
+    add_realtime_parsers(sub)
     for name in ("run", "sweep", "pareto"):  # after every command's own flags: a flag for each further field
         opt.add_field_flags(sub.choices[name])
     for command in sub.choices.values():
