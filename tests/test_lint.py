@@ -25,7 +25,7 @@ def _ruff() -> list[str]:
 @pytest.mark.parametrize("args", [["check"], ["format", "--check"]], ids=["check", "format"])
 def test_ruff(args):
     proc = subprocess.run(
-        [*_ruff(), *args, "src", "tests", "benchmarks", "examples", "docs/conf.py"],
+        [*_ruff(), *args, "src", "tests", "benchmarks", "examples", "docs/conf.py", "docs/_gallery.py"],
         cwd=ROOT,
         capture_output=True,
         text=True,
