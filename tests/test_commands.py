@@ -27,10 +27,13 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("**/*.md"))]
 CLAIM = re.compile(r"#.*?\b(\d+) updates\b")
 #: command lines not run here (a regular expression each), and why
 SKIPPED = {
-    r"reproduce --out \S+$": "the whole reproduction takes minutes (benchmarks/bench_reproduce.py times it)",
+    r"reproduce --out \S+( --resume)?( #.*)?$": (
+        "the whole reproduction takes minutes (benchmarks/bench_reproduce.py times it)"
+    ),
     r"--only paper-mechanism": "149 implementation variants, about 80 s",
     r"--cluster": "starts a Dask cluster (tests/test_batch.py runs sweeps on one)",
     r"--scheduler": "needs a running Dask scheduler",
+    r"^etzd (serve|control) ": "a real-time session over UDP (tests/test_realtime_link.py runs both processes)",
 }
 
 
