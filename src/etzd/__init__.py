@@ -5,6 +5,7 @@ from __future__ import annotations
 from . import defaults, tasks
 from .actuators import ACTUATORS, Actuator, FeedForwardHold, FirstOrderHold, Hold
 from .batch import Study
+from .calibration import perturbed_platform
 from .config import RunConfig
 from .continuous import simulate_continuous
 from .controllers import (
@@ -29,6 +30,7 @@ from .errors import (
     TaskError,
     UnreachablePoseError,
 )
+from .estimators import ESTIMATORS, Estimator, kalman_gains
 from .geometry import StewartPlatform
 from .kinematics import euler_rate_matrix, rotation_matrix
 from .plants import PLANTS, Plant
@@ -85,6 +87,10 @@ __all__ = [
     "FeedForwardHold",
     "ACTUATORS",
     "Sensor",
+    "Estimator",
+    "ESTIMATORS",
+    "kalman_gains",
+    "perturbed_platform",
     "Plant",
     "PLANTS",
     "euler_rate_matrix",

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import astuple
 from pathlib import Path
 
-from . import __version__, defaults, paper, tasks
+from . import __version__, defaults, paper, realistic_cli, tasks
 from ._io import atomic_write_text
 from ._validate import read_bounded
 from .actuators import ACTUATORS
@@ -103,6 +103,7 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         choices=list(DISCRETISATIONS),
         help="the sampled loop, or continuous time with the trigger an event function (default: %(default)s)",
     )
+    realistic_cli.add_run_flags(parser)
 
 
 def _config(args: argparse.Namespace, **fields) -> RunConfig:
@@ -119,6 +120,7 @@ def _config(args: argparse.Namespace, **fields) -> RunConfig:
         platform=args.platform,
         trigger_input=args.trigger_input,
         discretisation=args.discretisation,
+        **realistic_cli.run_fields(args),
         **fields,
     )
 

@@ -23,6 +23,7 @@ from ._validate import (
     MAX_GAIN,
     MAX_SAMPLES,
     MAX_TIME,
+    non_negative_number,
     positive_number,
     read_bounded_bytes,
     real_number,
@@ -30,9 +31,11 @@ from ._validate import (
     whole_number,
 )
 from .actuators import ACTUATORS
+from .calibration import perturbed_platform
 from .continuous import CONTINUOUS_PLANTS, DISCRETISATIONS, simulate_continuous
 from .controllers import CONTROLLERS
 from .errors import ConfigError, EtzdError
+from .estimators import Estimator
 from .geometry import StewartPlatform
 from .kinematics import JACOBIAN_KINDS
 from .plants import PLANTS
@@ -67,6 +70,11 @@ def _platform_cached(path: str | None, digest: str | None) -> StewartPlatform:
     return StewartPlatform.default() if path is None else StewartPlatform.from_toml(path)
 
 
+@lru_cache(maxsize=16)
+def _perturbed_cached(path: str | None, digest: str | None, sigma: float, seed: int) -> StewartPlatform:
+    return perturbed_platform(_platform_cached(path, digest), sigma, seed)
+
+
 def load_platform(path: str | None) -> StewartPlatform:
     """The platform of a TOML file (None: the default), built once per file content and process."""
     return _platform_cached(path, None if path is None else _file_digest(path, "a platform TOML file"))
@@ -94,8 +102,31 @@ def _sensor(value: Any) -> Sensor | None:
     raise EtzdError(f"sensor: expected a Sensor, a dict of its fields or None, got {value!r}")
 
 
+_REALISM_FIELDS = (
+    "estimator",
+    "estimator_gain",
+    "estimator_bias_gain",
+    "integral_gain",
+    "plant_platform",
+    "calibration_error",
+    "calibration_seed",
+)
+
 # fields left out of the identity at their defaults (added after stores had keyed runs without them)
-_OMITTED_DEFAULTS = {"delay": 0, "loss": 0.0, "loss_seed": 0, "trigger_input": "held", "discretisation": "sampled"}
+_OMITTED_DEFAULTS = {
+    "delay": 0,
+    "loss": 0.0,
+    "loss_seed": 0,
+    "trigger_input": "held",
+    "discretisation": "sampled",
+    "estimator": "none",
+    "estimator_gain": 0.02,
+    "estimator_bias_gain": 0.0,
+    "integral_gain": 0.0,
+    "plant_platform": None,
+    "calibration_error": 0.0,
+    "calibration_seed": 0,
+}
 
 
 @dataclass(frozen=True)
@@ -139,11 +170,25 @@ class RunConfig:
         ``"sampled"``: the sampled loop (:func:`etzd.simulate`); or a continuous-time run of
         :data:`etzd.continuous.DISCRETISATIONS` (:func:`etzd.simulate_continuous`: ZD or ETZD,
         plant ``"pose"`` or ``"legs"``, the ideal actuator and sensor).
+    estimator : {"none", "kalman"}
+        What the law and the trigger see of the pose (:class:`etzd.Estimator`).
+    estimator_gain, estimator_bias_gain : float
+        The ``kalman`` estimator's gains ``g`` (on the pose) and ``g_d`` (on the bias), per sample.
+    integral_gain : float
+        ``lambda_I``, 1/s^2, of the integration-enhanced law (0: eq. 2).
+    plant_platform : str or None
+        Path of the TOML file of the geometry the plant moves; None: ``platform``'s.
+    calibration_error : float
+        Standard deviation, m, of a seeded error on every joint coordinate of the plant's geometry
+        (:func:`etzd.calibration.perturbed_platform`); the law, feed-forward and estimator keep the
+        nominal one.
+    calibration_seed : int
+        Seed of that error.
 
     The channel fields are passed to the actuator's factory (every built-in hold takes
     ``delay``, ``loss``, ``seed``); at their defaults they are left out of :meth:`to_dict`, so the
     identity (and store key) of a run without a channel is what it was before they existed; so are
-    ``trigger_input`` and ``discretisation``.
+    ``trigger_input``, ``discretisation``, the estimator's, the integral gain and the calibration's.
     """
 
     task: str
@@ -164,6 +209,13 @@ class RunConfig:
     loss_seed: int = 0
     trigger_input: str = "held"
     discretisation: str = "sampled"
+    estimator: str = "none"
+    estimator_gain: float = 0.02
+    estimator_bias_gain: float = 0.0
+    integral_gain: float = 0.0
+    plant_platform: str | None = None
+    calibration_error: float = 0.0
+    calibration_seed: int = 0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -205,6 +257,7 @@ class RunConfig:
         set_(self, "loss_seed", whole_number("loss_seed", self.loss_seed, 0, 2**32 - 1))
         if self.trigger_input not in TRIGGER_INPUTS:
             raise EtzdError(f"trigger_input: expected one of {', '.join(TRIGGER_INPUTS)}, got {self.trigger_input!r}")
+        self._check_realism()
         self._check_discretisation()
         if self.channel and not all(_accepts(ACTUATORS.get(self.actuator), k) for k in self.channel):
             raise EtzdError(f"actuator {self.actuator!r} takes no delay, loss or seed")
@@ -213,6 +266,30 @@ class RunConfig:
                 f"lambda {self.lam:g} with tau {self.tau:g}: tau * lambda >= 2 makes the sampled ZD loop "
                 f"unstable; keep lambda below {2.0 / self.tau:g}"
             )
+
+    def _check_realism(self) -> None:
+        set_ = object.__setattr__
+        estimator = Estimator(self.estimator, self.estimator_gain, self.estimator_bias_gain)
+        set_(self, "estimator", estimator.kind)
+        set_(self, "estimator_gain", estimator.gain)
+        set_(self, "estimator_bias_gain", estimator.bias_gain)
+        lam_i = non_negative_number("integral_gain", self.integral_gain, maximum=MAX_GAIN, unit="1/s^2")
+        set_(self, "integral_gain", lam_i)
+        if lam_i > 0.0 and self.tau * self.tau * lam_i + 2.0 * self.tau * self.lam >= 4.0:
+            raise EtzdError(
+                f"integral_gain {lam_i:g} with lambda {self.lam:g} and tau {self.tau:g}: tau^2 lambda_I + "
+                f"2 tau lambda >= 4 makes the sampled integral ZD loop unstable; keep integral_gain below "
+                f"{(4.0 - 2.0 * self.tau * self.lam) / self.tau**2:g}"
+            )
+        if self.plant_platform is not None:
+            set_(self, "plant_platform", str(self.plant_platform))
+        set_(self, "calibration_error", non_negative_number("calibration_error", self.calibration_error, unit="m"))
+        set_(self, "calibration_seed", whole_number("calibration_seed", self.calibration_seed, 0, 2**63 - 1))
+
+    @property
+    def realistic(self) -> bool:
+        """Whether an estimator, the integral action or a plant geometry of its own is set."""
+        return any(getattr(self, name) != _OMITTED_DEFAULTS[name] for name in _REALISM_FIELDS)
 
     def _check_discretisation(self) -> None:
         if self.discretisation not in DISCRETISATIONS:
@@ -226,6 +303,8 @@ class RunConfig:
             raise EtzdError(f"{what} runs the zd or etzd controller without options, not {self.controller!r}")
         if self.plant not in CONTINUOUS_PLANTS:
             raise EtzdError(f"{what} integrates plant {' or '.join(map(repr, CONTINUOUS_PLANTS))}, not {self.plant!r}")
+        if self.realistic:
+            raise EtzdError(f"{what} takes no estimator, integral gain, plant platform or calibration error")
         if self.actuator != "ideal" or self.channel or self.sensor is not None or self.trigger_input != "held":
             raise EtzdError(
                 f"{what} holds the input ideally and measures exactly: actuator 'ideal', no sensor or channel"
@@ -278,7 +357,8 @@ class RunConfig:
         sample_count(duration, self.tau)
         task = str(Path(self.task).resolve()) if _is_file_task(self.task) else self.task
         platform = None if self.platform is None else str(Path(self.platform).resolve())
-        return replace(self, task=task, duration=float(duration), platform=platform)
+        plant_platform = None if self.plant_platform is None else str(Path(self.plant_platform).resolve())
+        return replace(self, task=task, duration=float(duration), platform=platform, plant_platform=plant_platform)
 
     def identity(self) -> dict:
         """:meth:`to_dict` with files named by their content (a moved file names the same run)."""
@@ -286,6 +366,8 @@ class RunConfig:
         if _is_file_task(self.task):
             data["task"] = "csv:" + _file_digest(self.task, "a task CSV file")
         data["platform"] = None if self.platform is None else _file_digest(self.platform, "a platform TOML file")
+        if self.plant_platform is not None:
+            data["plant_platform"] = _file_digest(self.plant_platform, "a platform TOML file")
         return data
 
     def key(self) -> str:
@@ -322,9 +404,25 @@ class RunConfig:
             check_task=check_task,
             actuator=self.build_actuator(),
             trigger_input=self.trigger_input,
+            estimator=self.build_estimator(),
+            integral_gain=self.integral_gain,
+            plant_platform=self.build_plant_platform(),
         )
         result.config = self
         return result
+
+    def build_estimator(self) -> Estimator:
+        """The estimator of :attr:`estimator` with its gains."""
+        return Estimator(self.estimator, self.estimator_gain, self.estimator_bias_gain)
+
+    def build_plant_platform(self) -> StewartPlatform | None:
+        """The geometry the plant moves: :attr:`plant_platform` (or :attr:`platform`) with the
+        calibration error; None when that is the controller's own."""
+        if self.plant_platform is None and self.calibration_error == 0.0:
+            return None
+        source = self.platform if self.plant_platform is None else self.plant_platform
+        digest = None if source is None else _file_digest(source, "a platform TOML file")
+        return _perturbed_cached(source, digest, self.calibration_error, self.calibration_seed)
 
     def _run_continuous(self) -> SimulationResult:
         options = dict(DISCRETISATIONS[self.discretisation][1])

@@ -2,8 +2,8 @@
 
 There is one loop, :func:`etzd._core.loop.run_loop`, in three stages: the trigger (a
 :class:`etzd.Trigger` of the controller), the actuator (:mod:`etzd.actuators`) and the plant
-(:mod:`etzd.plants`).  When all three are numba functions the loop runs compiled (and cached on
-disk); when the plant is plain Python (a physics engine stepped from Python) the loop's Python
+(:mod:`etzd.plants`), with an optional estimator (:mod:`etzd.estimators`) before the trigger.
+When all of them are numba functions the loop runs compiled (and cached on disk); when the plant is plain Python (a physics engine stepped from Python) the loop's Python
 definition runs with the compiled control step; otherwise everything runs uncompiled -- the
 very same steps, slower.
 """
@@ -17,10 +17,11 @@ from ._core import layout as L
 from ._core.jit import HAVE_NUMBA, ensure_compiled
 from ._core.loop import run_loop
 from ._setup import initial_pose_of, no_noise, resolve_task, run_params, task_arrays
-from ._validate import MAX_TIME, positive_number, sample_count
-from .actuators import Actuator, get_actuator
+from ._validate import MAX_GAIN, MAX_TIME, non_negative_number, positive_number, sample_count
+from .actuators import Actuator, FeedForwardHold, _path_leg_rates, get_actuator
 from .controllers import Controller
 from .errors import EtzdError, SimulationError
+from .estimators import Estimator, get_estimator
 from .geometry import StewartPlatform
 from .kinematics import JACOBIAN_KINDS
 from .plants import Plant, get_plant
@@ -55,6 +56,9 @@ def simulate(
     compiled: bool | None = None,
     actuator: str | Actuator | None = defaults.ACTUATOR,
     trigger_input: str = "held",
+    estimator: str | Estimator | None = None,
+    integral_gain: float = 0.0,
+    plant_platform: StewartPlatform | None = None,
 ) -> SimulationResult:
     """Simulate the sampled-data control loop of DESIGN.md.
 
@@ -97,6 +101,18 @@ def simulate(
         just computed at this sample, through the law's model (``A^-1 u_new = r_d_dot +
         lambda e``, so ``e_dot = -lambda e`` and ETZD's ``J = (gamma / 2 - lambda) |e|^2``).
         ``"new"`` computes the law at every sample.
+    estimator : {"none", "kalman"} or Estimator, optional
+        What the law and the trigger see of the pose (:mod:`etzd.estimators`); None: the
+        measurement (``"none"``, the plain run bit for bit).
+    integral_gain : float
+        ``lambda_I``, 1/s^2: the integration-enhanced law ``u = A (r_d_dot + lambda e + lambda_I z)``,
+        ``z_k = z_(k-1) + tau e_k``, held while the last period saturated a leg speed or stopped a
+        leg at its stroke (anti-windup).  0: the plain law (eq. 2).  The sampled error recursion
+        is stable for ``tau^2 lambda_I + 2 tau lambda < 4`` (refused otherwise).
+    plant_platform : StewartPlatform, optional
+        The real geometry the plant moves (a calibration error,
+        :func:`etzd.geometry.perturbed_platform`); the law, the feed-forward and the estimator use
+        ``platform``.  None: ``platform``.
 
     Returns
     -------
@@ -124,6 +140,8 @@ def simulate(
             f"tau * lambda = {tau * controller.lam:g} >= 2: the sampled ZD loop e_(k+1) = (1 - tau lambda) e_k "
             f"is unstable; lower lambda below {2.0 / tau:g} or the control period"
         )
+    integral_gain = non_negative_number("integral_gain", integral_gain, maximum=MAX_GAIN, unit="1/s^2")
+    _check_integral(tau, controller.lam, integral_gain)
     n = sample_count(duration, tau)
     if n < 1:
         raise EtzdError(f"duration {duration:g} s is shorter than one control period {tau:g} s")
@@ -135,6 +153,11 @@ def simulate(
     delay = int(getattr(actuator, "delay", 0) or 0)
     if delay > n:
         raise EtzdError(f"delay: {delay} control periods is longer than the run's {n} samples")
+    estimator = get_estimator(estimator)
+    if plant_platform is None:
+        plant_platform = platform
+    elif not isinstance(plant_platform, StewartPlatform):
+        raise EtzdError(f"plant_platform: expected a StewartPlatform or None, got {type(plant_platform).__name__}")
     if sensor is not None and not isinstance(sensor, Sensor):
         raise EtzdError(f"sensor: expected an etzd Sensor or None, got {sensor!r}")
     if trigger_input not in TRIGGER_INPUTS:
@@ -152,27 +175,42 @@ def simulate(
     options[L.OPT_MIN_INTERVAL] = trigger.min_interval
     options[L.OPT_MAX_INTERVAL] = trigger.max_interval
     options[L.OPT_LEG_NOISE] = sensor is not None and sensor.leg_noise
+    options[L.OPT_ESTIMATOR] = estimator.active
     law = np.empty(L.LAW_SIZE)
     law[L.LAW_LAMBDA], law[L.LAW_KIND], law[L.LAW_TAU] = controller.lam, kind, tau
     law[L.LAW_TWIST_ALPHA] = 0.0 if sensor is None else sensor.filter_gain(tau)
-    plant_params, plant_state, out0 = plant.init(platform, pose0, kind)
+    law[L.LAW_LAMBDA_I] = integral_gain
+    plant_params, plant_state, out0 = plant.init(plant_platform, pose0, kind)
     controller.reset()
     rec = np.zeros((n, L.REC_SIZE))
     flags = np.zeros(n, dtype=np.int64)
     status = np.zeros(2, dtype=np.int64)
 
-    can_compile = HAVE_NUMBA and trigger.compiled and actuator.compiled and plant.compiled
+    can_compile = HAVE_NUMBA and trigger.compiled and actuator.compiled and plant.compiled and estimator.compiled
     use_compiled = _stage(can_compile, compiled)
+    kernels = (trigger.kernel_function, actuator.kernel_function, plant.advance, estimator.kernel)
     if use_compiled:
-        stages = [ensure_compiled(f) for f in (trigger.kernel_function, actuator.kernel_function, plant.advance)]
+        stages = [ensure_compiled(f) for f in kernels]
         loop = ensure_compiled(run_loop)
     else:
-        stages = [trigger.kernel_function, actuator.kernel_function, plant.advance]
+        stages = list(kernels)
         loop = run_loop.py_func
     actuator_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
+    estimator_params = np.zeros(1)
+    if estimator.active:
+        rates = _path_leg_rates(platform, pose_d, twist_d) if isinstance(actuator, FeedForwardHold) else None
+        twist = "ideal" if sensor is None else sensor.twist
+        estimator_params = np.ascontiguousarray(estimator.params(platform, tau, kind, actuator, twist, rates), float)
     params = run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
     if trigger_input != "held":
         params["trigger_input"] = trigger_input
+    # left out at their defaults, so that the parameters of a plain run are what they were
+    if estimator.active:
+        params["estimator"] = estimator.as_dict()
+    if integral_gain:
+        params["integral_gain"] = integral_gain
+    if plant_platform is not platform:
+        params["plant_platform"] = plant_platform.name
     try:
         rows = loop(
             *stages,
@@ -182,6 +220,8 @@ def simulate(
             actuator.new_state(),
             np.ascontiguousarray(plant_params, float),
             np.ascontiguousarray(plant_state, float),
+            estimator_params,
+            estimator.new_state(),
             platform.model.copy(),
             law,
             pose_d,
@@ -216,6 +256,21 @@ def simulate(
             step=step_k,
         )
     return result
+
+
+def _check_integral(tau: float, lam: float, lam_i: float) -> None:
+    """Refuse an integral gain outside the stability region of the sampled error recursion.
+
+    With ``z_k = z_(k-1) + tau e_k`` and ``e_(k+1) = e_k - tau (lambda e_k + lambda_I z_k)`` the
+    state ``(e_k, tau lambda_I z_(k-1))`` evolves by ``[[1 - a - b, -1], [b, 1]]``, ``a = tau lambda``,
+    ``b = tau^2 lambda_I``: determinant ``1 - a``, trace ``2 - a - b``.  Jury's conditions give
+    ``0 < a < 2`` (the plain bound), ``b > 0`` and ``b < 4 - 2 a``.
+    """
+    if lam_i > 0.0 and tau * tau * lam_i + 2.0 * tau * lam >= 4.0:
+        raise EtzdError(
+            f"tau^2 lambda_I + 2 tau lambda = {tau * tau * lam_i + 2.0 * tau * lam:g} >= 4: the sampled "
+            f"integral ZD loop is unstable; lower integral_gain below {(4.0 - 2.0 * tau * lam) / (tau * tau):g}"
+        )
 
 
 def _leg_detail(platform: StewartPlatform, result: SimulationResult, code: int) -> str:

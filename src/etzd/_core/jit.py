@@ -4,7 +4,7 @@ numba is a core dependency, but etzd stays importable (and correct, only
 slower) without it: ``njit`` then returns the plain Python function, which
 keeps a ``py_func`` attribute so that callers can treat both cases alike.
 
-Triggers, actuators and plants are passed to the one simulation loop as
+Triggers, actuators, plants and estimators are passed to the one simulation loop as
 first-class functions.  Declaring their signatures explicitly (``FunctionType``) is what
 lets numba cache the compiled loop on disk: a loop typed on the concrete
 dispatcher of its argument would be recompiled in every process.
@@ -25,7 +25,16 @@ except ImportError:  # pragma: no cover
     types = None
     HAVE_NUMBA = False
 
-__all__ = ["HAVE_NUMBA", "njit", "ensure_compiled", "TRIGGER_SIG", "ACTUATOR_SIG", "PLANT_SIG", "LOOP_SIG"]
+__all__ = [
+    "HAVE_NUMBA",
+    "njit",
+    "ensure_compiled",
+    "TRIGGER_SIG",
+    "ACTUATOR_SIG",
+    "PLANT_SIG",
+    "ESTIMATOR_SIG",
+    "LOOP_SIG",
+]
 
 
 def njit(
@@ -93,16 +102,23 @@ if HAVE_NUMBA:
     ACTUATOR_SIG = _i8(_vec, _vec, _i8, _vec, _vec, types.boolean, _vec)
     #: ``status = plant(params, state, k, applied, tau, out)``: advance one period, write ``out`` (layout.OUT_*).
     PLANT_SIG = _i8(_vec, _vec, _i8, _vec, _f8, _vec)
+    #: ``status = estimator(params, state, k, model, sig)``: replace the measured pose in ``sig`` by the
+    #: estimate (and ``e``, and a measured twist by the estimator's); ``sig[SIG_U_HELD]`` is the command
+    #: held over the last period.
+    ESTIMATOR_SIG = _i8(_vec, _vec, _i8, _vec, _vec)
     LOOP_SIG = _i8(
         types.FunctionType(TRIGGER_SIG),
         types.FunctionType(ACTUATOR_SIG),
         types.FunctionType(PLANT_SIG),
+        types.FunctionType(ESTIMATOR_SIG),
         _vec,  # trigger params
         _vec,  # trigger state
         _vec,  # actuator params
         _vec,  # actuator state
         _vec,  # plant params
         _vec,  # plant state
+        _vec,  # estimator params
+        _vec,  # estimator state
         _vec,  # model
         _vec,  # law
         _rmat,  # pose_desired
@@ -115,4 +131,4 @@ if HAVE_NUMBA:
         _ivec,  # out: status (code, step)
     )
 else:  # pragma: no cover
-    TRIGGER_SIG = ACTUATOR_SIG = PLANT_SIG = LOOP_SIG = None
+    TRIGGER_SIG = ACTUATOR_SIG = PLANT_SIG = ESTIMATOR_SIG = LOOP_SIG = None

@@ -57,7 +57,8 @@ SIG_TWIST_D = 48  # r_d_dot (6)
 SIG_T = 54  # t_k, s
 SIG_TAU = 55  # control period, s
 SIG_SINCE = 56  # samples since the last update (k before the first)
-SIG_SIZE = 57
+SIG_INTEGRAL = 57  # the law's integral of the error, z_k = z_(k-1) + tau e_k (6; zero without integral action)
+SIG_SIZE = 63
 
 # ``out``: a plant's output at the state it has just reached.
 OUT_POSE = 0  # true pose (6)
@@ -86,7 +87,8 @@ OPT_MIN_INTERVAL = 2  # at least this many samples between updates (1: none)
 OPT_MAX_INTERVAL = 3  # an update at least every this many samples (0: none)
 OPT_LEG_NOISE = 4  # measured pose by forward kinematics of the noisy leg lengths
 OPT_TRIGGER_NEW = 5  # the trigger sees the twist of the command just computed, not of the held one
-OPT_SIZE = 6
+OPT_ESTIMATOR = 6  # call the estimator stage after the measurement (0: the measurement is the estimate)
+OPT_SIZE = 7
 
 # Measured twist (``options[OPT_TWIST]``): what the applied input produces at the plant's state; the
 # backward difference of the measured poses; that difference through a first-order low-pass filter
@@ -100,7 +102,8 @@ LAW_LAMBDA = 0
 LAW_KIND = 1
 LAW_TAU = 2
 LAW_TWIST_ALPHA = 3  # gain of the twist filter (TWIST_FILTERED), tau / (time constant + tau)
-LAW_SIZE = 4
+LAW_LAMBDA_I = 4  # integral gain lambda_I of the integration-enhanced law, 1/s^2 (0: the plain law)
+LAW_SIZE = 5
 
 # Parameters of the built-in holds: speed limit, stroke limits, the channel (delay in samples, loss
 # probability, seed), then (feedforward only) the leg-space feed-forward l_dot_d, N rows of 6.
@@ -123,6 +126,28 @@ AST_TX_HAVE = 20
 AST_PACKET = 21
 AST_LINE = 33
 AST_SLOT = 13
+
+# Parameters of the built-in "kalman" estimator: the gain on the pose, the gain on the bias (per
+# sample, on tau d), the leg speed limit, whether the hold adds the feed-forward, the pose change
+# that refactors A(r_hat), the Jacobian kind, the control period, whether a measured twist is
+# replaced by the estimator's, then (feed-forward hold only) the path's leg rates l_dot_d, N rows of 6.
+EST_GAIN = 0
+EST_BIAS_GAIN = 1
+EST_MAX_SPEED = 2
+EST_HAS_FF = 3
+EST_REFRESH = 4
+EST_KIND = 5
+EST_TAU = 6
+EST_TWIST = 7
+EST_SIZE = 8
+EST_FF = EST_SIZE
+# State of the "kalman" estimator: the estimate r_hat, the bias d_hat (pose units per s), the pose
+# A's factors belong to, then scratch (6, 6, 6) as the plants' (LU factors in slot 3).
+ESS_POSE = 0
+ESS_BIAS = 6
+ESS_FACTORED = 12
+ESS_WORK = 18
+ESS_SIZE = 18 + 216
 
 # ``noise``: the sensor's per-sample noise, (N, NOISE_SIZE): on the pose, on the leg lengths.
 NOISE_POSE = 0

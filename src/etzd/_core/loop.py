@@ -1,18 +1,23 @@
-"""The one sampled-data loop in three stages: trigger -> actuator -> plant (DESIGN.md).
+"""The one sampled-data loop: (estimator ->) trigger -> actuator -> plant (DESIGN.md).
 
 At sample ``k`` (:func:`run_loop`):
 
 1. measure: the pose the plant reports, or the forward kinematics of its noisy leg lengths, plus
    noise; and the twist the applied input produces there (or the backward difference of the
-   measured poses, or that difference low-pass filtered);
+   measured poses, or that difference low-pass filtered); with an estimator (``OPT_ESTIMATOR``)
+   its estimate replaces the measured pose (and a measured twist) from here on;
 2. ``e = r_d - r_m``, ``e_dot = r_d_dot - twist_m``, into ``sig`` with the held command (with the
    option ``OPT_TRIGGER_NEW``, the twist of the command just computed instead: ``e_dot = -lambda e``);
+   the law's integral ``z_k = z_(k-1) + tau e_k`` (with ``lambda_I > 0``; held while the previous
+   period saturated a leg speed or stopped a leg at its stroke: anti-windup);
 3. the trigger's value ``J``; the command is recomputed and transmitted when ``k == 0``, or
    ``J > 0`` and at least ``min_interval`` samples passed, or ``max_interval`` samples passed;
 4. the actuator turns the transmitted command into what the legs do over ``[t_k, t_k + tau)``.
 
 5. the plant advances one period with that input.  The control law
-``u = A(r_m) (r_d_dot + lambda e)`` (eq. 2) is :func:`law_into`, the only place it is written.
+``u = A(r_m) (r_d_dot + lambda e)`` (eq. 2) is :func:`law_into`, the only place it is written;
+with integral action, ``u = A(r_m) (r_d_dot + lambda e + lambda_I z)`` (the integration-enhanced
+ZD of Jin, Zhang et al., IEEE TNNLS 2016) is :func:`law_integral_into`.
 """
 
 from __future__ import annotations
@@ -36,12 +41,36 @@ def law_into(A, twist_d, e, lam, u):
         u[i] = s
 
 
+@njit(inline=True)
+def law_integral_into(A, twist_d, e, lam, z, lam_i, u):
+    """``u = A (r_d_dot + lambda e + lambda_I z)``, ``z`` the integral of ``e`` (all (6,), ``A`` (6, 6))."""
+    for i in range(6):
+        s = 0.0
+        for j in range(6):
+            s += A[i, j] * (twist_d[j] + lam * e[j] + lam_i * z[j])
+        u[i] = s
+
+
 @njit(nrt=False)  # not inlined: its array views then cost no reference counting
 def _command_into(model, law, sig, work, u):
     """The law's command at the measured pose in ``sig``, with the run's Jacobian kind."""
     pose = sig[L.SIG_POSE : L.SIG_POSE + 6]
     K.legs_into(model, pose, work[0], work[1], work[4, 0], work[2], int(law[L.LAW_KIND]))
-    law_into(work[2], sig[L.SIG_TWIST_D : L.SIG_TWIST_D + 6], sig[L.SIG_E : L.SIG_E + 6], law[L.LAW_LAMBDA], u)
+    twist_d = sig[L.SIG_TWIST_D : L.SIG_TWIST_D + 6]
+    e = sig[L.SIG_E : L.SIG_E + 6]
+    lam_i = law[L.LAW_LAMBDA_I]
+    if lam_i != 0.0:
+        law_integral_into(work[2], twist_d, e, law[L.LAW_LAMBDA], sig[L.SIG_INTEGRAL : L.SIG_INTEGRAL + 6], lam_i, u)
+    else:
+        law_into(work[2], twist_d, e, law[L.LAW_LAMBDA], u)
+
+
+@njit(inline=True)
+def _integrate_error(sig, tau, hold):
+    """``z_k = z_(k-1) + tau e_k`` into ``sig[SIG_INTEGRAL]``, unless ``hold`` (anti-windup)."""
+    if not hold:
+        for i in range(6):
+            sig[L.SIG_INTEGRAL + i] += tau * sig[L.SIG_E + i]
 
 
 @njit()  # not inlined: only runs with leg-length noise, and keeps the loop's body small
@@ -101,12 +130,12 @@ def _measure_into(out, noise, pose_d, twist_d, twist_mode, alpha, leg_noise, mod
 
 
 @njit(inline=True)
-def _e_dot_of_new_command(lam, sig):
+def _e_dot_of_new_command(lam, lam_i, sig):
     """``e_dot`` with the twist the command just computed produces through the law's model,
-    ``A^-1 u_new = r_d_dot + lambda e`` (exactly): ``e_dot = -lambda e`` (``OPT_TRIGGER_NEW``).
-    The measured twist in ``sig`` is left as measured."""
+    ``A^-1 u_new = r_d_dot + lambda e + lambda_I z`` (exactly): ``e_dot = -lambda e - lambda_I z``
+    (``OPT_TRIGGER_NEW``).  The measured twist in ``sig`` is left as measured."""
     for i in range(6):
-        sig[L.SIG_E_DOT + i] = -lam * sig[L.SIG_E + i]
+        sig[L.SIG_E_DOT + i] = -lam * sig[L.SIG_E + i] - lam_i * sig[L.SIG_INTEGRAL + i]
 
 
 @njit(inline=True)
@@ -133,11 +162,12 @@ def _record_input(command, applied, k, rec):
 
 
 @njit(LOOP_SIG, lazy=True)
-def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pose_d, twist_d, noise, options, out0,
-             rec, flags, status):  # fmt: skip
+def run_loop(trigger, actuator, plant, estimator, tp, ts, ap, ast, pp, pst, ep, est, model, law, pose_d, twist_d, noise,
+             options, out0, rec, flags, status):  # fmt: skip
     """Run every sample; return the number of complete rows, with ``status = [code, step]``.
 
-    Sample ``k``: measure (:func:`_measure_into`); the trigger's ``J``; on an event (``k == 0``,
+    Sample ``k``: measure (:func:`_measure_into`); the estimate (with ``OPT_ESTIMATOR``); the
+    error's integral (with ``lambda_I > 0``); the trigger's ``J``; on an event (``k == 0``,
     ``J > 0`` with at least ``min_interval`` samples since the last update, or ``max_interval``
     samples since it) the law's command (:func:`law_into`) is transmitted and held; the
     actuator turns the held command into the applied input; the plant advances one period.
@@ -153,6 +183,9 @@ def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pos
     min_interval = options[L.OPT_MIN_INTERVAL]
     max_interval = options[L.OPT_MAX_INTERVAL]
     leg_noise = options[L.OPT_LEG_NOISE] != 0
+    use_estimator = options[L.OPT_ESTIMATOR] != 0
+    lam_i = law[L.LAW_LAMBDA_I]
+    windup = L.FLAG_SPEED | L.FLAG_STROKE
     out = out0.copy()
     sig = np.zeros(L.SIG_SIZE)
     sig[L.SIG_TAU] = tau
@@ -167,10 +200,18 @@ def run_loop(trigger, actuator, plant, tp, ts, ap, ast, pp, pst, model, law, pos
             status[0] = code
             status[1] = k
             return k
+        if use_estimator:
+            code = estimator(ep, est, k, model, sig)
+            if code != L.STATUS_OK:
+                status[0] = code
+                status[1] = k
+                return k
+        if lam_i != 0.0:
+            _integrate_error(sig, tau, k > 0 and (flags[k - 1] & windup) != 0)
         if needs_u_new:
             _command_into(model, law, sig, work, u_new)
             if trigger_new:
-                _e_dot_of_new_command(law[L.LAW_LAMBDA], sig)
+                _e_dot_of_new_command(law[L.LAW_LAMBDA], lam_i, sig)
         J = trigger(tp, ts, k, sig)
         rec[k, L.REC_J] = J
         if not math.isfinite(J):
