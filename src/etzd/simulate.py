@@ -3,9 +3,9 @@
 There is one loop, :func:`etzd._core.loop.run_loop`, in three stages: the trigger (a
 :class:`etzd.Trigger` of the controller), the actuator (:mod:`etzd.actuators`) and the plant
 (:mod:`etzd.plants`), with an optional estimator (:mod:`etzd.estimators`) before the trigger.
-When all of them are numba functions the loop runs compiled (and cached on disk); when the plant is plain Python (a physics engine stepped from Python) the loop's Python
-definition runs with the compiled control step; otherwise everything runs uncompiled -- the
-very same steps, slower.
+When all of them are numba functions the loop runs compiled (and cached on disk); when the plant
+is plain Python (a physics engine stepped from Python) the loop's Python definition runs with
+the compiled control step; otherwise everything runs uncompiled -- the very same steps, slower.
 """
 
 from __future__ import annotations
