@@ -334,6 +334,10 @@ def _add_reproduce_parser(sub) -> None:
 
 
 def _cmd_pareto(args: argparse.Namespace) -> int:
+    if args.condition is not None:
+        return realistic_cli.cmd_pareto(args)
+    if args.task is None:
+        raise EtzdError("pareto: --task is required (without --condition)")
     noisy = args.noise_position or args.noise_orientation
     sensor = (args.noise_position, args.noise_orientation, "difference", args.seed) if noisy else None
     start = time.perf_counter()
@@ -366,7 +370,7 @@ def _add_pareto_parser(sub) -> None:
     par = sub.add_parser(
         "pareto", help="every trigger x hold at lambda = 50: updates and bytes vs MAPE, the Pareto fronts (issue 8)"
     )
-    par.add_argument("--task", required=True, choices=tasks.names(), help="task (see 'etzd tasks')")
+    par.add_argument("--task", choices=tasks.names(), help="task (see 'etzd tasks'; with --condition: both by default)")
     par.add_argument("--out", required=True, metavar="DIR", help="output folder (CSV, JSON, figure, runs/)")
     par.add_argument(
         "--points", type=_positive_int, default=None, help="values of each swept parameter range (default: 10)"
@@ -377,6 +381,7 @@ def _add_pareto_parser(sub) -> None:
     par.add_argument("--noise-orientation", type=float, default=0.0, metavar="STD", help="angle noise std, rad")
     par.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (twist: differenced; default: 0)")
     par.add_argument("--formats", type=_formats, default=("png",), help="figure formats (default: png)")
+    realistic_cli.add_pareto_flags(par)
     _add_batch_options(par)
     par.set_defaults(func=_cmd_pareto)
 

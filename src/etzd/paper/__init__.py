@@ -13,7 +13,7 @@ is simulated twice in one reproduction.
 from __future__ import annotations
 
 # The experiment modules register their experiments on import, in the paper's order: §3.1, §3.2, models;
-# then beyond the paper: pareto (issue 8), paper-mechanism (issue 12).
+# then beyond the paper: pareto (issue 8), paper-mechanism (issue 12), realistic.
 from . import rhomboid  # noqa: F401
 
 # isort: split
@@ -27,6 +27,9 @@ from . import pareto  # noqa: F401
 
 # isort: split
 from . import mechanism  # noqa: F401
+
+# isort: split
+from . import realistic_report  # noqa: F401
 
 # isort: split
 from .context import GRIDS, Context
