@@ -48,14 +48,16 @@ def test_kalman_with_gain_one_is_the_measurement():
     np.testing.assert_allclose(plain.pose_actual, unit.pose_actual, rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("refresh", [0.0, etzd.estimators.REFRESH])
 @pytest.mark.parametrize("hold", ["zoh", "feedforward"])
-def test_kalman_prediction_follows_the_sent_command(hold):
+def test_kalman_prediction_follows_the_sent_command(hold, refresh):
     """Exact sensor, small gain: the estimate rides on the prediction ``r_hat + tau A^-1(r_hat) v``;
     were ``v`` not what the legs did (a wrong sign, the feed-forward left out), the estimate would
     drift from the true pose and the error the law sees with it."""
     kw = dict(duration=2.0, actuator=hold, **LEGS)
     plain = simulate(PLATFORM, "ellipse", etzd.ThresholdZD(100, epsilon=5e-6), **kw)
-    est = simulate(PLATFORM, "ellipse", etzd.ThresholdZD(100, epsilon=5e-6), estimator=Estimator("kalman", 0.02), **kw)
+    estimator = Estimator("kalman", 0.02, refresh=refresh)
+    est = simulate(PLATFORM, "ellipse", etzd.ThresholdZD(100, epsilon=5e-6), estimator=estimator, **kw)
     assert est.metrics["MAPE"] == pytest.approx(plain.metrics["MAPE"], rel=0.05)
     assert est.metrics["update_count"] <= 1.2 * plain.metrics["update_count"]
 

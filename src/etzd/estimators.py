@@ -36,7 +36,7 @@ from .registry import Registry
 __all__ = ["Estimator", "ESTIMATORS", "kalman_gains", "get_estimator", "REFRESH"]
 
 #: The pose change (m / rad) after which the ``kalman`` estimator refactors ``A(r_hat)``.
-REFRESH = 1e-5
+REFRESH = 1e-3
 
 
 @dataclass(frozen=True)
@@ -70,8 +70,9 @@ class Estimator:
         filter's error dynamics ``[[1 - g, 1 - g], [-g_d, 1 - g_d]]`` are stable for
         ``0 < g < 2``, ``0 < g_d`` and ``2 g + g_d < 4`` (with ``g_d = 0`` the bias stays zero).
     refresh : float
-        Pose change, m / rad, after which the filter refactors ``A(r_hat)``; 0 refactors at every
-        sample.
+        0: the prediction's ``A^-1(r_hat) v`` exactly at every sample.  Positive: linearised about
+        the path (:mod:`etzd._core.estimators`), ``A`` refactored after a pose change of
+        ``refresh`` (m / rad).
     """
 
     kind: str = "none"
@@ -102,19 +103,19 @@ class Estimator:
     def compiled(self) -> bool:
         return hasattr(self.kernel, "signatures") and hasattr(self.kernel, "py_func")
 
-    def params(self, platform, tau: float, jacobian: int, actuator, twist: str, leg_rates=None) -> np.ndarray:
-        """The kernel's parameters (``layout.EST_*``): gains, limits, the hold's feed-forward.
+    def params(self, platform, tau: float, jacobian: int, actuator, twist: str, leg_rates, feedforward: bool):
+        """The kernel's parameters (``layout.EST_*``): gains, limits, the path's leg rates.
 
-        ``leg_rates`` (N * 6,): the feed-forward hold's preloaded ``l_dot_d``; None for a hold
-        without one.
+        ``leg_rates`` (N * 6,): the path's ``l_dot_d = A(r_d) r_d_dot``; ``feedforward``: whether
+        the hold adds them to the held correction (the feed-forward hold).
         """
         p = np.zeros(L.EST_SIZE)
         p[L.EST_GAIN], p[L.EST_BIAS_GAIN] = self.gain, self.bias_gain
         p[L.EST_MAX_SPEED] = platform.max_leg_speed if getattr(actuator, "limits", True) else np.inf
-        p[L.EST_HAS_FF] = leg_rates is not None
+        p[L.EST_HAS_FF] = feedforward
         p[L.EST_REFRESH], p[L.EST_KIND], p[L.EST_TAU] = self.refresh, jacobian, tau
         p[L.EST_TWIST] = twist != "ideal"
-        return p if leg_rates is None else np.concatenate([p, leg_rates])
+        return np.concatenate([p, leg_rates])
 
     def new_state(self) -> np.ndarray:
         return np.zeros(L.ESS_SIZE)

@@ -198,9 +198,10 @@ def simulate(
     actuator_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
     estimator_params = np.zeros(1)
     if estimator.active:
-        rates = _path_leg_rates(platform, pose_d, twist_d) if isinstance(actuator, FeedForwardHold) else None
+        rates = _path_leg_rates(platform, pose_d, twist_d)
         twist = "ideal" if sensor is None else sensor.twist
-        estimator_params = np.ascontiguousarray(estimator.params(platform, tau, kind, actuator, twist, rates), float)
+        feedforward = isinstance(actuator, FeedForwardHold)
+        estimator_params = estimator.params(platform, tau, kind, actuator, twist, rates, feedforward)
     params = run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
     if trigger_input != "held":
         params["trigger_input"] = trigger_input

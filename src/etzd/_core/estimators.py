@@ -14,8 +14,14 @@ constant bias rate, the sag or the servo's lag as the controller's model sees it
 it sent: the held command ``u``, plus for the feed-forward hold ``l_dot_d(t_(k-1)) - l_dot_d(t_j)``
 (``j`` the last update), clipped at the leg speed limit.  The controller does not see the channel:
 a delayed or lost update is predicted as if it had arrived, and the bias state absorbs what
-persists.  The factors of ``A(r_hat)`` are reused while ``r_hat`` moves less than ``refresh``
-(m / rad) from the pose they belong to.
+persists.
+
+``A^-1(r_hat) v`` is computed exactly at every sample when ``refresh = 0``.  With ``refresh > 0``
+it is linearised about the path, ``r_d_dot(t_(k-1)) + A^-1(r_f) (v - l_dot_d(t_(k-1)))`` with
+``l_dot_d = A(r_d) r_d_dot`` the path's leg rates and ``r_f`` the last pose ``A`` was factored at,
+refactored when ``r_hat`` moved more than ``refresh`` (m / rad) from it: the large part of ``v``
+(the path's own rate) is then exact and the stale factors touch only the small correction.  The
+linearisation misses ``(A^-1(r_hat) - A^-1(r_d)) l_dot_d``, of the order of ``|e| / |l| |l_dot_d|``.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ def no_estimator(params, state, k, model, sig):
 @njit(nrt=False)
 def _believed_rate(params, state, k, model, sig, work):
     """``A^-1(r_hat) v`` into ``work[4, 3]``: ``v`` the leg velocities the sender believes applied."""
-    v = work[4, 2]
+    v = work[4, 1]
     vmax = params[L.EST_MAX_SPEED]
     has_ff = params[L.EST_HAS_FF] != 0.0
     last = k - int(sig[L.SIG_SINCE])  # the sample of the last update
@@ -46,7 +52,7 @@ def _believed_rate(params, state, k, model, sig, work):
     pose = state[L.ESS_POSE : L.ESS_POSE + 6]
     factored = state[L.ESS_FACTORED : L.ESS_FACTORED + 6]
     refresh = params[L.EST_REFRESH]
-    stale = k == 1
+    stale = k == 1 or refresh == 0.0
     for i in range(6):
         if not abs(pose[i] - factored[i]) <= refresh:
             stale = True
@@ -56,7 +62,16 @@ def _believed_rate(params, state, k, model, sig, work):
             return L.STATUS_SINGULAR
         for i in range(6):
             factored[i] = pose[i]
-    K.lu6_solve(work[3], work[4, 4], v, work[4, 3])
+    rate = work[4, 3]
+    if refresh == 0.0:
+        K.lu6_solve(work[3], work[4, 4], v, rate)
+        return L.STATUS_OK
+    path = L.EST_FF + 6 * (k - 1)
+    for i in range(6):
+        v[i] -= params[path + i]
+    K.lu6_solve(work[3], work[4, 4], v, rate)
+    for i in range(6):
+        rate[i] += state[L.ESS_TWIST_D + i]
     return L.STATUS_OK
 
 
@@ -75,6 +90,7 @@ def kalman(params, state, k, model, sig):
         for i in range(6):
             pose[i] = sig[L.SIG_POSE + i]
             bias[i] = 0.0
+        _keep_twist_d(state, sig)
         return L.STATUS_OK
     work = state[L.ESS_WORK : L.ESS_WORK + 216].reshape((6, 6, 6))
     status = _believed_rate(params, state, k, model, sig, work)
@@ -95,4 +111,11 @@ def kalman(params, state, k, model, sig):
         bias[i] += bias_gain * innovation
         sig[L.SIG_POSE + i] = pose[i]
         sig[L.SIG_E + i] = sig[L.SIG_POSE_D + i] - pose[i]
+    _keep_twist_d(state, sig)
     return L.STATUS_OK
+
+
+@njit(inline=True)
+def _keep_twist_d(state, sig):
+    for i in range(6):
+        state[L.ESS_TWIST_D + i] = sig[L.SIG_TWIST_D + i]

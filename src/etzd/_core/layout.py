@@ -129,8 +129,9 @@ AST_SLOT = 13
 
 # Parameters of the built-in "kalman" estimator: the gain on the pose, the gain on the bias (per
 # sample, on tau d), the leg speed limit, whether the hold adds the feed-forward, the pose change
-# that refactors A(r_hat), the Jacobian kind, the control period, whether a measured twist is
-# replaced by the estimator's, then (feed-forward hold only) the path's leg rates l_dot_d, N rows of 6.
+# that refactors A (0: the exact A(r_hat) at every sample), the Jacobian kind, the control period,
+# whether a measured twist is replaced by the estimator's, then the path's leg rates
+# l_dot_d = A(r_d) r_d_dot, N rows of 6.
 EST_GAIN = 0
 EST_BIAS_GAIN = 1
 EST_MAX_SPEED = 2
@@ -142,12 +143,14 @@ EST_TWIST = 7
 EST_SIZE = 8
 EST_FF = EST_SIZE
 # State of the "kalman" estimator: the estimate r_hat, the bias d_hat (pose units per s), the pose
-# A's factors belong to, then scratch (6, 6, 6) as the plants' (LU factors in slot 3).
+# A's factors belong to, the path's twist of the last sample, then scratch (6, 6, 6) as the plants'
+# (LU factors in slot 3).
 ESS_POSE = 0
 ESS_BIAS = 6
 ESS_FACTORED = 12
-ESS_WORK = 18
-ESS_SIZE = 18 + 216
+ESS_TWIST_D = 18
+ESS_WORK = 24
+ESS_SIZE = 24 + 216
 
 # ``noise``: the sensor's per-sample noise, (N, NOISE_SIZE): on the pose, on the leg lengths.
 NOISE_POSE = 0
