@@ -46,7 +46,7 @@ def main() -> int:
         every = cpu_ms_refresh(kalman)
         print(
             f"  {label:<40} without {plain:7.2f} ms   kalman {with_it:7.2f} ms ({with_it / plain:.2f}x, "
-            f"target <= 1.3x)   kalman, exact A^-1(r_hat) v every sample (refresh 0) {every:7.2f} ms ({every / plain:.2f}x)"
+            f"target <= 1.3x)   exact A^-1(r_hat) v (refresh 0) {every:7.2f} ms ({every / plain:.2f}x)"
         )
     return 0
 
