@@ -215,3 +215,25 @@ def test_new_config_fields_are_left_out_at_their_defaults_and_read_back():
         RunConfig.from_dict({**full.to_dict(), "estimator_gain": 3.0})
     with pytest.raises(EtzdError, match="takes no estimator"):
         RunConfig("rhomboid", "zd", actuator="ideal", discretisation="continuous", integral_gain=1.0)
+
+
+# ----------------------------------------------------------------------------------- MuJoCo at rest
+
+
+def test_mujoco_hold_gravity_starts_in_static_equilibrium():
+    pytest.importorskip("mujoco")
+    from etzd.mujoco import HexapodSim
+
+    sinks = HexapodSim(PLATFORM)
+    held = HexapodSim(PLATFORM, hold_gravity=True)
+    forces = held.static_leg_forces()
+    assert np.all(forces > 0)  # the legs push the payload up
+    for sim in (sinks, held):
+        sim.reset()
+        for _ in range(1000):  # 0.5 s with the legs commanded to stand still
+            assert sim.step(np.zeros(6)) == 0
+    # a velocity servo alone holds the load only while its legs sink at F / kv
+    assert sinks.output()[2] < -1e-4
+    assert abs(held.output()[2]) < 1e-7 and np.abs(held.leg_velocities).max() < 1e-9
+    with pytest.raises(EtzdError, match="hold_gravity"):
+        HexapodSim(PLATFORM, hold_gravity=1)

@@ -14,7 +14,10 @@ from ._model import model_xml
 __all__ = ["plant", "OPTIONS"]
 
 #: Options of :func:`plant`: the model's (:func:`model_xml`, but the period, which is the run's) and ``substeps``.
-OPTIONS = tuple(name for name in inspect.signature(model_xml).parameters if name not in ("platform", "timestep"))
+OPTIONS = (
+    *(name for name in inspect.signature(model_xml).parameters if name not in ("platform", "timestep")),
+    "hold_gravity",
+)
 
 
 def plant(**options) -> Plant:
@@ -26,7 +29,8 @@ def plant(**options) -> Plant:
         ``substeps`` (MuJoCo steps per control period) and the model options of
         :func:`~etzd.mujoco.model_xml`: ``payload_mass``, ``payload_inertia``, ``gain``,
         ``armature``, ``force_range``, ``gravity``, ``leg_contacts``, ``solref``, ``solimp``,
-        ``cylinder_mass``, ``rod_mass``, ``leg_radius``.  The MuJoCo step is the run's
+        ``cylinder_mass``, ``rod_mass``, ``leg_radius``; ``hold_gravity`` (the drives hold the start
+        pose's static leg forces, :class:`~etzd.mujoco.HexapodSim`).  The MuJoCo step is the run's
         ``tau / substeps``.
 
     Returns
@@ -43,7 +47,10 @@ def plant(**options) -> Plant:
     unknown = sorted(set(options) - set(OPTIONS))
     if unknown:
         raise EtzdError(f"mujoco plant: unknown option(s) {', '.join(unknown)} (known: {', '.join(OPTIONS)})")
-    model_xml(StewartPlatform.default(), **options)
+    model_options = {k: v for k, v in options.items() if k != "hold_gravity"}
+    model_xml(StewartPlatform.default(), **model_options)
+    if not isinstance(options.get("hold_gravity", False), bool):
+        raise EtzdError(f"hold_gravity: expected True or False, got {options['hold_gravity']!r}")
     settings = ",".join(f"{key}={value!r}" for key, value in sorted(options.items()))
     name = f"mujoco[{settings}]" if options else "mujoco"
     description = "MuJoCo multibody hexapod, velocity-servoed legs" + (f" ({settings})" if options else "")

@@ -93,6 +93,11 @@ class HexapodSim:
         Control period, s; each :meth:`step` runs ``substeps`` MuJoCo steps of ``tau / substeps``.
     substeps : int
         MuJoCo steps per control period.
+    hold_gravity : bool
+        The drives hold the static leg forces of the start pose (:meth:`static_leg_forces`) as a
+        constant force on each slide, beside the velocity servo: the mechanism starts in static
+        equilibrium under gravity (a velocity servo alone holds a load only while its leg sinks at
+        ``F / kv``).  Off by default.
     **options
         Passed to :func:`~etzd.mujoco.model_xml` (``payload_mass``, ``gain``, ``armature``,
         ``force_range``, ``gravity``, ``leg_contacts``, ``solref``, ``solimp``, ...).
@@ -108,7 +113,17 @@ class HexapodSim:
         :data:`STATUS_OK`, or the code of the first failure since the last :meth:`reset`.
     """
 
-    def __init__(self, platform: StewartPlatform, tau: float = DEFAULTS["timestep"], substeps: int = 1, **options):
+    def __init__(
+        self,
+        platform: StewartPlatform,
+        tau: float = DEFAULTS["timestep"],
+        substeps: int = 1,
+        hold_gravity: bool = False,
+        **options,
+    ):
+        if not isinstance(hold_gravity, bool):
+            raise EtzdError(f"hold_gravity: expected True or False, got {hold_gravity!r}")
+        self.hold_gravity = hold_gravity
         self.platform = platform
         self.xml = model_xml(platform, timestep=tau, substeps=substeps, **options)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
@@ -168,6 +183,30 @@ class HexapodSim:
         gap = self.constraint_violation()
         if not gap <= RESET_TOLERANCE:
             raise SimulationError(f"reset: the assembled legs miss their anchors by {gap:.3g} m (> 1e-6 m)")
+        if self.hold_gravity:
+            d.qfrc_applied[self._slide_v] = self.static_leg_forces()
+
+    def static_leg_forces(self) -> np.ndarray:
+        """Slide forces (6,), N, that hold the mechanism at rest in its current pose under gravity.
+
+        Static equilibrium of the closed chain at ``qvel = 0``: ``B F + J_c^T f_c = qfrc_bias``
+        (gravity), ``B`` the slide columns, ``J_c`` (18 x nv) the tip-anchor constraints' Jacobian
+        (``jac(tip) - jac(anchor)`` per leg) and ``f_c`` their forces; solved by least squares.
+        Call after :meth:`reset` (the state at rest).
+        """
+        m, d = self.model, self.data
+        nv = m.nv
+        rows = []
+        jac_tip, jac_anchor = np.zeros((3, nv)), np.zeros((3, nv))
+        for tip, anchor in zip(self._tips, self._anchors, strict=True):
+            mujoco.mj_jacSite(m, d, jac_tip, None, int(tip))
+            mujoco.mj_jacSite(m, d, jac_anchor, None, int(anchor))
+            rows.append(jac_tip - jac_anchor)
+        B = np.zeros((nv, 6))
+        B[self._slide_v, np.arange(6)] = 1.0
+        system = np.hstack([B, np.vstack(rows).T])
+        solution = np.linalg.lstsq(system, d.qfrc_bias.copy(), rcond=None)[0]
+        return solution[:6]
 
     def constraint_violation(self) -> float:
         """Largest tip-anchor distance, m, at the positions of the last kinematics pass.
