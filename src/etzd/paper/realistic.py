@@ -4,7 +4,7 @@ Five conditions (:data:`CONDITIONS`): a noisy pose sensor, the MuJoCo multibody 
 calibration error, a lossy delayed channel, and all of them at once.  Under each, the threshold
 trigger runs with each hold x estimator x integral gain of a stated grid (:data:`FULL_GRIDS`); the
 reference is the best ZD under the same condition (the lowest MAPE over the grid's estimators and
-integral gains).  The best configuration is the one with the fewest updates within the target's
+integral gains, with either hold).  The best configuration is the one with the fewest updates within the target's
 MAPE bound, marked met when it is also within the target's share of ZD's updates.  Each study's
 JSON names the best configuration and its reference as :meth:`etzd.RunConfig.to_dict` dicts, so
 ``RunConfig.from_dict(d).run()`` gives the same figures.  ``etzd pareto --condition`` runs the full
@@ -80,7 +80,9 @@ _KALMAN_BIAS = {**_KALMAN, "estimator_bias_gain": 5e-4}
 @dataclass(frozen=True)
 class Grid:
     """The grid of one condition: the threshold trigger's epsilons (m / rad) x holds x estimators
-    (RunConfig fields) x integral gains (1/s^2); ZD over its own estimators x integral gains."""
+    (RunConfig fields) x integral gains (1/s^2); ZD over the same holds x its own estimators x
+    integral gains (with an update at every sample the feed-forward hold applies ZD's command, but
+    plays the path on time under a delay)."""
 
     epsilons: tuple[float, ...]
     holds: tuple[str, ...]
@@ -93,7 +95,7 @@ class Grid:
     @property
     def runs(self) -> int:
         triggered = len(self.epsilons) * len(self.holds) * len(self.estimators) * len(self.integral_gains)
-        return triggered + len(self.zd_estimators) * len(self.zd_integral_gains)
+        return triggered + len(self.holds) * len(self.zd_estimators) * len(self.zd_integral_gains)
 
     def describe(self) -> str:
         def est(fields: dict) -> str:
@@ -105,7 +107,7 @@ class Grid:
         return (
             f"ε ∈ {{{', '.join(f'{e:g}' for e in self.epsilons)}}} x {{{', '.join(self.holds)}}} x estimator "
             f"{{{'; '.join(map(est, self.estimators))}}} x λ_I ∈ {{{', '.join(f'{g:g}' for g in self.integral_gains)}}}"
-            f"; ZD: estimator {{{'; '.join(map(est, self.zd_estimators))}}} x λ_I ∈ "
+            f"; ZD: the same holds x estimator {{{'; '.join(map(est, self.zd_estimators))}}} x λ_I ∈ "
             f"{{{', '.join(f'{g:g}' for g in self.zd_integral_gains)}}}{time} ({self.runs} runs per task)"
         )
 
@@ -115,7 +117,7 @@ def _eps(low: float, high: float, points: int) -> tuple[float, ...]:
 
 
 _GAINS = (0.0, 500.0, 2000.0)
-#: The grid of ``etzd pareto --condition`` (both tasks, all five conditions: 780 runs).
+#: The grid of ``etzd pareto --condition`` (both tasks, all five conditions: 822 runs).
 FULL_GRIDS = {
     "noisy": Grid(
         _eps(5e-7, 1.5e-5, 9),
@@ -205,7 +207,8 @@ def study_configs(task: str, condition: str, grid: Grid, tau: float = 5e-4, dura
     if condition not in CONDITIONS:
         raise EtzdError(f"condition: expected one of {', '.join(CONDITIONS)}, got {condition!r}")
     zd = [
-        _config(task, condition, "zd", None, "zoh", est, gain, grid, tau, duration)
+        _config(task, condition, "zd", None, hold, est, gain, grid, tau, duration)
+        for hold in grid.holds
         for est in grid.zd_estimators
         for gain in grid.zd_integral_gains
     ]

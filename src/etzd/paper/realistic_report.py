@@ -18,7 +18,9 @@ __all__ = ["plot_realistic", "render_realistic", "realistic"]
 
 def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats: Sequence[str] = ("png",)):
     """One panel per condition: share of ZD's updates against MAPE / the reference's, every run of
-    both tasks (circles rhomboid, squares ellipse), the best ones filled, the target dashed."""
+    both tasks (circles rhomboid, squares ellipse), the best ones filled black, the target dashed."""
+    from matplotlib.ticker import NullFormatter
+
     from ..plotting import _new_figure, save_figure
 
     conditions = list(dict.fromkeys(s["condition"] for s in studies))
@@ -46,6 +48,7 @@ def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats
                 ax.scatter(
                     [100 * best["update_ratio"]],
                     [best["MAPE_ratio"]],
+                    label=f"{study['task']}: best",
                     s=60,
                     c="k",
                     marker=markers.get(study["task"], "^"),
@@ -55,6 +58,8 @@ def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats
         ax.axhline(bound, color="0.4", ls="--", lw=0.8)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_title(f"{condition}: ≤ {100 * share:g}% at ≤ {bound:g}x")
         ax.set_xlabel("updates, % of ZD's")
     axes[0].set_ylabel("MAPE / best ZD's under the condition")
@@ -85,9 +90,9 @@ def render_realistic(summary: dict) -> str:
     lines += [f"![{summary['name']}]({f})\n" for f in summary["files"] if f.endswith(".png")]
     lines += [
         "The threshold trigger with each hold x estimator x integral gain under each condition; the reference is "
-        "the best ZD under the same condition (lowest MAPE over the grid's estimators and integral gains); the best "
-        "configuration has the fewest updates within the MAPE bound. λ as in the paper's sections (rhomboid 50, "
-        "ellipse 100), Jacobian `exact`, τ = 5e-4 s. Conditions:",
+        "the best ZD under the same condition (lowest MAPE over the grid's holds, estimators and integral gains); "
+        "the best configuration has the fewest updates within the MAPE bound. λ as in the paper's sections "
+        "(rhomboid 50, ellipse 100), Jacobian `exact`, τ = 5e-4 s. Conditions:",
         "",
         *[f"- `{name}`: {CONDITION_TEXT[name]}" for name in CONDITIONS],
         "",
