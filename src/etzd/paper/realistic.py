@@ -63,7 +63,7 @@ CONDITION_TEXT = {
     "channel": "plant `legs`, channel delay 2 periods, loss 0.1",
     "all": "plant `mujoco` + pose noise 1e-6 + calibration error 0.5 mm + delay 2 + loss 0.1",
 }
-#: condition -> (max share of ZD's updates, max MAPE / the reference's); the channel's is not the issue's.
+#: condition -> (max share of ZD's updates, max MAPE / the reference's); the channel's bound is ours.
 TARGETS = {
     "noisy": (0.03, 1.5),
     "mujoco": (0.05, 1.5),
