@@ -72,9 +72,21 @@ def add_pareto_flags(parser: argparse.ArgumentParser) -> None:
 def cmd_pareto(args: argparse.Namespace) -> int:
     """``etzd pareto --condition``: every study, its CSV and JSON, one figure; the best per study."""
     from .batch import Runner, batch_executor
+    from .errors import EtzdError
     from .paper.realistic import FULL_GRIDS, LAMBDAS, realistic_study, study_configs
     from .paper.realistic_report import plot_realistic
 
+    ignored = [
+        flag
+        for flag, value in (
+            ("--points", args.points),
+            ("--noise-position", args.noise_position),
+            ("--noise-orientation", args.noise_orientation),
+        )
+        if value
+    ]
+    if ignored:
+        raise EtzdError(f"pareto --condition: {ignored[0]} does not apply (each condition has its own grid and sensor)")
     tasks = [args.task] if args.task is not None else list(LAMBDAS)
     plan = [(task, condition) for condition in args.condition for task in tasks]
     start = time.perf_counter()
