@@ -46,6 +46,8 @@ _LAZY: dict[str, str | None] = {
     ),
     **dict.fromkeys(("Actuator", "Hold", "FirstOrderHold", "FeedForwardHold", "ACTUATORS"), "actuators"),
     "Sensor": "sensors",
+    **dict.fromkeys(("Estimator", "ESTIMATORS", "kalman_gains"), "estimators"),
+    "perturbed_platform": "calibration",
     "Plant": "plants",
     "PLANTS": "plants",
     "euler_rate_matrix": "kinematics",
@@ -103,6 +105,10 @@ __all__ = [
     "FeedForwardHold",
     "ACTUATORS",
     "Sensor",
+    "Estimator",
+    "ESTIMATORS",
+    "kalman_gains",
+    "perturbed_platform",
     "Plant",
     "PLANTS",
     "euler_rate_matrix",
@@ -151,6 +157,7 @@ if TYPE_CHECKING:  # the names as static analysers and IDEs see them
     from . import defaults, plugins, tasks
     from .actuators import ACTUATORS, Actuator, FeedForwardHold, FirstOrderHold, Hold
     from .batch import Study
+    from .calibration import perturbed_platform
     from .config import RunConfig
     from .continuous import simulate_continuous
     from .controllers import (
@@ -176,6 +183,7 @@ if TYPE_CHECKING:  # the names as static analysers and IDEs see them
         TaskError,
         UnreachablePoseError,
     )
+    from .estimators import ESTIMATORS, Estimator, kalman_gains
     from .geometry import StewartPlatform
     from .kinematics import euler_rate_matrix, rotation_matrix
     from .plants import PLANTS, Plant

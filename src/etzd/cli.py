@@ -118,7 +118,7 @@ def _add_pareto(sub) -> None:
             "(plant legs, Jacobian exact, lambda 50)",
         ),
     )
-    opt.add_task(par)
+    opt.add_task(par, required=False)
     opt.add_model(par, {"plant": "legs", "jacobian": "exact", "actuator": "every hold of the grid"})
     opt.add_timing(par)
     opt.add_sensor(par)
@@ -126,6 +126,9 @@ def _add_pareto(sub) -> None:
     par.add_argument("--out", required=True, metavar="DIR", help="output folder (CSV, JSON, figure, runs/)")
     opt.add_output(par, "pareto-<task>[-noisy]")
     opt.add_batch(par)
+    from .realistic_cli import add_pareto_flags
+
+    add_pareto_flags(par)
     par.set_defaults(func=batch.pareto)
 
 

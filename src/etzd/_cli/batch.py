@@ -88,6 +88,12 @@ def pareto(args: argparse.Namespace) -> int:
     from ..batch import Runner, batch_executor
     from ..paper.pareto import LAM, PARETO_MODEL, describe, pareto_study
 
+    if args.condition is not None:
+        from ..realistic_cli import cmd_pareto
+
+        return cmd_pareto(args)
+    if args.task is None:
+        raise EtzdError("--task is required (without --condition, which runs both tasks by default)")
     fields = given(args)
     noisy = any(k in fields for k in ("noise_position", "noise_orientation", "noise_legs"))
     if noisy and "twist" not in fields:  # the noisy variant differences the measured poses
