@@ -52,9 +52,7 @@ def cmd_pareto(args: argparse.Namespace) -> int:
     if args.points is not None:
         ignored.insert(0, "--points")
     if ignored:
-        raise EtzdError(
-            f"--condition: {ignored[0]} does not apply (each condition has its own grid, model and sensor)"
-        )
+        raise EtzdError(f"--condition: {ignored[0]} does not apply (each condition has its own grid, model and sensor)")
     tau, duration = config.get("tau", defaults.TAU), config.get("duration")
     tasks = [args.task] if args.task is not None else list(LAMBDAS)
     plan = [(task, condition) for condition in args.condition for task in tasks]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import ast
 import math
+import re
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -47,13 +48,43 @@ _COMPOSITE = {"options", "sensor"}
 
 @dataclass(frozen=True)
 class Field:
-    """One RunConfig field: its command-line name, annotation (as written) and default (``None`` too)."""
+    """One RunConfig field: its command-line name, annotation (as written), default (``None`` too)
+    and the first sentence of its description in ``RunConfig``'s docstring (for ``--help``)."""
 
     field: str
     name: str
     annotation: str
     default: Any
     required: bool
+    doc: str = ""
+
+
+def _field_docs(docstring: str) -> dict[str, str]:
+    """``{field: its description's first sentence}`` from a numpydoc Parameters section."""
+    lines = docstring.splitlines()
+    try:
+        start = lines.index("Parameters") + 2
+    except ValueError:
+        return {}
+    docs: dict[str, str] = {}
+    names: list[str] = []
+    for line in lines[start:]:
+        if line and not line.startswith(" "):
+            if line.strip("-") == "" or " : " not in line:
+                break  # the next section
+            names = [n.strip() for n in line.split(" : ")[0].split(",")]
+            continue
+        if names and line.strip():
+            for name in names:
+                docs[name] = (docs.get(name, "") + " " + line.strip()).strip()
+    return {name: _first_sentence(text) for name, text in docs.items()}
+
+
+def _first_sentence(text: str) -> str:
+    """``text``'s first sentence or clause, without reST markup (roles, literals, references)."""
+    text = re.sub(r"(?::\w+)+:`~?([^`]+)`", r"\1", text).replace("``", "")
+    text = re.split(r"(?<=[a-z)])\. (?=[A-Z])|; ", text)[0]
+    return re.sub(r"\s*\([^()]*\)$", "", text.rstrip(".")) or text
 
 
 @lru_cache(maxsize=1)
@@ -61,6 +92,7 @@ def run_fields() -> dict[str, Field]:
     """The settable RunConfig fields by command-line name, in declaration order (read from the source)."""
     source = (Path(__file__).resolve().parents[1] / "config.py").read_text(encoding="utf-8")
     cls = next(node for node in ast.parse(source).body if isinstance(node, ast.ClassDef) and node.name == "RunConfig")
+    docs = _field_docs(ast.get_docstring(cls) or "")
     out = {}
     for node in cls.body:
         if not (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)):
@@ -75,7 +107,7 @@ def run_fields() -> dict[str, Field]:
             except ValueError:  # defaults.X, field(default=None): shown as the expression
                 default = _default_text(node.value)
         name = CLI_NAMES.get(field, field)
-        out[name] = Field(field, name, ast.unparse(node.annotation), default, required)
+        out[name] = Field(field, name, ast.unparse(node.annotation), default, required, docs.get(field, ""))
     return out
 
 

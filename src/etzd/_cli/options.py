@@ -127,7 +127,8 @@ def add_field_flags(parser: argparse.ArgumentParser) -> None:
         if field.name in ("task", "controller", "platform") or flag in taken:
             continue
         default = "none" if field.default is None else field.default
-        _field(group, field.name, f"RunConfig.{field.field} (default: {default})", metavar="X")
+        what = f"{field.doc} (RunConfig.{field.field})" if field.doc else f"RunConfig.{field.field}"
+        _field(group, field.name, f"{what}; default: {default}", metavar="X")
     group.add_argument(
         "--set",
         action=SetAction,
