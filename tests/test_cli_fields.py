@@ -44,7 +44,7 @@ def test_fields_read_from_the_source_are_the_dataclass_fields():
 def test_every_run_field_has_a_flag(command):
     sub = build_parser()._subparsers._group_actions[0].choices[command]
     flags = set(sub._option_string_actions)
-    own = {"controller"} if command == "pareto" else set()  # the Pareto study runs every controller itself
+    own = {"controller", "gamma", "actuator"} if command == "pareto" else set()  # the Pareto grid sets them
     for field in run_fields().values():
         if field.name not in own:
             assert f"--{field.name.replace('_', '-')}" in flags, (command, field.name)

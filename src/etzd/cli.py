@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import textwrap
 import threading
 from argparse import RawDescriptionHelpFormatter
 from collections.abc import Sequence
@@ -49,7 +50,8 @@ EXAMPLES = {
 def _help(name: str, text: str) -> dict:
     """The parser keywords of a command: its help, and its examples as the --help epilog."""
     epilog = None if name not in EXAMPLES else "examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name])
-    return {"help": text, "description": text, "epilog": epilog, "formatter_class": RawDescriptionHelpFormatter}
+    description = textwrap.fill(text, 79)
+    return {"help": text, "description": description, "epilog": epilog, "formatter_class": RawDescriptionHelpFormatter}
 
 
 def _run_flags(parser, controller_help: str) -> None:
@@ -119,7 +121,7 @@ def _add_pareto(sub) -> None:
         ),
     )
     opt.add_task(par)
-    opt.add_model(par, {"plant": "legs", "jacobian": "exact", "actuator": "every hold of the grid"})
+    opt.add_model(par, {"plant": "legs", "jacobian": "exact"})  # every hold of the grid
     opt.add_timing(par)
     opt.add_sensor(par)
     par.add_argument("--points", type=opt.positive_int, default=None, help="values of each swept range (default: 10)")
@@ -200,8 +202,9 @@ def build_parser() -> opt.Parser:
     _add_sweep(sub)
     _add_reproduce(sub)
     _add_pareto(sub)
-    for name in ("run", "sweep", "pareto"):  # after every command's own flags: a flag for each further field
+    for name in ("run", "sweep"):  # after every command's own flags: a flag for each further field
         opt.add_field_flags(sub.choices[name])
+    opt.add_field_flags(sub.choices["pareto"], own=("gamma", "actuator"))  # the grid sets them
     for command in sub.choices.values():
         opt.add_plugin(command)
     return parser

@@ -74,15 +74,16 @@ def add_task(parser: argparse.ArgumentParser, required: bool = True) -> None:
 
 
 def add_model(parser: argparse.ArgumentParser, model: dict, lam: bool = True) -> None:
-    """--plant, --jacobian, --actuator (and --lambda) with the command's defaults in the help."""
+    """--plant, --jacobian, --actuator (unless ``model`` has none) and --lambda, with the command's defaults."""
     _field(parser, "plant", f"plant: legs, pose, pose-rk45, mujoco or a plug-in's (default: {model['plant']})")
     _field(parser, "jacobian", f"Jacobian: exact or paper (default: {model['jacobian']})")
-    _field(
-        parser,
-        "actuator",
-        f"what the legs do with the command: zoh (speed and stroke limits), ideal (none), foh, feedforward "
-        f"or a plug-in's (default: {model['actuator']})",
-    )
+    if "actuator" in model:
+        _field(
+            parser,
+            "actuator",
+            f"what the legs do with the command: zoh (speed and stroke limits), ideal (none), foh, "
+            f"feedforward or a plug-in's (default: {model['actuator']})",
+        )
     if lam:
         _field(parser, "lambda", f"ZD rate lambda, 1/s (default: {model.get('lambda', 50.0):g})", metavar="L")
 
@@ -118,13 +119,14 @@ def add_loop(parser: argparse.ArgumentParser) -> None:
     _field(group, "initial_pose", "true pose at t = 0, m and rad (default: home)", metavar="X,Y,Z,PHI,THETA,PSI")
 
 
-def add_field_flags(parser: argparse.ArgumentParser) -> None:
-    """A flag for every RunConfig field that has none yet, and ``--set NAME=VALUE`` for any field."""
+def add_field_flags(parser: argparse.ArgumentParser, own: tuple[str, ...] = ()) -> None:
+    """A flag for every RunConfig field that has none yet (but the command's ``own``, which it sets
+    itself), and ``--set NAME=VALUE`` for any field."""
     taken = set(parser._option_string_actions)  # noqa: SLF001 (argparse keeps no public index)
     group = parser.add_argument_group("further run fields (every RunConfig field; see docs/guide/cli.md)")
     for field in run_fields().values():
         flag = f"--{field.name.replace('_', '-')}"
-        if field.name in ("task", "controller", "platform") or flag in taken:
+        if field.name in ("task", "controller", "platform", *own) or flag in taken:
             continue
         default = "none" if field.default is None else field.default
         _field(group, field.name, f"RunConfig.{field.field} (default: {default})", metavar="X")
