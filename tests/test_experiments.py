@@ -158,7 +158,7 @@ def test_cli_reproduce_only(tmp_path, capsys):
         (["--points", "0"], "positive integer"),
         (["--formats", "gif"], "png, svg, pdf"),
         (["--duration", "-1"], "duration"),
-        (["--plant", "mujoco2"], "invalid choice"),
+        (["--plant", "mujoco2"], "unknown plant 'mujoco2'"),
     ],
 )
 def test_cli_reproduce_bad_input(tmp_path, capsys, argv, message):

@@ -325,7 +325,7 @@ def test_core_works_without_numba():
 
     code = (
         "import sys, json; sys.modules['numba'] = None\n"
-        "import etzd\n"
+        "import etzd, etzd._core.jit\n"
         "assert not etzd._core.jit.HAVE_NUMBA\n"
         "r = etzd.simulate(etzd.StewartPlatform.default(), 'rhomboid', etzd.ETZD(50, 15), duration=0.05)\n"
         "print(json.dumps({'u': r.u[-1].tolist(), 'n': r.update_count}))\n"
