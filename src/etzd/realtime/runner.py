@@ -49,9 +49,16 @@ class _Record:
         self.done = np.zeros(n, dtype=np.int64)  # end of sample k's work, ns
         self.step = np.full(n + 1, -1, dtype=np.int64)  # the drive's step read at sample k
 
-    def take(self, measurement: Measurement, k: int, out: np.ndarray) -> None:
+    def take(self, measurement: Measurement, k: int, out: np.ndarray, tau: float) -> None:
+        """The reading into the loop's plant output; a reading of another step than ``k`` (late
+        telemetry, or a late runner) is carried to ``t_k`` with the twist the drive reported,
+        ``r + (k - step) tau r_dot`` (and the leg lengths with the applied velocities)."""
         out[:] = measurement.out
         self.step[k] = measurement.step
+        lag = k - measurement.step
+        if lag:
+            out[L.OUT_POSE : L.OUT_POSE + 6] += (lag * tau) * out[L.OUT_TWIST : L.OUT_TWIST + 6]
+            out[L.OUT_LENGTHS : L.OUT_LENGTHS + 6] += (lag * tau) * measurement.applied
 
 
 def _check(platform, controller, hardware, tau, duration, jacobian, task):
@@ -167,7 +174,7 @@ def run_realtime(
         log.done[k] = clock.now()
         log.wake[k + 1] = clock.wait_until(t0 + (k + 1) * tau_ns)
         hardware.read(measurement)
-        log.take(measurement, k + 1, out)
+        log.take(measurement, k + 1, out, tau)
         return L.STATUS_OK
 
     _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, np.zeros(L.OUT_SIZE))
@@ -185,7 +192,7 @@ def run_realtime(
         hardware.start(t0)
         log.wake[0] = clock.wait_until(t0)
         hardware.read(measurement)
-        log.take(measurement, 0, out0)
+        log.take(measurement, 0, out0, tau)
         try:
             rows = run_loop.py_func(
                 ensure_compiled(trigger.kernel_function), link, wait_and_read,

@@ -66,6 +66,7 @@ __all__ = ["DriveServer", "MAX_PER_PERIOD"]
 
 MAX_PER_PERIOD = 512  # datagrams read at a step, and kept from the controller between two
 MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
+MAX_PENDING = 64  # updates kept for later steps; steps behind past which the newest applies at once
 OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
 SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
 _HOLDS = {code: name for name, code in HOLD_CODES.items()}
@@ -99,6 +100,7 @@ class _Session:
         self.late = 0  # updates of sample k applied at a step after k
         self.stamp_offset = 0  # ns: this clock minus the controller's, plus the least transit time
         self.t0 = 0  # the controller's t_0 on the controller's clock, ns
+        self.pending: list[tuple] = []  # updates received for later steps (sample k, u...)
         self.still_at = None  # when the legs stood still after stopping began (time.monotonic)
         self.drive: Drive | None = None
         self.last_valid = time.monotonic()
@@ -332,18 +334,32 @@ class DriveServer:
 
     def _take(self, session: _Session, state: int, j: int):
         """This period's packets: the newest update, STOP, the watchdog; the drive's state and command."""
-        command = None
+        pending = session.pending
         for packet, _, arrival in self._packets(MAX_PER_PERIOD):
             session.last_valid = time.monotonic()
             session.stamp_offset = min(session.stamp_offset, arrival - round(packet.stamp * 1e9))
             if packet.kind == UPDATE and state == DRIVE_RUNNING:
-                command = packet.fields[1:]
+                pending.append(packet.fields)
+                if len(pending) > MAX_PENDING:
+                    del pending[0]
                 session.updates += 1
                 session.late += packet.fields[0] < j
             elif packet.kind == STOP and state == DRIVE_RUNNING:
                 state = DRIVE_FINISHED
             elif packet.kind != HEARTBEAT:
                 self.receiver.refuse("state")
+        # the newest update meant for this step or an earlier one; one for a later step (this drive
+        # is catching up after a stall) waits for its own step -- unless the drive is more than
+        # MAX_PENDING steps behind, when the newest is applied at once
+        command = None
+        if pending:
+            due = [fields for fields in pending if fields[0] <= j]
+            if due:
+                command = max(due, key=lambda fields: fields[0])[1:]
+                pending[:] = [fields for fields in pending if fields[0] > j]
+            elif pending[0][0] > j + MAX_PENDING:
+                command = pending[-1][1:]
+                pending.clear()
         silent = time.monotonic() - session.last_valid
         if state == DRIVE_RUNNING and silent > self.watchdog / 2:
             state = DRIVE_WATCHDOG
