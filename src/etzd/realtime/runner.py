@@ -6,7 +6,8 @@ with two Python stages in place of the actuator and the plant:
 
 * the *link* (actuator stage): on an update ``hardware.write(k, u)``, otherwise ``hardware.idle(k)``;
 * the *clock* (plant stage): wait for ``t_(k+1)`` (sleep, then spin), then ``hardware.read(...)``
-  into the loop's plant output, which the loop measures at the next sample.
+  into the loop's plant output, which the loop measures at the next sample; a reading of another
+  step than ``k + 1`` is carried to ``t_(k+1)`` with the drive's twist (:meth:`_Record.take`).
 
 So the measurement step, the trigger, the law and the event rule are the simulator's own, and
 any stage the loop runs between the measurement and the trigger (a state estimator) runs here
