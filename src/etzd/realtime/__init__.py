@@ -7,13 +7,46 @@ HMAC-SHA256 (:mod:`etzd.realtime.codec`; the key file: :mod:`etzd.realtime.keys`
 is imported by ``import etzd``.
 """
 
-from .client import UdpHexapod
-from .clock import SimulatedClock, WallClock
-from .interface import HardwareError, HardwareInterface, Measurement, Session, SimulatedHexapod
-from .keys import new_key, read_key
-from .runner import RealtimeError, run_realtime
-from .server import DriveServer
-from .timing import RealtimeResult, RealtimeTiming
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: public name -> the submodule that defines it; imported on first use, so that ``etzd.realtime.cli``
+#: (the command line's parsers) loads no numerical module
+_LAZY = {
+    "UdpHexapod": "client",
+    "SimulatedClock": "clock",
+    "WallClock": "clock",
+    **dict.fromkeys(("HardwareError", "HardwareInterface", "Measurement", "Session", "SimulatedHexapod"), "interface"),
+    "new_key": "keys",
+    "read_key": "keys",
+    "RealtimeError": "runner",
+    "run_realtime": "runner",
+    "DriveServer": "server",
+    "RealtimeResult": "timing",
+    "RealtimeTiming": "timing",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+if TYPE_CHECKING:
+    from .client import UdpHexapod
+    from .clock import SimulatedClock, WallClock
+    from .interface import HardwareError, HardwareInterface, Measurement, Session, SimulatedHexapod
+    from .keys import new_key, read_key
+    from .runner import RealtimeError, run_realtime
+    from .server import DriveServer
+    from .timing import RealtimeResult, RealtimeTiming
 
 __all__ = [
     "run_realtime",

@@ -31,13 +31,10 @@ def _rt_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_parsers(sub) -> None:
-    """Add ``serve`` and ``control`` to the ``etzd`` subcommands."""
-    from ..actuators import ACTUATORS
-    from ..controllers import CONTROLLERS
-    from ..plants import PLANTS
-
+    """Add ``serve`` and ``control`` to the ``etzd`` subcommands (no numerical module imported: names are
+    checked when the command runs, against the registries)."""
     serve = sub.add_parser("serve", help="serve a drive (the hexapod side) over UDP, signed packets, a watchdog")
-    serve.add_argument("--plant", default="legs", choices=[p for p in PLANTS.names() if p in ("legs", "mujoco")])
+    serve.add_argument("--plant", default="legs", choices=("legs", "mujoco"), help="the drive's plant (default: legs)")
     serve.add_argument("--bind", required=True, metavar="HOST:PORT", help="address to listen on (port 0: any free)")
     serve.add_argument(
         "--watchdog", type=float, default=50.0, metavar="MS", help="legs still this long after the last valid packet"
@@ -50,13 +47,13 @@ def add_parsers(sub) -> None:
     control = sub.add_parser("control", help="run the controller against a drive served by 'etzd serve'")
     control.add_argument("--connect", required=True, metavar="HOST:PORT", help="the drive's address")
     control.add_argument("--task", required=True, help="task name (see 'etzd tasks') or a CSV file")
-    control.add_argument("--controller", default="etzd", help=f"{', '.join(CONTROLLERS.names())} (default: etzd)")
+    control.add_argument("--controller", default="etzd", help="a registered controller (etzd list; default: etzd)")
     control.add_argument("--lambda", dest="lam", type=float, default=50.0, help="ZD rate lambda, 1/s (default: 50)")
     control.add_argument("--gamma", type=float, default=None, help="ETZD trigger gamma, 1/s (required for etzd)")
     control.add_argument(
         "--epsilon", type=float, default=None, help="the error floor of threshold and etzd-floor, m or rad"
     )
-    control.add_argument("--actuator", default="zoh", choices=[a for a in ACTUATORS.names()], help="the drive's hold")
+    control.add_argument("--actuator", default="zoh", help="the drive's hold: zoh, ideal, foh or feedforward")
     control.add_argument("--jacobian", default="exact", choices=["exact", "paper"], help="the law's Jacobian")
     control.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: %(default)s)")
     control.add_argument("--duration", type=float, default=None, help="run time, s (default: the task's, 8)")

@@ -28,6 +28,7 @@ from .._validate import MAX_TIME, positive_number, sample_count
 from ..actuators import get_actuator
 from ..controllers import Controller
 from ..errors import EtzdError, SimulationError
+from ..estimators import get_estimator
 from ..geometry import StewartPlatform
 from ..kinematics import JACOBIAN_KINDS
 from .clock import WallClock, collector_paused
@@ -36,6 +37,11 @@ from .interface import DriveLog, HardwareError, HardwareInterface, Measurement, 
 from .timing import RealtimeResult, RealtimeTiming
 
 __all__ = ["run_realtime", "RealtimeError"]
+
+#: The estimator stage of the loop: none yet on the real-time path (the loop skips the stage; the
+#: ``kalman`` estimator's prediction needs the path's leg rates and the hold's model, which the runner
+#: does not build), so the trigger and the law see the measurement carried to ``t_k``.
+_NO_ESTIMATOR = get_estimator(None)
 
 
 class RealtimeError(SimulationError):
@@ -196,10 +202,10 @@ def run_realtime(
         log.take(measurement, 0, out0, tau)
         try:
             rows = run_loop.py_func(
-                ensure_compiled(trigger.kernel_function), link, wait_and_read,
+                ensure_compiled(trigger.kernel_function), link, wait_and_read, _NO_ESTIMATOR.kernel,
                 np.ascontiguousarray(trigger.params, float), controller.state, act_params, np.zeros(1), np.zeros(1),
-                np.zeros(1), platform.model.copy(), law, pose_d, twist_d, no_noise(n), options, out0, rec, flags,
-                status,
+                np.zeros(1), np.zeros(1), np.zeros(1), platform.model.copy(), law, pose_d, twist_d, no_noise(n),
+                options, out0, rec, flags, status,
             )  # fmt: skip
             hardware.stop(n - 1)
         except HardwareError as exc:
@@ -230,10 +236,10 @@ def _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, op
         return 0
 
     run_loop.py_func(
-        ensure_compiled(trigger.kernel_function), quiet, quiet, np.ascontiguousarray(trigger.params, float),
-        controller.state.copy(), act_params, np.zeros(1), np.zeros(1), np.zeros(1), platform.model.copy(), law,
-        pose_d[:rows], twist_d[:rows], noise, options, out0, np.zeros((rows, L.REC_SIZE)),
-        np.zeros(rows, dtype=np.int64), np.zeros(2, dtype=np.int64),
+        ensure_compiled(trigger.kernel_function), quiet, quiet, _NO_ESTIMATOR.kernel,
+        np.ascontiguousarray(trigger.params, float), controller.state.copy(), act_params, np.zeros(1), np.zeros(1),
+        np.zeros(1), np.zeros(1), np.zeros(1), platform.model.copy(), law, pose_d[:rows], twist_d[:rows], noise,
+        options, out0, np.zeros((rows, L.REC_SIZE)), np.zeros(rows, dtype=np.int64), np.zeros(2, dtype=np.int64),
     )  # fmt: skip
 
 
