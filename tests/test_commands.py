@@ -33,6 +33,7 @@ SKIPPED = {
     r"--only paper-mechanism": "149 implementation variants, about 80 s",
     r"--cluster": "starts a Dask cluster (tests/test_batch.py runs sweeps on one)",
     r"--scheduler": "needs a running Dask scheduler",
+    r"--condition \S*,\S*,": "several realistic conditions on both tasks: hundreds of runs, MuJoCo's among them",
     r"^etzd (serve|control) ": "a real-time session over UDP (tests/test_realtime_link.py runs both processes)",
 }
 
@@ -63,7 +64,12 @@ def _shortened(argv: list[str]) -> list[str]:
     extra = []
     if command in ("run", "sweep", "pareto", "reproduce") and "--list" not in argv:
         extra += ["--duration", "0.05"]
-    if command in ("pareto", "reproduce") and "--list" not in argv and "--points" not in argv:
+    if (
+        command in ("pareto", "reproduce")
+        and "--list" not in argv
+        and "--points" not in argv
+        and "--condition" not in argv
+    ):
         extra += ["--points", "2"]
     argv = list(argv)
     if "--values" in argv:  # the first two values of the grid

@@ -98,3 +98,22 @@ def test_bad_arguments_are_one_line_errors(kwargs, message):
     hardware = args.pop("hardware")
     with pytest.raises(EtzdError, match=message):
         run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), hardware, **args)
+
+
+@pytest.mark.parametrize(
+    ("estimator", "integral_gain"),
+    [(etzd.Estimator("kalman", gain=0.02, bias_gain=5e-4), 0.0), (None, 500.0), (etzd.Estimator("kalman"), 2000.0)],
+    ids=["kalman with bias", "integral", "both"],
+)
+def test_ideal_clock_equals_simulate_with_the_estimator_and_integral_action(estimator, integral_gain):
+    """The estimator stage and the integration-enhanced law run on the real-time path as in the simulator."""
+    controller = etzd.ThresholdZD(50, epsilon=2.5e-6)
+    kw = dict(duration=0.4, actuator="feedforward", estimator=estimator, integral_gain=integral_gain)
+    ref = etzd.simulate(PLATFORM, "rhomboid", controller, plant="legs", **kw)
+    clock = SimulatedClock()
+    got = run_realtime(PLATFORM, "rhomboid", controller, SimulatedHexapod(clock, "legs"), clock=clock, **kw)
+    for field in ARRAYS:
+        np.testing.assert_array_equal(getattr(got, field), getattr(ref, field), err_msg=field)
+    assert got.metrics == ref.metrics
+    plain = etzd.simulate(PLATFORM, "rhomboid", controller, plant="legs", duration=0.4, actuator="feedforward")
+    assert not np.array_equal(plain.u, ref.u)  # the stage did act: the equality above is not the plain run's

@@ -140,8 +140,7 @@ def simulate(
             f"tau * lambda = {tau * controller.lam:g} >= 2: the sampled ZD loop e_(k+1) = (1 - tau lambda) e_k "
             f"is unstable; lower lambda below {2.0 / tau:g} or the control period"
         )
-    integral_gain = non_negative_number("integral_gain", integral_gain, maximum=MAX_GAIN, unit="1/s^2")
-    _check_integral(tau, controller.lam, integral_gain)
+    integral_gain = check_integral_gain(tau, controller.lam, integral_gain)
     n = sample_count(duration, tau)
     if n < 1:
         raise EtzdError(f"duration {duration:g} s is shorter than one control period {tau:g} s")
@@ -196,12 +195,7 @@ def simulate(
         stages = list(kernels)
         loop = run_loop.py_func
     actuator_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
-    estimator_params = np.zeros(1)
-    if estimator.active:
-        rates = _path_leg_rates(platform, pose_d, twist_d)
-        twist = "ideal" if sensor is None else sensor.twist
-        feedforward = isinstance(actuator, FeedForwardHold)
-        estimator_params = estimator.params(platform, tau, kind, actuator, twist, rates, feedforward)
+    estimator_params = estimator_stage_params(estimator, platform, tau, kind, actuator, sensor, pose_d, twist_d)
     params = run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform)
     if trigger_input != "held":
         params["trigger_input"] = trigger_input
@@ -257,6 +251,24 @@ def simulate(
             step=step_k,
         )
     return result
+
+
+def estimator_stage_params(estimator, platform, tau, kind, actuator, sensor, pose_d, twist_d) -> np.ndarray:
+    """The estimator stage's parameters for a run (``[0.0]`` for ``none``): the simulator's and the
+    real-time runner's, so both loops predict with the same model."""
+    if not estimator.active:
+        return np.zeros(1)
+    rates = _path_leg_rates(platform, pose_d, twist_d)
+    twist = "ideal" if sensor is None else sensor.twist
+    feedforward = isinstance(actuator, FeedForwardHold)
+    return estimator.params(platform, tau, kind, actuator, twist, rates, feedforward)
+
+
+def check_integral_gain(tau: float, lam: float, lam_i) -> float:
+    """``lam_i`` checked: a number in [0, MAX_GAIN] within the sampled recursion's stability bound."""
+    lam_i = non_negative_number("integral_gain", lam_i, maximum=MAX_GAIN, unit="1/s^2")
+    _check_integral(tau, lam, lam_i)
+    return lam_i
 
 
 def _check_integral(tau: float, lam: float, lam_i: float) -> None:

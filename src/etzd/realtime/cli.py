@@ -57,6 +57,14 @@ def add_parsers(sub) -> None:
     control.add_argument("--jacobian", default="exact", choices=["exact", "paper"], help="the law's Jacobian")
     control.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: %(default)s)")
     control.add_argument("--duration", type=float, default=None, help="run time, s (default: the task's, 8)")
+    control.add_argument(
+        "--estimator", default="none", help="none or kalman: what the law and trigger see (default: none)"
+    )
+    control.add_argument("--estimator-gain", type=float, default=0.02, metavar="G", help="kalman: gain on the pose")
+    control.add_argument(
+        "--estimator-bias-gain", type=float, default=0.0, metavar="GD", help="kalman: gain on the bias"
+    )
+    control.add_argument("--integral-gain", type=float, default=0.0, metavar="LI", help="lambda_I, 1/s^2 (default: 0)")
     control.add_argument("--out", metavar="DIR", help="write the CSV, JSON, figures and the timing figure here")
     control.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     _rt_options(control)
@@ -129,13 +137,18 @@ def _cmd_control(args: argparse.Namespace) -> int:
         duration=args.duration,
         platform=args.platform,
         options=() if args.epsilon is None else (("epsilon", args.epsilon),),
+        estimator=args.estimator,
+        estimator_gain=args.estimator_gain,
+        estimator_bias_gain=args.estimator_bias_gain,
+        integral_gain=args.integral_gain,
     )
     clock = _scheduling(args)
     failure = None
     try:
         result = run_realtime(load_platform(args.platform), load_task(config.task), config.build_controller(),
                               hardware, tau=config.tau, duration=config.duration, actuator=config.actuator,
-                              jacobian=config.jacobian, clock=clock)  # fmt: skip
+                              jacobian=config.jacobian, clock=clock, estimator=config.build_estimator(),
+                              integral_gain=config.integral_gain)  # fmt: skip
     except RealtimeError as exc:
         failure, result = exc, exc.result
     finally:

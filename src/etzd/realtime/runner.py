@@ -31,17 +31,13 @@ from ..errors import EtzdError, SimulationError
 from ..estimators import get_estimator
 from ..geometry import StewartPlatform
 from ..kinematics import JACOBIAN_KINDS
+from ..simulate import check_integral_gain, estimator_stage_params
 from .clock import WallClock, collector_paused
 from .codec import HOLD_CODES
 from .interface import DriveLog, HardwareError, HardwareInterface, Measurement, Session
 from .timing import RealtimeResult, RealtimeTiming
 
 __all__ = ["run_realtime", "RealtimeError"]
-
-#: The estimator stage of the loop: none yet on the real-time path (the loop skips the stage; the
-#: ``kalman`` estimator's prediction needs the path's leg rates and the hold's model, which the runner
-#: does not build), so the trigger and the law see the measurement carried to ``t_k``.
-_NO_ESTIMATOR = get_estimator(None)
 
 
 class RealtimeError(SimulationError):
@@ -100,6 +96,8 @@ def run_realtime(
     trigger_input: str = "held",
     lead: float = 0.05,
     check_task: bool = True,
+    estimator=None,
+    integral_gain: float = 0.0,
 ) -> RealtimeResult:
     """Run the control loop against a drive at a fixed period on a clock.
 
@@ -126,6 +124,12 @@ def run_realtime(
         Time from ``start`` to ``t_0``, s (the drive's set-up margin).
     check_task : bool
         Check the path against the workspace first (as :func:`etzd.simulate`).
+    estimator : {"none", "kalman"}, Estimator or None
+        What the law and the trigger see of the drive's readings (as :func:`etzd.simulate`; the
+        prediction uses the command sent, not what the drive applied, which the controller does not
+        know when a packet is lost).
+    integral_gain : float
+        ``lambda_I`` of the integration-enhanced law, 1/s^2 (as :func:`etzd.simulate`).
 
     Returns
     -------
@@ -147,6 +151,8 @@ def run_realtime(
     if actuator.name not in HOLD_CODES or getattr(actuator, "delay", 0) or getattr(actuator, "loss", 0.0):
         raise EtzdError(f"actuator: a real-time run takes one of {', '.join(HOLD_CODES)} without a simulated channel")
     kind = JACOBIAN_KINDS[jacobian]
+    integral_gain = check_integral_gain(tau, controller.lam, integral_gain)
+    estimator = get_estimator(estimator)
     pose_d, twist_d = task_arrays(platform, task, tau, n, check_task)
     act_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
     leg_rates = act_params[L.ACT_FF :] if actuator.name == "feedforward" else None
@@ -160,8 +166,15 @@ def run_realtime(
     options[L.OPT_TRIGGER_NEW] = trigger_input == "new"
     options[L.OPT_MIN_INTERVAL] = trigger.min_interval
     options[L.OPT_MAX_INTERVAL] = trigger.max_interval
+    options[L.OPT_ESTIMATOR] = estimator.active
     law = np.zeros(L.LAW_SIZE)
     law[L.LAW_LAMBDA], law[L.LAW_KIND], law[L.LAW_TAU] = controller.lam, kind, tau
+    law[L.LAW_LAMBDA_I] = integral_gain
+    stage = (  # the estimator stage: kernel, parameters, and a fresh state
+        estimator.kernel,
+        estimator_stage_params(estimator, platform, tau, kind, actuator, None, pose_d, twist_d),
+        estimator.new_state,
+    )
     controller.reset()
     rec = np.zeros((n, L.REC_SIZE))
     flags = np.zeros(n, dtype=np.int64)
@@ -184,7 +197,7 @@ def run_realtime(
         log.take(measurement, k + 1, out, tau)
         return L.STATUS_OK
 
-    _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, np.zeros(L.OUT_SIZE))
+    _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, np.zeros(L.OUT_SIZE), stage)
     hardware.log = DriveLog(n)
     hardware.open(Session(platform, tau, n, actuator.name, leg_rates, kind))
     params = run_params(task, controller, _Named(hardware.plant_name), actuator, jacobian, tau, duration, n,
@@ -192,6 +205,10 @@ def run_realtime(
     params["hardware"] = hardware.name
     if trigger_input != "held":
         params["trigger_input"] = trigger_input
+    if estimator.active:  # left out at their defaults, as in etzd.simulate
+        params["estimator"] = estimator.as_dict()
+    if integral_gain:
+        params["integral_gain"] = integral_gain
     out0 = np.zeros(L.OUT_SIZE)
     failure = None
     with collector_paused():
@@ -202,10 +219,10 @@ def run_realtime(
         log.take(measurement, 0, out0, tau)
         try:
             rows = run_loop.py_func(
-                ensure_compiled(trigger.kernel_function), link, wait_and_read, _NO_ESTIMATOR.kernel,
+                ensure_compiled(trigger.kernel_function), link, wait_and_read, stage[0],
                 np.ascontiguousarray(trigger.params, float), controller.state, act_params, np.zeros(1), np.zeros(1),
-                np.zeros(1), np.zeros(1), np.zeros(1), platform.model.copy(), law, pose_d, twist_d, no_noise(n),
-                options, out0, rec, flags, status,
+                np.zeros(1), stage[1], stage[2](), platform.model.copy(), law, pose_d, twist_d,
+                no_noise(n), options, out0, rec, flags, status,
             )  # fmt: skip
             hardware.stop(n - 1)
         except HardwareError as exc:
@@ -225,7 +242,7 @@ def run_realtime(
     return result
 
 
-def _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, out0) -> None:
+def _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, out0, stage) -> None:
     """Two samples of the loop on throw-away arrays of the run's types, so that every compiled
     helper it calls is loaded (or compiled) before the first period, not in it."""
     rows = min(2, pose_d.shape[0])
@@ -236,9 +253,10 @@ def _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, op
         return 0
 
     run_loop.py_func(
-        ensure_compiled(trigger.kernel_function), quiet, quiet, _NO_ESTIMATOR.kernel,
+        ensure_compiled(trigger.kernel_function), quiet, quiet, stage[0],
         np.ascontiguousarray(trigger.params, float), controller.state.copy(), act_params, np.zeros(1), np.zeros(1),
-        np.zeros(1), np.zeros(1), np.zeros(1), platform.model.copy(), law, pose_d[:rows], twist_d[:rows], noise,
+        np.zeros(1), stage[1], stage[2](), platform.model.copy(), law, pose_d[:rows],
+        twist_d[:rows], noise,
         options, out0, np.zeros((rows, L.REC_SIZE)), np.zeros(rows, dtype=np.int64), np.zeros(2, dtype=np.int64),
     )  # fmt: skip
 
