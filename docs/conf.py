@@ -49,7 +49,7 @@ numpydoc_class_members_toctree = False
 # Every public docstring documents its parameters (none unknown, in order) and what it returns or yields.
 numpydoc_validation_checks = {"GL08", "PR01", "PR02", "PR03", "RT01", "YD01"}
 # A registry instance's docstring is the Registry class's, which is validated on the class's own page.
-numpydoc_validation_exclude = {r"^etzd\.(ACTUATORS|CONTROLLERS|PLANTS|TRIGGERS)$", r"^etzd\.tasks\.TASKS$"}
+numpydoc_validation_exclude = {r"^etzd\.(ACTUATORS|CONTROLLERS|ESTIMATORS|PLANTS|TRIGGERS)$", r"^etzd\.tasks\.TASKS$"}
 # An override without a docstring of its own is documented once, on the class that defines it.
 autodoc_inherit_docstrings = False
 

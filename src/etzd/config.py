@@ -263,7 +263,7 @@ class RunConfig:
         Path of the TOML file of the geometry the plant moves; None: ``platform``'s.
     calibration_error : float
         Standard deviation, m, of a seeded error on every joint coordinate of the plant's geometry
-        (:func:`etzd.calibration.perturbed_platform`); the law, feed-forward and estimator keep the
+        (:func:`etzd.perturbed_platform`); the law, feed-forward and estimator keep the
         nominal one.
     calibration_seed : int
         Seed of that error.
@@ -559,12 +559,22 @@ class RunConfig:
         return result
 
     def build_estimator(self) -> Estimator:
-        """The estimator of :attr:`estimator` with its gains."""
+        """The estimator of the ``estimator`` field with its gains.
+
+        Returns
+        -------
+        Estimator
+        """
         return Estimator(self.estimator, self.estimator_gain, self.estimator_bias_gain)
 
     def build_plant_platform(self) -> StewartPlatform | None:
-        """The geometry the plant moves: :attr:`plant_platform` (or :attr:`platform`) with the
-        calibration error; None when that is the controller's own."""
+        """The geometry the plant moves: ``plant_platform`` (or ``platform``) with the calibration error.
+
+        Returns
+        -------
+        StewartPlatform or None
+            None when that is the controller's own geometry.
+        """
         if self.plant_platform is None and self.calibration_error == 0.0:
             return None
         source = self.platform if self.plant_platform is None else self.plant_platform

@@ -71,7 +71,7 @@ class Estimator:
         ``0 < g < 2``, ``0 < g_d`` and ``2 g + g_d < 4`` (with ``g_d = 0`` the bias stays zero).
     refresh : float
         0: the prediction's ``A^-1(r_hat) v`` exactly at every sample.  Positive: linearised about
-        the path (:mod:`etzd._core.estimators`), ``A`` refactored after a pose change of
+        the path (``etzd._core.estimators``), ``A`` refactored after a pose change of
         ``refresh`` (m / rad).
     """
 
@@ -106,8 +106,26 @@ class Estimator:
     def params(self, platform, tau: float, jacobian: int, actuator, twist: str, leg_rates, feedforward: bool):
         """The kernel's parameters (``layout.EST_*``): gains, limits, the path's leg rates.
 
-        ``leg_rates`` (N * 6,): the path's ``l_dot_d = A(r_d) r_d_dot``; ``feedforward``: whether
-        the hold adds them to the held correction (the feed-forward hold).
+        Parameters
+        ----------
+        platform : StewartPlatform
+            The controller's geometry (its leg speed limit bounds the predicted rates).
+        tau : float
+            Control period, s.
+        jacobian : int
+            The law's Jacobian kind (``layout.JAC_*``).
+        actuator : Actuator
+            The hold (whether it enforces the limits).
+        twist : str
+            The sensor's twist mode (``"ideal"``: the filter's rate is not used by the trigger).
+        leg_rates : ndarray, shape (N * 6,)
+            The path's ``l_dot_d = A(r_d) r_d_dot``.
+        feedforward : bool
+            Whether the hold adds the path's leg rates to the held correction (the feed-forward hold).
+
+        Returns
+        -------
+        ndarray, shape (EST_SIZE + N * 6,)
         """
         p = np.zeros(L.EST_SIZE)
         p[L.EST_GAIN], p[L.EST_BIAS_GAIN] = self.gain, self.bias_gain

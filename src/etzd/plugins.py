@@ -4,13 +4,13 @@ A plug-in is an importable module whose import registers its entries (``etzd.CON
 ``etzd.ACTUATORS.add``, ``etzd.PLANTS.add``, ``etzd.tasks.TASKS.add``, ...).  Three ways load one:
 
 * ``etzd --plugin pkg.module`` (repeatable, before or after the command's name);
-* the environment variable :data:`PLUGIN_ENV` (``ETZD_PLUGINS=pkg.a,pkg.b``);
-* an installed distribution's entry point in the group :data:`ENTRY_POINT_GROUP` (``etzd.plugins``),
+* the environment variable ``PLUGIN_ENV`` (``ETZD_PLUGINS=pkg.a,pkg.b``);
+* an installed distribution's entry point in the group ``ENTRY_POINT_GROUP`` (``etzd.plugins``),
   whose value names a module (``mine = "pkg.module"``) or a function of no arguments that registers
   (``mine = "pkg.module:register"``).
 
 Every batch worker (the local process pool, a Dask worker on any machine) imports the same plug-ins
-before its first run (:func:`etzd.batch.worker.run_chunk` is handed :func:`loaded`), so a plug-in
+before its first run (``etzd.batch.worker.run_chunk`` is handed ``loaded()``), so a plug-in
 must be importable there too.  Importing a plug-in twice in one process does nothing the second time.
 """
 

@@ -2,7 +2,7 @@
 
 There is one loop, ``etzd._core.loop.run_loop``, in three stages: the trigger (a
 :class:`etzd.Trigger` of the controller), the actuator (:mod:`etzd.actuators`) and the plant
-(:mod:`etzd.plants`), with an optional estimator (:mod:`etzd.estimators`) before the trigger.
+(:mod:`etzd.plants`), with an optional estimator (:class:`etzd.Estimator`) before the trigger.
 When all of them are numba functions the loop runs compiled (and cached on disk); when the plant
 is plain Python (a physics engine stepped from Python) the loop's Python definition runs with
 the compiled control step; otherwise everything runs uncompiled -- the very same steps, slower.
@@ -102,7 +102,7 @@ def simulate(
         lambda e``, so ``e_dot = -lambda e`` and ETZD's ``J = (gamma / 2 - lambda) |e|^2``).
         ``"new"`` computes the law at every sample.
     estimator : {"none", "kalman"} or Estimator, optional
-        What the law and the trigger see of the pose (:mod:`etzd.estimators`); None: the
+        What the law and the trigger see of the pose (:class:`etzd.Estimator`); None: the
         measurement (``"none"``, the plain run bit for bit).
     integral_gain : float
         ``lambda_I``, 1/s^2: the integration-enhanced law ``u = A (r_d_dot + lambda e + lambda_I z)``,
@@ -111,7 +111,7 @@ def simulate(
         is stable for ``tau^2 lambda_I + 2 tau lambda < 4`` (refused otherwise).
     plant_platform : StewartPlatform, optional
         The real geometry the plant moves (a calibration error,
-        :func:`etzd.geometry.perturbed_platform`); the law, the feed-forward and the estimator use
+        :func:`etzd.perturbed_platform`); the law, the feed-forward and the estimator use
         ``platform``.  None: ``platform``.
 
     Returns

@@ -163,7 +163,7 @@ class Trigger:
         Raises
         ------
         EtzdError
-            ``state_size`` is not a whole number of at most :data:`MAX_STATE_SIZE` (checked before
+            ``state_size`` is not a whole number of at most ``MAX_STATE_SIZE`` (checked before
             anything is allocated).
         """
         size = integer(f"{type(self).__name__}.state_size", self.state_size, minimum=0, maximum=MAX_STATE_SIZE)

@@ -69,11 +69,23 @@ class StudyTable:
         return rows_to_csv(self.rows, path, CSV_COLUMNS)
 
     def to_dataframe(self):
-        """The runs' rows as a pandas DataFrame (columns :data:`etzd.batch.CSV_COLUMNS`; needs pandas)."""
+        """The runs' rows as a pandas DataFrame (needs pandas).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per run, the columns :data:`etzd.batch.CSV_COLUMNS`.
+        """
         return rows_to_dataframe(self.rows, CSV_COLUMNS)
 
     def summary_dataframe(self):
-        """The grid points' statistics as a pandas DataFrame (Monte Carlo studies only; needs pandas)."""
+        """The grid points' statistics as a pandas DataFrame (Monte Carlo studies only; needs pandas).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per grid point.
+        """
         if self.summary is None:
             raise EtzdError("summary_dataframe: a study without seeds has no summary")
         return rows_to_dataframe(self.summary, SUMMARY_COLUMNS)

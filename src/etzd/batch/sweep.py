@@ -55,11 +55,23 @@ class SweepOutput:
     rejected: list[str] = field(default_factory=list)  # stored runs that did not verify, recomputed
 
     def to_dataframe(self):
-        """The runs' rows as a pandas DataFrame (columns :data:`etzd.batch.CSV_COLUMNS`; needs pandas)."""
+        """The runs' rows as a pandas DataFrame (needs pandas).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per run, the columns :data:`etzd.batch.CSV_COLUMNS`.
+        """
         return rows_to_dataframe(self.rows, CSV_COLUMNS)
 
     def summary_dataframe(self):
-        """The Monte Carlo summary as a pandas DataFrame (sweeps with seeds only; needs pandas)."""
+        """The Monte Carlo summary as a pandas DataFrame (sweeps with seeds only; needs pandas).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per grid point.
+        """
         if self.summary_rows is None:
             raise EtzdError("summary_dataframe: a sweep without seeds has no summary")
         return rows_to_dataframe(self.summary_rows, SUMMARY_COLUMNS)

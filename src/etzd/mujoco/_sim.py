@@ -209,6 +209,11 @@ class HexapodSim:
         (gravity), ``B`` the slide columns, ``J_c`` (18 x nv) the tip-anchor constraints' Jacobian
         (``jac(tip) - jac(anchor)`` per leg) and ``f_c`` their forces; solved by least squares.
         Call after :meth:`reset` (the state at rest).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The slide forces, N.
         """
         m, d = self.model, self.data
         nv = m.nv

@@ -65,6 +65,8 @@ class Context:
         Control period, s.
     formats : sequence of str
         Figure formats.
+    platform : str or None
+        Path of the platform TOML every run uses; None: the default platform.
     files : list of str
         The files an experiment wrote (filled as it writes them).
     """

@@ -298,7 +298,13 @@ class ParetoOutput:
     recalled: int
 
     def to_dataframe(self):
-        """The runs' rows as a pandas DataFrame (columns :data:`PARETO_COLUMNS`; needs pandas)."""
+        """The runs' rows as a pandas DataFrame (needs pandas).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per run, the columns :data:`PARETO_COLUMNS`.
+        """
         return rows_to_dataframe(self.rows, PARETO_COLUMNS)
 
     def __repr__(self) -> str:
