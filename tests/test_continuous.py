@@ -11,7 +11,7 @@ import etzd.continuous as continuous
 from etzd._core import ivp
 from etzd._core import layout as L
 from etzd._core.jit import ensure_compiled
-from etzd.continuous import simulate_continuous
+from etzd.continuous import INTEGRATORS, simulate_continuous
 from etzd.plants import rk45_plant
 
 PLATFORM = etzd.StewartPlatform.default()
@@ -170,6 +170,8 @@ def _events_run(monkeypatch=None, **kwargs):
 
         monkeypatch.setattr(continuous._System, "command", spy)
     options = {"plant": "pose", "jacobian": "paper", "duration": 0.3, "initial_pose": np.zeros(6)} | kwargs
+    if monkeypatch is not None:
+        options.setdefault("integrator", "scipy")  # the spy watches the Python calls of solve_ivp's run
     return simulate_continuous(PLATFORM, _hold_task(0.3), etzd.ETZD(50, 15), check="event", **options), after
 
 
@@ -186,9 +188,59 @@ def test_etzd_events(monkeypatch):
     assert np.array_equal(np.flatnonzero(result.updated), np.unique(k))
     changed = np.flatnonzero(np.any(result.u[1:] != result.u[:-1], axis=1)) + 1
     assert set(changed) <= set(k + 1)
-    again, _ = _events_run()
+    again, _ = _events_run(integrator="scipy")
     for name in ("pose_actual", "u", "J", "updated", "event_times"):
         assert np.array_equal(getattr(result, name), getattr(again, name)), name
+
+
+# (task, controller, options) of the comparisons of the compiled integrator with solve_ivp
+COMPILED_CASES = {
+    "hold, events": (_hold_task(0.3), etzd.ETZD(50, 15), {"initial_pose": np.zeros(6)}),
+    "rhomboid, dwell": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4}),
+    "ellipse, dwell, lambda 1000": ("ellipse", etzd.ETZD(1000, 25), {"min_dwell": 5e-4}),
+    "ellipse, dwell of 2.5 periods": ("ellipse", etzd.ETZD(100, 25), {"min_dwell": 1.25e-3}),
+    "rhomboid, legs plant, dwell": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, "plant": "legs", "jacobian": "exact"}),
+    "rhomboid, ZD law": ("rhomboid", etzd.ZD(50), {}),
+    "ellipse, ZD law, legs plant": ("ellipse", etzd.ZD(100), {"plant": "legs", "jacobian": "exact"}),
+    "tight tolerances": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, "rtol": 1e-8, "atol": 1e-11}),
+    "no maximum step": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, "max_step": np.inf}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(COMPILED_CASES))
+def test_compiled_integrator_is_solve_ivp(case):
+    """The compiled run is scipy's algorithm: the same events, and the same states to rounding."""
+    task, controller, options = COMPILED_CASES[case]
+    options = {"duration": 0.25} | options
+    fast = simulate_continuous(PLATFORM, task, controller, **options)
+    ref = simulate_continuous(PLATFORM, task, controller, integrator="scipy", **options)
+    assert len(fast) == len(ref) == 500
+    assert fast.params["events"] == ref.params["events"] > 5
+    assert np.array_equal(fast.updated, ref.updated)
+    if fast.event_times is not None or ref.event_times is not None:
+        assert np.allclose(fast.event_times, ref.event_times, rtol=0, atol=1e-15)
+    scale = np.abs(ref.pose_actual).max()
+    assert np.abs(fast.pose_actual - ref.pose_actual).max() <= 1e-12 * scale
+    assert np.abs(fast.u - ref.u).max() <= 1e-10 * np.abs(ref.u).max()
+    assert np.abs(fast.J - ref.J).max() <= 1e-9 * np.abs(ref.J).max()
+    assert fast.params == ref.params
+    again = simulate_continuous(PLATFORM, task, controller, **options)
+    for name in ("pose_actual", "u", "J", "updated"):
+        assert np.array_equal(getattr(fast, name), getattr(again, name)), name
+
+
+def test_compiled_integrator_fails_as_solve_ivp():
+    """A failure (the Zeno guard): the same one-line message and the same rows kept."""
+    errors = []
+    for integrator in INTEGRATORS:
+        with pytest.raises(etzd.SimulationError, match="Zeno") as info:
+            simulate_continuous(PLATFORM, "rhomboid", etzd.ETZD(50, 15), integrator=integrator, duration=0.1)
+        assert "\n" not in str(info.value)
+        errors.append(info.value)
+    fast, ref = errors
+    assert str(fast) == str(ref)
+    assert len(fast.result) == len(ref.result) > 0
+    assert np.allclose(fast.result.pose_actual, ref.result.pose_actual, rtol=0, atol=1e-15)
 
 
 def test_etzd_events_on_the_paper_path_are_zeno():
@@ -229,6 +281,7 @@ def test_result_params():
         ({"max_step": 0.0}, "max_step"),
         ({"min_dwell": -1.0}, "min_dwell"),
         ({"tau": 0.0}, "tau"),
+        ({"integrator": "euler"}, "integrator"),
     ],
 )
 def test_bad_input(kwargs, match):

@@ -41,6 +41,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import defaults
+from ._core import events as compiled
 from ._core import ivp as kernels
 from ._core import layout as L
 from ._setup import initial_pose_of, resolve_task, run_params, task_arrays
@@ -61,6 +62,7 @@ __all__ = [
     "DISCRETISATIONS",
     "SUBSAMPLES",
     "MAX_EVENTS_PER_SAMPLE",
+    "INTEGRATORS",
 ]
 
 #: ``check``: the trigger as an event function of continuous time, or evaluated at the samples.
@@ -71,6 +73,11 @@ CONTINUOUS_PLANTS = {"pose": L.CT_PLANT_POSE, "legs": L.CT_PLANT_LEGS}
 SUBSAMPLES = 4
 #: Zeno guard: a run with more events than this per sample stops.
 MAX_EVENTS_PER_SAMPLE = 64
+#: ``integrator`` (``check="event"``): scipy's RK45 algorithm compiled into one call per run
+#: (:mod:`etzd._core.events`, milliseconds), or ``solve_ivp`` itself (seconds; the reference).
+INTEGRATORS = ("compiled", "scipy")
+#: What scipy's ``solve_ivp`` says when the step size falls below ``10 ulp(t)``.
+_TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
 #: The discretisations a :class:`etzd.RunConfig` names (``discretisation``): a description and the
 #: keywords of :func:`simulate_continuous` (``min_dwell_periods`` is ``min_dwell`` in control periods).
 #: ``"sampled"`` is the sampled loop, :func:`etzd.simulate`.
@@ -258,6 +265,28 @@ def _run_samples(system: _System, y0: np.ndarray, record: _Record, opts: dict, t
             y = _solve(system, k * tau, k * tau + tau, y, opts).y[:, -1]
 
 
+def _run_compiled(system: _System, y0: np.ndarray, record: _Record, opts: dict, min_dwell: float, etzd: bool):
+    """:func:`_run_events` (ETZD) or :func:`_run_law` (ZD) in one compiled call, scipy's algorithm."""
+    tol = np.array([opts["rtol"], opts["atol"], opts["max_step"]])
+    args = (system.ctx, system.grid, system.work, np.array(y0, dtype=float), record.times, tol)
+    outputs = (record.states, record.u_before, record.u_after)
+    if etzd:
+        event_times = np.empty(MAX_EVENTS_PER_SAMPLE * (record.times.size + 1) + 2)
+        rows, events, status, t = compiled.run_events(*args, min_dwell, MAX_EVENTS_PER_SAMPLE, *outputs, event_times)
+        record.event_times = event_times[:events].tolist()
+    else:
+        rows, events, status, t = compiled.run_law(*args, *outputs)
+        record.events = int(events)
+    record.rows = int(rows)
+    if status != L.STATUS_OK:
+        why = {
+            compiled.STATUS_STEP: f"the integrator failed ({_TOO_SMALL_STEP})",
+            compiled.STATUS_ZENO: f"more than {MAX_EVENTS_PER_SAMPLE} events per period (Zeno behaviour)",
+            compiled.STATUS_ROOT: "the event's root search failed (its bracket lost the sign change)",
+        }.get(int(status)) or L.STATUS_MESSAGES[int(status)]
+        raise _Stop(why, float(t))
+
+
 def _grid(task, tau: float, n: int, pose_d: np.ndarray, twist_d: np.ndarray) -> np.ndarray:
     """The desired path at ``SUBSAMPLES`` points per period up to ``t_(N-1)`` (layout ``GRID_*``).
 
@@ -341,6 +370,7 @@ def simulate_continuous(
     initial_pose=None,
     max_step: float | None = None,
     min_dwell: float = 0.0,
+    integrator: str = "compiled",
 ) -> SimulationResult:
     """Simulate ZD or ETZD in continuous time: the plant by ``solve_ivp`` (RK45), the trigger as an event.
 
@@ -376,6 +406,11 @@ def simulate_continuous(
         ``check="event"`` only: after an update the trigger is not checked for this long, s (time
         regularisation); at its end ``J > 0`` is an update at once.  0 (the default): the plain
         continuous-time trigger, which on the paper's model fires ever faster (see the module).
+    integrator : {"compiled", "scipy"}
+        ``check="event"``: ``"compiled"`` runs scipy's RK45 algorithm (steps, error control, dense
+        output, the event by Brent's method) as one compiled call (:mod:`etzd._core.events`; equal
+        to ``solve_ivp`` to rounding, about a thousand times faster); ``"scipy"`` calls
+        ``solve_ivp`` itself.  ``check="sample"`` always calls ``solve_ivp``.
 
     Returns
     -------
@@ -398,6 +433,8 @@ def simulate_continuous(
     task, tau, duration, n = _checked(platform, task, controller, plant, jacobian, check, tau, duration)
     opts = _options(rtol, atol, max_step, tau, check)
     min_dwell = non_negative_number("min_dwell", min_dwell, maximum=MAX_TIME, unit="s")
+    if integrator not in INTEGRATORS:
+        raise EtzdError(f"integrator: expected one of {list(INTEGRATORS)}, got {integrator!r}")
     kind = JACOBIAN_KINDS[jacobian]
     pose0 = initial_pose_of(platform, initial_pose)
     pose_d, twist_d = task_arrays(platform, task, tau, n, True)
@@ -413,6 +450,8 @@ def simulate_continuous(
     try:  # a failure keeps the rows before it
         if check == "sample":
             _run_samples(system, y0, record, dict(opts), tau, controller.trigger)
+        elif integrator == "compiled":
+            _run_compiled(system, y0, record, opts, min_dwell, isinstance(controller, ETZD))
         elif isinstance(controller, ETZD):
             _run_events(system, y0, record, opts, min_dwell)
         else:

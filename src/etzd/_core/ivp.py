@@ -288,9 +288,17 @@ def _law(ctx, t, pose, grid, work, u):
 
 @njit()
 def rhs(t, y, ctx, grid, work):
-    """The state's rate at ``t``: ``A^-1(y) u`` (plant "pose") or ``u`` (plant "legs", ``y`` the leg
-    lengths), ``u`` the held input, or with ``ctx[CT_LAW]`` the law's at ``t`` (continuous ZD)."""
+    """The state's rate at ``t`` (:func:`rate_into`), a new array."""
     f = np.zeros(6)
+    rate_into(t, y, ctx, grid, work, f)
+    return f
+
+
+@njit()
+def rate_into(t, y, ctx, grid, work, f):
+    """The state's rate at ``t`` into ``f`` (6): ``A^-1(y) u`` (plant "pose") or ``u`` (plant "legs",
+    ``y`` the leg lengths), ``u`` the held input, or with ``ctx[CT_LAW]`` the law's at ``t``
+    (continuous ZD).  The status goes to ``ctx[CT_STATUS]``."""
     u = ctx[L.CT_U : L.CT_U + 6]
     pose = work[5, 5]
     status = L.STATUS_OK
@@ -305,7 +313,6 @@ def rhs(t, y, ctx, grid, work):
             for i in range(6):
                 f[i] = u[i]
     ctx[L.CT_STATUS] = status
-    return f
 
 
 @njit(inline=True)
