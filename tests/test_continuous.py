@@ -193,15 +193,16 @@ def test_etzd_events(monkeypatch):
         assert np.array_equal(getattr(result, name), getattr(again, name)), name
 
 
+LEGS = {"plant": "legs", "jacobian": "exact"}
 # (task, controller, options) of the comparisons of the compiled integrator with solve_ivp
 COMPILED_CASES = {
     "hold, events": (_hold_task(0.3), etzd.ETZD(50, 15), {"initial_pose": np.zeros(6)}),
     "rhomboid, dwell": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4}),
     "ellipse, dwell, lambda 1000": ("ellipse", etzd.ETZD(1000, 25), {"min_dwell": 5e-4}),
     "ellipse, dwell of 2.5 periods": ("ellipse", etzd.ETZD(100, 25), {"min_dwell": 1.25e-3}),
-    "rhomboid, legs plant, dwell": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, "plant": "legs", "jacobian": "exact"}),
+    "rhomboid, legs plant, dwell": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, **LEGS}),
     "rhomboid, ZD law": ("rhomboid", etzd.ZD(50), {}),
-    "ellipse, ZD law, legs plant": ("ellipse", etzd.ZD(100), {"plant": "legs", "jacobian": "exact"}),
+    "ellipse, ZD law, legs plant": ("ellipse", etzd.ZD(100), LEGS),
     "tight tolerances": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, "rtol": 1e-8, "atol": 1e-11}),
     "no maximum step": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, "max_step": np.inf}),
 }

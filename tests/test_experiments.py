@@ -10,20 +10,16 @@ import pytest
 
 import etzd.batch.worker as worker_mod
 from _interrupt import Interrupt
+from conftest import REPRODUCTION_OPTIONS
 from etzd import paper
 from etzd.batch import Runner
 from etzd.cli import main
 from etzd.config import RunConfig
 from etzd.paper import build_report
 
-OPTIONS = {"duration": 0.2, "points": 3, "formats": ("png",)}
+OPTIONS = REPRODUCTION_OPTIONS  # those of the shared fixture ``reproduction`` (conftest.py)
 PAPER_NUMBERS = ("13080", "2.785563e-06", "2.827976e-06", "12440", "77.75%", "λ = 1000", "λ = 2000")
-
-
-@pytest.fixture(scope="module")
-def reproduction(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce")
-    return paper.reproduce(out, workers=2, progress=False, **OPTIONS)
+pytestmark = pytest.mark.xdist_group("reproduction")  # with pytest -n: one worker computes the fixture
 
 
 def test_registry_covers_the_paper():

@@ -8,10 +8,12 @@ from dataclasses import fields
 
 import pytest
 
+from conftest import REPRODUCTION_OPTIONS
 from etzd import RunConfig, paper
 from etzd.paper import mechanism as M
 
-OPTIONS = {"duration": 0.2, "points": 3, "formats": ("png",)}
+OPTIONS = REPRODUCTION_OPTIONS  # those of the shared fixture ``reproduction`` (conftest.py)
+pytestmark = pytest.mark.xdist_group("reproduction")  # with pytest -n: one worker computes the fixture
 GRID_END = {"rhomboid": 2000.0, "ellipse": 2500.0}
 
 
@@ -68,10 +70,9 @@ def test_every_variant_is_a_plain_run_configuration():
 
 
 @pytest.fixture(scope="module")
-def mechanism_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("mechanism")
-    rep = paper.reproduce(out, only=["paper-mechanism"], workers=2, progress=False, **OPTIONS)
-    return out, rep
+def mechanism_run(reproduction):
+    """The experiment as the shared reproduction ran it (conftest.py, the options :data:`OPTIONS`)."""
+    return reproduction.out, reproduction
 
 
 def test_the_experiment_ranks_every_variant_and_reports_a_verdict(mechanism_run):
