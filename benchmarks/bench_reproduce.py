@@ -29,7 +29,8 @@ BASELINE = "50924ea"
 # runner's traces; both exist in the baseline too.
 DRIVER = r"""
 import json, resource, sys, time
-import etzd.paper.reproduce as R
+import etzd.paper
+R = sys.modules["etzd.paper.reproduce"]  # the module (the package's name "reproduce" is its function)
 
 def cpu():
     a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -50,18 +51,23 @@ def timed(name, func):
 R.run_one = timed(lambda args: args[0], R.run_one)
 R.Runner.traces = timed("traces", R.Runner.traces)
 start, c0 = time.perf_counter(), cpu()
-rep = R.reproduce(sys.argv[1], workers=None if sys.argv[2] == "all" else int(sys.argv[2]), progress=False)
+workers = None if sys.argv[2] == "all" else int(sys.argv[2])
+rep = R.reproduce(sys.argv[1], workers=workers, progress=False, **json.loads(sys.argv[3]))
 rows["total"] = (time.perf_counter() - start, cpu() - c0, rep.simulated)
 print("ETZD-BENCH " + json.dumps(rows))
 """
 
 
-def measure(src: Path, out: Path, cache: Path, workers: str) -> dict:
+def measure(src: Path, out: Path, cache: Path, workers: str, options: dict) -> dict:
     """``{experiment: (wall s, CPU s, runs)}`` of one reproduction of the tree ``src`` (fresh process)."""
     env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_CACHE_DIR": str(cache)}
     start = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, "-c", DRIVER, str(out), workers], env=env, capture_output=True, text=True, check=False
+        [sys.executable, "-c", DRIVER, str(out), workers, json.dumps(options)],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     if proc.returncode != 0:
         raise SystemExit(f"reproduction of {src} failed:\n{proc.stderr[-2000:]}")
@@ -99,7 +105,10 @@ def main() -> int:
     parser.add_argument("--baseline", default=BASELINE, help=f"the commit to compare with (default {BASELINE})")
     parser.add_argument("--no-baseline", action="store_true", help="measure this tree only")
     parser.add_argument("--workers", default="all", help="worker processes (default: all cores)")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time, s (a quick check only)")
+    parser.add_argument("--points", type=int, default=None, help="points of every grid (a quick check only)")
     args = parser.parse_args()
+    options = {k: v for k, v in (("duration", args.duration), ("points", args.points)) if v is not None}
     trees = {"this tree": ROOT / "src"}
     with tempfile.TemporaryDirectory(prefix="etzd-bench-") as tmp:
         tmp = Path(tmp)
@@ -110,10 +119,11 @@ def main() -> int:
             cache = tmp / f"numba-{len(columns)}"
             for state in ("cold", "warm"):
                 out = tmp / f"out-{len(columns)}"
-                columns[f"{label}, {state}"] = measure(src, out, cache, args.workers)
+                columns[f"{label}, {state}"] = measure(src, out, cache, args.workers, options)
                 print(f"{label}, {state}: {columns[f'{label}, {state}']['total'][0]:.1f} s", file=sys.stderr)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"etzd reproduce, full resolution, {os.cpu_count()} cores, workers {args.workers}; load {load:.1f}")
+    scope = f"options {options}" if options else "full resolution"
+    print(f"etzd reproduce, {scope}, {os.cpu_count()} cores, workers {args.workers}; load average {load:.1f}")
     print("'process': the whole process, start-up and imports included; CPU: user + sys, workers included")
     print(table(columns))
     return 0

@@ -8,7 +8,7 @@ from scipy.integrate import RK45, solve_ivp
 
 import etzd
 import etzd.continuous as continuous
-from etzd._core import ivp
+from etzd._core import events, ivp
 from etzd._core import layout as L
 from etzd._core.jit import ensure_compiled
 from etzd.continuous import INTEGRATORS, simulate_continuous
@@ -49,6 +49,7 @@ def test_tableau_is_scipys():
     assert np.array_equal(ivp.RK45_B, RK45.B)
     assert np.array_equal(ivp.RK45_E, RK45.E)
     assert ivp.ERROR_ORDER == RK45.error_estimator_order
+    assert np.array_equal(events.RK45_P, RK45.P)  # the dense output of the compiled continuous-time run
 
 
 @pytest.mark.parametrize("kind", ["paper", "exact"])

@@ -32,7 +32,7 @@ SWEEP = [
 #: The kill comes this long at most after the first run is stored: while the pool computes.
 KILL_WINDOW_S = 0.5
 CSV = "sweep_rhomboid_lambda.csv"
-WAIT_S = 60  # no run of the sweep may take this long
+WAIT_S = 300  # a hang guard on a whole sweep (the suite may share the cores with its other tests)
 
 
 def _etzd(args: list[str]) -> subprocess.Popen:

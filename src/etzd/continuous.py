@@ -1,9 +1,10 @@
 """Continuous-time simulation: the plant by scipy's RK45, ETZD's trigger as an event function.
 
 The sampled loop (:func:`etzd.simulate`) evaluates the trigger at the samples ``t_k = k tau``.
-:func:`simulate_continuous` integrates the plant with ``scipy.integrate.solve_ivp`` (method RK45,
-adaptive) and recomputes the held input ``u = A(r) (r_d_dot + lambda e)`` (eq. 2, the run's
-Jacobian kind) at ``t = 0`` and then
+:func:`simulate_continuous` integrates the plant by the algorithm of ``scipy.integrate.solve_ivp``
+(method RK45, adaptive; by default compiled into one call a run, :mod:`etzd._core.events`, equal to
+``solve_ivp`` to rounding; ``integrator="scipy"`` calls ``solve_ivp`` itself) and recomputes the
+held input ``u = A(r) (r_d_dot + lambda e)`` (eq. 2, the run's Jacobian kind) at ``t = 0`` and then
 
 * ``check="event"``: whenever ``J(t) = e.e_dot + gamma e.e / 2`` (eq. 4; ``e_dot = r_d_dot -
   A^-1(r) u_held``, the ideal twist) crosses zero upward, located by a terminal event function
@@ -409,7 +410,7 @@ def simulate_continuous(
     integrator : {"compiled", "scipy"}
         ``check="event"``: ``"compiled"`` runs scipy's RK45 algorithm (steps, error control, dense
         output, the event by Brent's method) as one compiled call (:mod:`etzd._core.events`; equal
-        to ``solve_ivp`` to rounding, about a thousand times faster); ``"scipy"`` calls
+        to ``solve_ivp`` to rounding; an 8 s run about fifty times faster); ``"scipy"`` calls
         ``solve_ivp`` itself.  ``check="sample"`` always calls ``solve_ivp``.
 
     Returns

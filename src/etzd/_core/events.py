@@ -6,7 +6,7 @@ algorithm of ``scipy.integrate.solve_ivp(fun, (t0, t1), y0, method="RK45", t_eva
 rtol=..., atol=..., max_step=...)``:
 
 * the initial step of ``select_initial_step`` (with ``max_step``), then Dormand-Prince steps with
-  scipy's error norm and step control (:func:`etzd._core.ivp.rk_attempt`);
+  scipy's error norm and step control (those of the plant ``"pose-rk45"``);
 * after each accepted step, the event ``J`` (terminal, direction +1) at the step's end; an upward
   sign change (``g_old <= 0 <= g_new``) is solved for by Brent's method (scipy's ``brentq.c`` with
   ``xtol = rtol = 4 eps``, 100 iterations) on the step's dense output, the quartic interpolant
@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from . import layout as L
-from .ivp import ERROR_ORDER, MAX_FACTOR, MIN_FACTOR, RK45_A, RK45_B, RK45_E, SAFETY, command_into, rate_into
+from .ivp import ERROR_ORDER, MAX_FACTOR, MIN_FACTOR, RK45_A, RK45_B, RK45_C, RK45_E, SAFETY, command_into, rate_into
 from .ivp import trigger_value as _trigger
 from .jit import njit
 
@@ -47,7 +47,6 @@ RK45_P = np.array(
         [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
     ]
 )
-RK45_C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
 #: Status codes beyond layout's: the step size fell below scipy's minimum, Zeno, the event bracket.
 STATUS_STEP = 101
 STATUS_ZENO = 102

@@ -75,8 +75,7 @@ CONTINUOUS = {
 CROSS_MODELS = ("paper model", "consistent model")
 #: The literal implementation: the paper's model, exact measurement, the sampled loop.
 LITERAL = "paper model; exact, twist ideal"
-#: The ``lambda`` grids of the sweeps (:data:`etzd.paper.GRIDS`); continuous-time runs cost ~4 s each
-#: and sweep the coarse ones.
+#: The ``lambda`` grids of the sweeps (:data:`etzd.paper.GRIDS`); continuous-time runs sweep the coarse ones.
 LAMBDA_GRIDS = {"rhomboid": "mechanism-rhomboid", "ellipse": "mechanism-ellipse"}
 COARSE_GRIDS = {"rhomboid": "mechanism-coarse-rhomboid", "ellipse": "mechanism-coarse-ellipse"}
 #: How many noise settings are refined in sigma, and the steps of the refinement (eighths of a decade).
@@ -555,12 +554,12 @@ def _grid_text(grid: dict) -> str:
         f"({', '.join(f'{j:+d}' for j in grid['refine_steps'])}). The other models noise-free with each twist, "
         "and with the "
         f"{ADOPTED} noise settings closest to the paper under the paper's model{skipped}. The paper's model in "
-        "continuous time (solve_ivp RK45 at ode45's default tolerances, the trigger an event function), plain and "
-        "with the trigger silenced for one period after each update. The trigger seeing the command just "
+        "continuous time (scipy's RK45 at ode45's default tolerances, compiled; the trigger an event function), "
+        "plain and with the trigger silenced for one period after each update. The trigger seeing the command just "
         "computed. Each variant runs ZD and ETZD on the rhomboid (γ = 15, λ = 50), ETZD on the ellipse (γ = 25, "
         f"λ = 100), and ETZD over λ ∈ {{{lams['rhomboid'][0]:g}, …, {lams['rhomboid'][-1]:g}}} (rhomboid) and "
         f"{{{lams['ellipse'][0]:g}, …, {lams['ellipse'][-1]:g}}} (ellipse), {len(lams['rhomboid'])} points each "
-        f"({grid['coarse_points']} in continuous time, whose runs cost seconds); noise seed 0."
+        f"({grid['coarse_points']} in continuous time); noise seed 0."
     )
 
 
