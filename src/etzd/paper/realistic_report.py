@@ -19,7 +19,7 @@ __all__ = ["plot_realistic", "render_realistic", "realistic"]
 def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats: Sequence[str] = ("png",)):
     """One panel per condition: share of ZD's updates against MAPE / the reference's, every run of
     both tasks (circles rhomboid, squares ellipse), the best ones filled black, the target dashed."""
-    from matplotlib.ticker import NullFormatter
+    from matplotlib.ticker import LogFormatter
 
     from ..plotting import _new_figure, save_figure
 
@@ -58,14 +58,19 @@ def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats
         ax.axhline(bound, color="0.4", ls="--", lw=0.8)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.yaxis.set_minor_formatter(NullFormatter())
+        for axis in (ax.xaxis, ax.yaxis):  # label the minor ticks too where a panel spans under two decades
+            axis.set_major_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.6)))
+            axis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.6)))
+            axis.set_tick_params(which="minor", labelsize=7)
         ax.set_title(f"{condition}: ≤ {100 * share:g}% at ≤ {bound:g}x")
         ax.set_xlabel("updates, % of ZD's")
     axes[0].set_ylabel("MAPE / best ZD's under the condition")
-    handles, labels = axes[0].get_legend_handles_labels()
-    if handles:
-        axes[0].legend(handles, labels, fontsize=7, loc="upper right")
+    legend: dict = {}  # every label of every panel, once (a task's best may be in another panel only)
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            legend.setdefault(label, handle)
+    if legend:
+        axes[0].legend(list(legend.values()), list(legend), fontsize=7, loc="upper right")
     return save_figure(fig, out_path, formats)
 
 
