@@ -409,7 +409,7 @@ def simulate_continuous(
         continuous-time trigger, which on the paper's model fires ever faster (see the module).
     integrator : {"compiled", "scipy"}
         ``check="event"``: ``"compiled"`` runs scipy's RK45 algorithm (steps, error control, dense
-        output, the event by Brent's method) as one compiled call (:mod:`etzd._core.events`; equal
+        output, the event by Brent's method) as one compiled call (``etzd._core.events``; equal
         to ``solve_ivp`` to rounding; an 8 s run about fifty times faster); ``"scipy"`` calls
         ``solve_ivp`` itself.  ``check="sample"`` always calls ``solve_ivp``.
 
