@@ -40,9 +40,10 @@ def add_pareto_flags(parser: argparse.ArgumentParser) -> None:
 
 def cmd_pareto(args: argparse.Namespace) -> int:
     """``etzd pareto --condition``: every study, its CSV and JSON, one figure; the best per study."""
+    from ._cli.batch import batch_runner
     from ._cli.fields import split_fields
     from ._cli.options import given
-    from .batch import Runner, batch_executor
+    from .batch import batch_executor
     from .errors import EtzdError
     from .paper.realistic import FULL_GRIDS, LAMBDAS, realistic_study, study_configs
     from .paper.realistic_report import plot_realistic
@@ -59,13 +60,7 @@ def cmd_pareto(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     cpu = time.process_time()
     with batch_executor(args.scheduler, args.cluster) as executor:
-        runner = Runner(
-            Path(args.out) / "runs",
-            workers=args.workers,
-            resume=args.resume,
-            progress=not args.quiet,
-            executor=executor,
-        )
+        runner = batch_runner(args, executor)
         configs = []
         for task, condition in plan:
             zd, triggered = study_configs(task, condition, FULL_GRIDS[condition], tau, duration)

@@ -14,7 +14,17 @@ from .commands import warn
 from .fields import split_fields
 from .options import given
 
-__all__ = ["sweep", "pareto", "reproduce", "report_rejected", "interrupted_note"]
+__all__ = ["sweep", "pareto", "reproduce", "batch_runner", "report_rejected", "interrupted_note"]
+
+
+def batch_runner(args: argparse.Namespace, executor):
+    """The :class:`etzd.batch.Runner` of a batch command: its store ``OUT/runs``, ``--workers``,
+    ``--resume``, a progress bar unless ``--quiet``, and ``executor`` (None: the local pool)."""
+    from ..batch import Runner
+
+    return Runner(
+        Path(args.out) / "runs", workers=args.workers, resume=args.resume, progress=not args.quiet, executor=executor
+    )
 
 
 def report_rejected(args: argparse.Namespace, rejected: Sequence[str]) -> None:
@@ -85,7 +95,7 @@ def sweep(args: argparse.Namespace) -> int:
 
 
 def pareto(args: argparse.Namespace) -> int:
-    from ..batch import Runner, batch_executor
+    from ..batch import batch_executor
     from ..paper.pareto import LAM, PARETO_MODEL, describe, pareto_study
 
     if args.condition is not None:
@@ -107,13 +117,7 @@ def pareto(args: argparse.Namespace) -> int:
     probe = run_config(args, {**model, "lam": lam}, "zd")  # every field checked once, up front
     start = time.perf_counter()
     with batch_executor(args.scheduler, args.cluster) as executor:
-        runner = Runner(
-            Path(args.out) / "runs",
-            workers=args.workers,
-            resume=args.resume,
-            progress=not args.quiet,
-            executor=executor,
-        )
+        runner = batch_runner(args, executor)
         out = pareto_study(
             args.task,
             args.out,
