@@ -118,25 +118,36 @@ def test_metrics_that_do_not_match_the_arrays_are_refused(tmp_path):
     covered("forged stored run: metrics that are not the arrays'")
 
 
-def _bomb(npz: Path, record_path: Path) -> None:
-    """Replace one member by a highly compressible one far larger than the record states."""
+def _rewrite_npz(npz: Path, member, compression=zipfile.ZIP_STORED) -> None:
+    """Write ``npz`` again, each array's ``.npy`` bytes from ``member(name, value)``."""
     with np.load(npz) as data:
         arrays = {name: data[name] for name in data.files}
     buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+    with zipfile.ZipFile(buf, "w", compression=compression) as archive:
         for name, value in arrays.items():
-            if name == "pose_actual":
-                value = np.zeros((400 * 10**4, 6))  # 192 MB inflated, about 190 kB compressed
-            out = io.BytesIO()
-            np.lib.format.write_array(out, value)
-            archive.writestr(f"{name}.npy", out.getvalue())
+            archive.writestr(f"{name}.npy", member(name, value))
     npz.write_bytes(buf.getvalue())
+
+
+def _npy(value: np.ndarray) -> bytes:
+    out = io.BytesIO()
+    np.lib.format.write_array(out, value)
+    return out.getvalue()
+
+
+def _bomb(npz: Path) -> None:
+    """Replace one member by a highly compressible one far larger than the record states."""
+
+    def member(name, value):  # pose_actual: 192 MB inflated, about 190 kB compressed
+        return _npy(np.zeros((400 * 10**4, 6)) if name == "pose_actual" else value)
+
+    _rewrite_npz(npz, member, zipfile.ZIP_DEFLATED)
 
 
 def test_npz_bomb_is_refused_before_inflating(tmp_path):
     specs, _ = _stored(tmp_path, arrays=True)
-    record_path, npz = RunStore(tmp_path).paths(specs[0].key())
-    _bomb(npz, record_path)
+    npz = RunStore(tmp_path).paths(specs[0].key())[1]
+    _bomb(npz)
     assert npz.stat().st_size < 2 * 10**6
     with pytest.raises(StoredRunError, match=r"member pose_actual\.npy inflates to \d+ bytes, expected 19200"):
         RunStore(tmp_path).load(specs[0].key(), arrays=True, config=specs[0])
@@ -147,20 +158,17 @@ def test_npz_header_larger_than_stated_is_refused(tmp_path):
     """A member whose .npy header declares 10^9 rows is refused before numpy allocates them."""
     specs, _ = _stored(tmp_path, arrays=True)
     npz = RunStore(tmp_path).paths(specs[0].key())[1]
-    with np.load(npz) as data:
-        arrays = {name: data[name] for name in data.files}
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w") as archive:
-        for name, value in arrays.items():
-            out = io.BytesIO()
-            if name == "u":
-                header = {"descr": value.dtype.str, "fortran_order": False, "shape": (10**9, 6)}
-                np.lib.format.write_array_header_1_0(out, header)
-                out.write(value.tobytes())
-            else:
-                np.lib.format.write_array(out, value)
-            archive.writestr(f"{name}.npy", out.getvalue())
-    npz.write_bytes(buf.getvalue())
+
+    def member(name, value):
+        if name != "u":
+            return _npy(value)
+        out = io.BytesIO()
+        np.lib.format.write_array_header_1_0(
+            out, {"descr": value.dtype.str, "fortran_order": False, "shape": (10**9, 6)}
+        )
+        return out.getvalue() + value.tobytes()
+
+    _rewrite_npz(npz, member)
     with pytest.raises(StoredRunError, match=r"member u\.npy holds \(1000000000, 6\) float64, expected \(400, 6\)"):
         RunStore(tmp_path).load(specs[0].key(), arrays=True, config=specs[0])
     covered("stored arrays: forged .npy header")
