@@ -37,11 +37,11 @@ from .controllers import CONTROLLERS
 from .errors import ConfigError, EtzdError
 from .estimators import Estimator
 from .geometry import StewartPlatform
-from .kinematics import JACOBIAN_KINDS
+from .plan import TRIGGER_INPUTS, RunPlan, check_integral_gain, check_jacobian, check_rate, plan_run
 from .plants import PLANTS
 from .results import SimulationResult
 from .sensors import Sensor
-from .simulate import TRIGGER_INPUTS, simulate
+from .simulate import run_plan
 
 __all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task", "factory_parameters"]
 
@@ -324,8 +324,7 @@ class RunConfig:
         _check_options(self.controller, factory, dict(self.options))
         set_(self, "actuator", ACTUATORS.canonical(str(self.actuator)))
         set_(self, "plant", PLANTS.canonical(str(self.plant)))
-        if not isinstance(self.jacobian, str) or self.jacobian not in JACOBIAN_KINDS:
-            raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {self.jacobian!r}")
+        check_jacobian(self.jacobian)
         set_(self, "sensor", _sensor(self.sensor))
         set_(self, "tau", positive_number("tau", self.tau))
         if self.duration is not None:
@@ -349,11 +348,7 @@ class RunConfig:
         self._check_discretisation()
         if self.channel and not all(_accepts(ACTUATORS.get(self.actuator), k) for k in self.channel):
             raise EtzdError(f"actuator {self.actuator!r} takes no delay, loss or seed")
-        if self.tau * self.lam >= 2.0:
-            raise EtzdError(
-                f"lambda {self.lam:g} with tau {self.tau:g}: tau * lambda >= 2 makes the sampled ZD loop "
-                f"unstable; keep lambda below {2.0 / self.tau:g}"
-            )
+        check_rate(self.tau, self.lam)
 
     def _check_realism(self) -> None:
         set_ = object.__setattr__
@@ -361,14 +356,7 @@ class RunConfig:
         set_(self, "estimator", estimator.kind)
         set_(self, "estimator_gain", estimator.gain)
         set_(self, "estimator_bias_gain", estimator.bias_gain)
-        lam_i = non_negative_number("integral_gain", self.integral_gain, maximum=MAX_GAIN, unit="1/s^2")
-        set_(self, "integral_gain", lam_i)
-        if lam_i > 0.0 and self.tau * self.tau * lam_i + 2.0 * self.tau * self.lam >= 4.0:
-            raise EtzdError(
-                f"integral_gain {lam_i:g} with lambda {self.lam:g} and tau {self.tau:g}: tau^2 lambda_I + "
-                f"2 tau lambda >= 4 makes the sampled integral ZD loop unstable; keep integral_gain below "
-                f"{(4.0 - 2.0 * self.tau * self.lam) / self.tau**2:g}"
-            )
+        set_(self, "integral_gain", check_integral_gain(self.tau, self.lam, self.integral_gain))
         if self.plant_platform is not None:
             set_(self, "plant_platform", str(self.plant_platform))
         set_(self, "calibration_error", non_negative_number("calibration_error", self.calibration_error, unit="m"))
@@ -535,9 +523,33 @@ class RunConfig:
         """
         if self.discretisation != "sampled":
             result = self._run_continuous()
-            result.config = self
-            return result
-        result = simulate(
+        else:
+            result = run_plan(self.plan(rng, check_task))
+        result.config = self
+        return result
+
+    def plan(self, rng=None, check_task: bool = True) -> RunPlan:
+        """The run's validated plan (:func:`etzd.plan_run`): the objects built, the path sampled.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator, optional
+            Source of the sensor noise; ``default_rng(sensor.seed)`` when omitted.
+        check_task : bool
+            Check the path against the workspace first.
+
+        Returns
+        -------
+        RunPlan
+
+        Raises
+        ------
+        EtzdError
+            For a continuous-time ``discretisation`` (:func:`etzd.simulate_continuous` runs those).
+        """
+        if self.discretisation != "sampled":
+            raise EtzdError(f"plan: discretisation {self.discretisation!r} runs in continuous time, not a sampled plan")
+        return plan_run(
             load_platform(self.platform),
             load_task(self.task),
             self.build_controller(),
@@ -555,8 +567,6 @@ class RunConfig:
             integral_gain=self.integral_gain,
             plant_platform=self.build_plant_platform(),
         )
-        result.config = self
-        return result
 
     def build_estimator(self) -> Estimator:
         """The estimator of the ``estimator`` field with its gains.

@@ -45,13 +45,15 @@ from . import defaults
 from ._core import events as compiled
 from ._core import ivp as kernels
 from ._core import layout as L
+from ._core.loop import fires
 from ._setup import initial_pose_of, resolve_task, run_params, task_arrays
-from ._validate import MAX_TIME, non_negative_number, positive_number, sample_count
+from ._validate import MAX_TIME, non_negative_number, positive_number
 from .actuators import get_actuator
 from .controllers import ETZD, ZD, Controller
 from .errors import EtzdError, SimulationError
 from .geometry import StewartPlatform
 from .kinematics import JACOBIAN_KINDS
+from .plan import check_jacobian, check_rate, check_samples
 from .plants import get_plant
 from .results import SimulationResult
 from .triggers import LyapunovTrigger
@@ -255,8 +257,7 @@ def _run_samples(system: _System, y0: np.ndarray, record: _Record, opts: dict, t
         t = times[k]
         before = system.u.copy()
         J = system.trigger(t, y) if lyapunov else 1.0
-        fire = k == 0 or (J > 0.0 and since >= trigger.min_interval)
-        fire = fire or (trigger.max_interval > 0 and since >= trigger.max_interval)
+        fire = fires.py_func(k, J, since, trigger.min_interval, trigger.max_interval)
         if fire:
             system.command(t, y)
             record.event_times.append(t)
@@ -340,19 +341,14 @@ def _checked(platform, task, controller, plant: str, jacobian: str, check: str, 
         raise EtzdError(f"check: expected one of {list(CHECKS)}, got {check!r}")
     if not isinstance(plant, str) or plant not in CONTINUOUS_PLANTS:
         raise EtzdError(f"plant: the continuous simulation integrates {sorted(CONTINUOUS_PLANTS)}, got {plant!r}")
-    if jacobian not in JACOBIAN_KINDS:
-        raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {jacobian!r}")
+    check_jacobian(jacobian)
     trigger = controller.trigger
     if check == "event" and (trigger.min_interval != 1 or trigger.max_interval != 0):
         raise EtzdError("min_interval / max_interval: check='event' has no samples to count; use check='sample'")
     task = resolve_task(task)
-    tau = positive_number("tau", tau)
-    duration = positive_number("duration", task.duration if duration is None else duration, maximum=MAX_TIME, unit="s")
-    if check == "sample" and tau * controller.lam >= 2.0:
-        raise EtzdError(f"tau * lambda = {tau * controller.lam:g} >= 2: the sampled ZD loop is unstable")
-    n = sample_count(duration, tau)
-    if n < 1:
-        raise EtzdError(f"duration {duration:g} s is shorter than one control period {tau:g} s")
+    tau, duration, n = check_samples(task, tau, duration)
+    if check == "sample":
+        check_rate(tau, controller.lam)
     return task, tau, duration, n
 
 

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from ._core import layout as L
-from ._core.loop import law_into
+from ._core.loop import fires, law_into
 from ._validate import MAX_GAIN, positive_number
 from .errors import EtzdError
 from .registry import Registry
@@ -116,8 +116,8 @@ class Controller:
             sig[L.SIG_U_NEW : L.SIG_U_NEW + 6] = u_new
         J = self.trigger.value(self.state, k, sig)
         self.last_J = J
-        since, trig = self._since, self.trigger
-        fire = k == 0 or (J > 0 and since >= trig.min_interval) or (0 < trig.max_interval <= since)
+        trig = self.trigger
+        fire = fires.py_func(k, J, self._since, trig.min_interval, trig.max_interval)
         if not fire:
             self._since += 1
             return self.u.copy(), False

@@ -106,29 +106,17 @@ if HAVE_NUMBA:
     #: estimate (and ``e``, and a measured twist by the estimator's); ``sig[SIG_U_HELD]`` is the command
     #: held over the last period.
     ESTIMATOR_SIG = _i8(_vec, _vec, _i8, _vec, _vec)
+    #: ``rows = run_loop(trigger, actuator, plant, estimator, stage, path, setup, record)``, the tuples'
+    #: slots named in ``layout`` (``STAGE_*``, ``PATH_*``, ``SETUP_*``, ``RECORD_*``).
     LOOP_SIG = _i8(
         types.FunctionType(TRIGGER_SIG),
         types.FunctionType(ACTUATOR_SIG),
         types.FunctionType(PLANT_SIG),
         types.FunctionType(ESTIMATOR_SIG),
-        _vec,  # trigger params
-        _vec,  # trigger state
-        _vec,  # actuator params
-        _vec,  # actuator state
-        _vec,  # plant params
-        _vec,  # plant state
-        _vec,  # estimator params
-        _vec,  # estimator state
-        _vec,  # model
-        _vec,  # law
-        _rmat,  # pose_desired
-        _rmat,  # twist_desired
-        _rmat,  # noise (N, layout.NOISE_SIZE): on the pose, on the leg lengths
-        _ivec,  # options
-        _vec,  # plant output at t_0
-        _mat,  # out: rec
-        _ivec,  # out: flags
-        _ivec,  # out: status (code, step)
+        types.UniTuple(_vec, 8),  # stage: the trigger's, actuator's, plant's, estimator's params and state
+        types.UniTuple(_rmat, 3),  # path: pose_desired, twist_desired, noise (N, layout.NOISE_SIZE)
+        types.Tuple((_vec, _vec, _vec, _ivec)),  # setup: model, law, plant output at t_0, options
+        types.Tuple((_mat, _ivec, _ivec)),  # record: rec, flags, status (code, step)
     )
 else:  # pragma: no cover
     TRIGGER_SIG = ACTUATOR_SIG = PLANT_SIG = ESTIMATOR_SIG = LOOP_SIG = None

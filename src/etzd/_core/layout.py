@@ -80,6 +80,19 @@ FLAG_UPDATED = 1  # the command was recomputed and transmitted at t_k
 FLAG_SPEED = 2  # the actuator saturated a leg speed
 FLAG_STROKE = 4  # the actuator stopped a leg at its stroke limit
 
+# The loop's tuple arguments (``run_loop(trigger, actuator, plant, estimator, stage, path, setup, record)``).
+# ``stage``: the parameters and state of each stage.
+STAGE_TRIGGER_PARAMS, STAGE_TRIGGER_STATE = 0, 1
+STAGE_ACTUATOR_PARAMS, STAGE_ACTUATOR_STATE = 2, 3
+STAGE_PLANT_PARAMS, STAGE_PLANT_STATE = 4, 5
+STAGE_ESTIMATOR_PARAMS, STAGE_ESTIMATOR_STATE = 6, 7
+# ``path``: the desired pose and twist at t_k, (N, 6); the sensor's noise, (N, NOISE_SIZE); all read-only.
+PATH_POSE, PATH_TWIST, PATH_NOISE = 0, 1, 2
+# ``setup``: the platform model, the law (LAW_*), the plant's output at t_0 (OUT_*), the options (OPT_*, int64).
+SETUP_MODEL, SETUP_LAW, SETUP_OUT0, SETUP_OPTIONS = 0, 1, 2, 3
+# ``record``: what the loop writes: rec (N, REC_SIZE), flags (N,) and status [code, step] (int64).
+RECORD_REC, RECORD_FLAGS, RECORD_STATUS = 0, 1, 2
+
 # ``options`` of the loop (int64).
 OPT_TWIST = 0  # how the twist is measured: one of TWIST_*
 OPT_NEEDS_U_NEW = 1  # compute the law's command at every sample, before the trigger

@@ -10,8 +10,8 @@ At sample ``k`` (:func:`run_loop`):
    option ``OPT_TRIGGER_NEW``, the twist of the command just computed instead: ``e_dot = -lambda e``);
    the law's integral ``z_k = z_(k-1) + tau e_k`` (with ``lambda_I > 0``; held while the previous
    period saturated a leg speed or stopped a leg at its stroke: anti-windup);
-3. the trigger's value ``J``; the command is recomputed and transmitted when ``k == 0``, or
-   ``J > 0`` and at least ``min_interval`` samples passed, or ``max_interval`` samples passed;
+3. the trigger's value ``J``; the command is recomputed and transmitted when :func:`fires`: ``k == 0``,
+   or ``J > 0`` and at least ``min_interval`` samples passed, or ``max_interval`` samples passed;
 4. the actuator turns the transmitted command into what the legs do over ``[t_k, t_k + tau)``.
 
 5. the plant advances one period with that input.  The control law
@@ -161,19 +161,32 @@ def _record_input(command, applied, k, rec):
     return finite
 
 
+@njit(inline=True)
+def fires(k, J, since, min_interval, max_interval):
+    """The firing rule (eq. 5 with the guards): an event at ``k == 0``, or when ``J > 0`` and at least
+    ``min_interval`` samples passed since the last update, or when ``max_interval > 0`` samples passed."""
+    return k == 0 or (J > 0.0 and since >= min_interval) or (max_interval > 0 and since >= max_interval)
+
+
 @njit(LOOP_SIG, lazy=True)
-def run_loop(trigger, actuator, plant, estimator, tp, ts, ap, ast, pp, pst, ep, est, model, law, pose_d, twist_d, noise,
-             options, out0, rec, flags, status):  # fmt: skip
+def run_loop(trigger, actuator, plant, estimator, stage, path, setup, record):
     """Run every sample; return the number of complete rows, with ``status = [code, step]``.
 
+    ``stage`` holds the stages' parameters and states (``layout.STAGE_*``), ``path`` the desired
+    poses, twists and the sensor noise (``PATH_*``), ``setup`` the platform model, the law, the
+    plant's first output and the options (``SETUP_*``), ``record`` the arrays the loop writes:
+    ``rec``, ``flags`` and ``status`` (``RECORD_*``).
+
     Sample ``k``: measure (:func:`_measure_into`); the estimate (with ``OPT_ESTIMATOR``); the
-    error's integral (with ``lambda_I > 0``); the trigger's ``J``; on an event (``k == 0``,
-    ``J > 0`` with at least ``min_interval`` samples since the last update, or ``max_interval``
-    samples since it) the law's command (:func:`law_into`) is transmitted and held; the
-    actuator turns the held command into the applied input; the plant advances one period.
-    When a stage is plain Python this function's ``py_func`` runs the same steps, calling the
-    compiled helpers.
+    error's integral (with ``lambda_I > 0``); the trigger's ``J``; on an event (:func:`fires`) the
+    law's command (:func:`law_into`) is transmitted and held; the actuator turns the held command
+    into the applied input; the plant advances one period.  When a stage is plain Python this
+    function's ``py_func`` runs the same steps, calling the compiled helpers.
     """
+    tp, ts, ap, ast, pp, pst, ep, est = stage
+    pose_d, twist_d, noise = path
+    model, law, out0, options = setup
+    rec, flags, status = record
     n = pose_d.shape[0]
     tau = law[L.LAW_TAU]
     twist_mode = options[L.OPT_TWIST]
@@ -219,7 +232,7 @@ def run_loop(trigger, actuator, plant, estimator, tp, ts, ap, ast, pp, pst, ep, 
             status[1] = k
             return k
         since = sig[L.SIG_SINCE]
-        fire = k == 0 or (J > 0.0 and since >= min_interval) or (max_interval > 0 and since >= max_interval)
+        fire = fires(k, J, since, min_interval, max_interval)
         if fire and not needs_u_new:
             _command_into(model, law, sig, work, u_new)
         _transmit(sig, command, fire)

@@ -23,15 +23,12 @@ from .. import defaults
 from .._core import layout as L
 from .._core.jit import ensure_compiled
 from .._core.loop import run_loop
-from .._setup import no_noise, resolve_task, run_params, task_arrays
-from .._validate import MAX_TIME, positive_number, sample_count
 from ..actuators import get_actuator
 from ..controllers import Controller
 from ..errors import EtzdError, SimulationError
-from ..estimators import get_estimator
 from ..geometry import StewartPlatform
-from ..kinematics import JACOBIAN_KINDS
-from ..simulate import check_integral_gain, estimator_stage_params
+from ..plan import plan_run
+from ..plants import Plant
 from .clock import WallClock, collector_paused
 from .codec import HOLD_CODES
 from .interface import DriveLog, HardwareError, HardwareInterface, Measurement, Session
@@ -62,25 +59,6 @@ class _Record:
         if lag:
             out[L.OUT_POSE : L.OUT_POSE + 6] += (lag * tau) * out[L.OUT_TWIST : L.OUT_TWIST + 6]
             out[L.OUT_LENGTHS : L.OUT_LENGTHS + 6] += (lag * tau) * measurement.applied
-
-
-def _check(platform, controller, hardware, tau, duration, jacobian, task):
-    if not isinstance(platform, StewartPlatform):
-        raise EtzdError(f"platform: expected a StewartPlatform, got {type(platform).__name__}")
-    if not isinstance(controller, Controller):
-        raise EtzdError(f"controller: expected an etzd controller (ZD, ETZD, ...), got {controller!r}")
-    if not isinstance(hardware, HardwareInterface):
-        raise EtzdError(f"hardware: expected an etzd.realtime hardware interface, got {hardware!r}")
-    tau = positive_number("tau", tau)
-    duration = positive_number("duration", task.duration if duration is None else duration, maximum=MAX_TIME, unit="s")
-    if tau * controller.lam >= 2.0:
-        raise EtzdError(f"tau * lambda = {tau * controller.lam:g} >= 2: the sampled ZD loop is unstable")
-    if jacobian not in JACOBIAN_KINDS:
-        raise EtzdError(f"jacobian: expected one of {sorted(JACOBIAN_KINDS)}, got {jacobian!r}")
-    n = sample_count(duration, tau)
-    if n < 1:
-        raise EtzdError(f"duration {duration:g} s is shorter than one control period {tau:g} s")
-    return tau, duration, n
 
 
 def run_realtime(
@@ -143,38 +121,24 @@ def run_realtime(
     RealtimeError
         When the drive stops answering or stops its legs; ``exc.result`` keeps the samples so far.
     """
-    task = resolve_task(task)
-    tau, duration, n = _check(platform, controller, hardware, tau, duration, jacobian, task)
-    if trigger_input not in ("held", "new"):
-        raise EtzdError(f"trigger_input: expected held or new, got {trigger_input!r}")
-    actuator = get_actuator(actuator)
-    if actuator.name not in HOLD_CODES or getattr(actuator, "delay", 0) or getattr(actuator, "loss", 0.0):
+    if not isinstance(hardware, HardwareInterface):
+        raise EtzdError(f"hardware: expected an etzd.realtime hardware interface, got {hardware!r}")
+    if not isinstance(controller, Controller):  # before the actuator's check, which names the run's hold
+        raise EtzdError(f"controller: expected an etzd controller (ZD, ETZD, ...), got {controller!r}")
+    hold = get_actuator(actuator)
+    if hold.name not in HOLD_CODES or getattr(hold, "delay", 0) or getattr(hold, "loss", 0.0):
         raise EtzdError(f"actuator: a real-time run takes one of {', '.join(HOLD_CODES)} without a simulated channel")
-    kind = JACOBIAN_KINDS[jacobian]
-    integral_gain = check_integral_gain(tau, controller.lam, integral_gain)
-    estimator = get_estimator(estimator)
-    pose_d, twist_d = task_arrays(platform, task, tau, n, check_task)
+    drive = Plant(hardware.plant_name, "the drive behind the hardware interface", advance=None)
+    plan = plan_run(platform, task, controller, tau, duration, drive, jacobian, check_task=check_task, actuator=hold,
+                    trigger_input=trigger_input, estimator=estimator, integral_gain=integral_gain)  # fmt: skip
+    tau, n, kind, actuator = plan.tau, plan.samples, plan.kind, plan.actuator
+    pose_d, twist_d = plan.pose_desired, plan.twist_desired
     act_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
     leg_rates = act_params[L.ACT_FF :] if actuator.name == "feedforward" else None
     clock = WallClock() if clock is None else clock
     tau_ns = round(tau * 1e9)
-
+    estimator = plan.estimator
     trigger = controller.trigger
-    options = np.zeros(L.OPT_SIZE, dtype=np.int64)
-    options[L.OPT_TWIST] = L.TWIST_IDEAL
-    options[L.OPT_NEEDS_U_NEW] = bool(trigger.needs_command)
-    options[L.OPT_TRIGGER_NEW] = trigger_input == "new"
-    options[L.OPT_MIN_INTERVAL] = trigger.min_interval
-    options[L.OPT_MAX_INTERVAL] = trigger.max_interval
-    options[L.OPT_ESTIMATOR] = estimator.active
-    law = np.zeros(L.LAW_SIZE)
-    law[L.LAW_LAMBDA], law[L.LAW_KIND], law[L.LAW_TAU] = controller.lam, kind, tau
-    law[L.LAW_LAMBDA_I] = integral_gain
-    stage = (  # the estimator stage: kernel, parameters, and a fresh state
-        estimator.kernel,
-        estimator_stage_params(estimator, platform, tau, kind, actuator, None, pose_d, twist_d),
-        estimator.new_state,
-    )
     controller.reset()
     rec = np.zeros((n, L.REC_SIZE))
     flags = np.zeros(n, dtype=np.int64)
@@ -197,18 +161,18 @@ def run_realtime(
         log.take(measurement, k + 1, out, tau)
         return L.STATUS_OK
 
-    _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, np.zeros(L.OUT_SIZE), stage)
+    stages = (ensure_compiled(trigger.kernel_function), link, wait_and_read, estimator.kernel)
+    estimator_params = plan.estimator_params()
+
+    def stage_data(trigger_state):
+        return (np.ascontiguousarray(trigger.params, float), trigger_state, act_params, np.zeros(1), np.zeros(1),
+                np.zeros(1), estimator_params, estimator.new_state())  # fmt: skip
+
+    _warm_up(plan, stages, stage_data(controller.state.copy()))
     hardware.log = DriveLog(n)
     hardware.open(Session(platform, tau, n, actuator.name, leg_rates, kind))
-    params = run_params(task, controller, _Named(hardware.plant_name), actuator, jacobian, tau, duration, n,
-                        np.zeros(6), None, platform)  # fmt: skip
+    params = plan.params()
     params["hardware"] = hardware.name
-    if trigger_input != "held":
-        params["trigger_input"] = trigger_input
-    if estimator.active:  # left out at their defaults, as in etzd.simulate
-        params["estimator"] = estimator.as_dict()
-    if integral_gain:
-        params["integral_gain"] = integral_gain
     out0 = np.zeros(L.OUT_SIZE)
     failure = None
     with collector_paused():
@@ -218,12 +182,8 @@ def run_realtime(
         hardware.read(measurement)
         log.take(measurement, 0, out0, tau)
         try:
-            rows = run_loop.py_func(
-                ensure_compiled(trigger.kernel_function), link, wait_and_read, stage[0],
-                np.ascontiguousarray(trigger.params, float), controller.state, act_params, np.zeros(1), np.zeros(1),
-                np.zeros(1), stage[1], stage[2](), platform.model.copy(), law, pose_d, twist_d,
-                no_noise(n), options, out0, rec, flags, status,
-            )  # fmt: skip
+            arguments = plan.loop_arguments(stages, stage_data(controller.state), out0, (rec, flags, status))
+            rows = run_loop.py_func(*arguments)
             hardware.stop(n - 1)
         except HardwareError as exc:
             rows, failure = int(status[1]), exc
@@ -242,30 +202,19 @@ def run_realtime(
     return result
 
 
-def _warm_up(trigger, controller, act_params, platform, law, pose_d, twist_d, options, out0, stage) -> None:
+def _warm_up(plan, stages, stage_data) -> None:
     """Two samples of the loop on throw-away arrays of the run's types, so that every compiled
     helper it calls is loaded (or compiled) before the first period, not in it."""
-    rows = min(2, pose_d.shape[0])
-    noise = np.zeros((rows, L.NOISE_SIZE))
-    noise.setflags(write=False)
+    rows = min(2, plan.samples)
 
     def quiet(*args):
         return 0
 
-    run_loop.py_func(
-        ensure_compiled(trigger.kernel_function), quiet, quiet, stage[0],
-        np.ascontiguousarray(trigger.params, float), controller.state.copy(), act_params, np.zeros(1), np.zeros(1),
-        np.zeros(1), stage[1], stage[2](), platform.model.copy(), law, pose_d[:rows],
-        twist_d[:rows], noise,
-        options, out0, np.zeros((rows, L.REC_SIZE)), np.zeros(rows, dtype=np.int64), np.zeros(2, dtype=np.int64),
-    )  # fmt: skip
-
-
-class _Named:
-    """The plant's name for :func:`run_params` (the drive owns the plant)."""
-
-    def __init__(self, name: str) -> None:
-        self.name = name
+    trigger, _, _, estimator = stages
+    path = tuple(a[:rows] for a in (plan.pose_desired, plan.twist_desired, plan.noise))
+    setup = (plan.platform.model.copy(), plan.law(), np.zeros(L.OUT_SIZE), plan.options())
+    record = (np.zeros((rows, L.REC_SIZE)), np.zeros(rows, dtype=np.int64), np.zeros(2, dtype=np.int64))
+    run_loop.py_func(trigger, quiet, quiet, estimator, stage_data, path, setup, record)
 
 
 def _result(rec, flags, pose_d, twist_d, tau, params, log, hardware, clock, t0) -> RealtimeResult:
