@@ -212,7 +212,6 @@ def test_full_payload_inertia():
 
 import etzd  # noqa: E402
 from etzd.errors import SimulationError  # noqa: E402
-from etzd.mujoco import _runs  # noqa: E402
 
 # The paper's settings per task (etzd.paper.published); ZD runs at the task's lambda.
 CASES = {
@@ -293,34 +292,32 @@ def test_runs_are_deterministic_and_own_their_simulator(platform):
 
 
 def test_interleaved_runs_do_not_share_state(platform):
-    import gc
-
     plant = etzd.PLANTS["mujoco"]
-    before = _runs.active_runs()
-    moving = plant.init(platform, np.zeros(6), 1)
-    still = plant.init(platform, np.zeros(6), 1)
-    assert _runs.active_runs() == before + 2
-    params, state, out0 = moving
-    assert params.dtype == state.dtype == out0.dtype == np.float64 and params.ndim == state.ndim == 1
-    assert out0.shape == (18,) and np.allclose(out0, np.concatenate([np.zeros(12), platform.home_leg_lengths]))
-    out_moving, out_still = out0.copy(), still[2].copy()
+    assert plant.start is not None and not plant.compiled
+    moving = plant.start(platform, np.zeros(6), 1)
+    still = plant.start(platform, np.zeros(6), 1)
+    assert isinstance(moving, etzd.stages.PythonPlant) and moving.sim is not still.sim
+    out_moving, out_still = np.zeros(18), np.zeros(18)
+    moving.output(out_moving)
+    still.output(out_still)
+    assert np.allclose(out_moving, np.concatenate([np.zeros(12), platform.home_leg_lengths]))
     for k in range(200):
-        assert plant.advance(params, state, k, np.full(6, 0.05), TAU, out_moving) == STATUS_OK
-        assert plant.advance(still[0], still[1], k, np.zeros(6), TAU, out_still) == STATUS_OK
+        assert moving.advance(None, None, k, np.full(6, 0.05), TAU, out_moving) == STATUS_OK
+        assert still.step(k, np.zeros(6), TAU, out_still) == STATUS_OK
     assert out_moving[2] > 4e-3 and abs(out_still[2]) < 1e-4  # rose ~5 mm vs sagged < 0.1 mm
-    del moving, still, params, state
-    gc.collect()
-    assert _runs.active_runs() == before
+    moving.close()
+    assert moving.sim is None and still.sim is not None
 
 
 def test_twist_is_the_pose_rate_at_the_new_state(platform):
     # The output at t_(k+1) carries MuJoCo's velocity there, the time derivative of the reported poses.
-    plant = etzd.mujoco.plant()
-    params, state, out = plant.init(platform, np.array([0.01, 0.0, -0.01, 0.05, 0.03, -0.04]), 1)
+    run = etzd.mujoco.plant().start(platform, np.array([0.01, 0.0, -0.01, 0.05, 0.03, -0.04]), 1)
+    out = np.zeros(18)
+    run.output(out)
     rows = []
     for k in range(300):
         u = platform.jacobian(out[:6], "exact") @ np.array([0.05, -0.03, 0.02, 0.2, -0.1, 0.3])
-        assert plant.advance(params, state, k, u, TAU, out) == STATUS_OK
+        assert run.step(k, u, TAU, out) == STATUS_OK
         rows.append(out.copy())
     rows = np.array(rows)
     central = (rows[2:, :6] - rows[:-2, :6]) / (2 * TAU)

@@ -19,8 +19,12 @@ _LAZY: dict[str, str | None] = {
     "defaults": None,
     "tasks": None,
     "plugins": None,
+    "stages": None,
     "StewartPlatform": "geometry",
     "simulate": "simulate",
+    "run_plan": "simulate",
+    "plan_run": "plan",
+    "RunPlan": "plan",
     "simulate_continuous": "continuous",
     "RunConfig": "config",
     "Study": "batch",
@@ -74,8 +78,12 @@ __all__ = [
     "defaults",
     "tasks",
     "plugins",
+    "stages",
     "StewartPlatform",
     "simulate",
+    "run_plan",
+    "plan_run",
+    "RunPlan",
     "simulate_continuous",
     "RunConfig",
     "Study",
@@ -154,7 +162,7 @@ sys.modules[__name__].__class__ = _Package
 
 
 if TYPE_CHECKING:  # the names as static analysers and IDEs see them
-    from . import defaults, plugins, tasks
+    from . import defaults, plugins, stages, tasks
     from .actuators import ACTUATORS, Actuator, FeedForwardHold, FirstOrderHold, Hold
     from .batch import Study
     from .calibration import perturbed_platform
@@ -186,10 +194,11 @@ if TYPE_CHECKING:  # the names as static analysers and IDEs see them
     from .estimators import ESTIMATORS, Estimator, kalman_gains
     from .geometry import StewartPlatform
     from .kinematics import euler_rate_matrix, rotation_matrix
+    from .plan import RunPlan, plan_run
     from .plants import PLANTS, Plant
     from .results import SimulationResult
     from .sensors import Sensor
-    from .simulate import simulate
+    from .simulate import run_plan, simulate
     from .triggers import (
         TRIGGERS,
         AlwaysTrigger,

@@ -98,16 +98,21 @@ class Plant:
     init : callable
         ``params, state, out = init(platform, pose0, jacobian)`` before a run
         (:func:`etzd.plants.kinematic_init` by default).
+    start : callable, optional
+        For a plant with Python state: ``start(platform, pose0, jacobian)`` returns a fresh
+        :class:`etzd.stages.PythonPlant` for each run, whose ``advance`` and ``output`` replace
+        ``advance`` and ``init`` (:func:`etzd.stages.python_plant` makes such a plant).
     """
 
     name: str
     description: str
     advance: Any
     init: Callable = kinematic_init
+    start: Callable | None = None
 
     @property
     def compiled(self) -> bool:
-        return hasattr(self.advance, "signatures") and hasattr(self.advance, "py_func")
+        return self.start is None and hasattr(self.advance, "signatures") and hasattr(self.advance, "py_func")
 
 
 PLANTS: Registry[Plant] = Registry("plant")
@@ -169,20 +174,17 @@ def get_plant(plant: str | Plant) -> Plant:
 
 # "mujoco" (docs/design.md, "Plants"): an optional extra, imported when a run first uses it, so that
 # ``import etzd`` never imports MuJoCo.  etzd.mujoco.plant(**options) makes one with other options.
-def _mujoco_init(platform, pose0: np.ndarray, jacobian: int):
+def _mujoco_start(platform, pose0: np.ndarray, jacobian: int):
     try:
-        from .mujoco._runs import init
+        from .mujoco._runs import MujocoRun
     except ModuleNotFoundError as exc:
         if exc.name != "mujoco":
             raise
         raise EtzdError("plant 'mujoco' needs MuJoCo: pip install 'etzd[mujoco]'") from None
-    return init(platform, pose0, jacobian)
+    return MujocoRun(platform, pose0, jacobian)
 
 
-def _mujoco_advance(params, state, k, applied, tau, out) -> int:
-    from .mujoco._runs import advance
-
-    return advance(params, state, k, applied, tau, out)
-
-
-PLANTS.add("mujoco", Plant("mujoco", "MuJoCo multibody hexapod, velocity-servoed legs", _mujoco_advance, _mujoco_init))
+PLANTS.add(
+    "mujoco",
+    Plant("mujoco", "MuJoCo multibody hexapod, velocity-servoed legs", advance=None, start=_mujoco_start),
+)

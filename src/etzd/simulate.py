@@ -150,18 +150,34 @@ def run_plan(plan: RunPlan, compiled: bool | None = None) -> SimulationResult:
     """
     if not isinstance(plan, RunPlan):
         raise EtzdError(f"plan: expected an etzd RunPlan (etzd.plan_run), got {type(plan).__name__}")
-    controller, actuator, plant, estimator = plan.controller, plan.actuator, plan.plant, plan.estimator
+    plant = plan.plant
+    if plant.start is None:
+        plant_params, plant_state, out0 = plant.init(plan.plant_platform, plan.initial_pose, plan.kind)
+        advance, instance = plant.advance, None
+    else:  # a plant with Python state: one instance for this run
+        instance = plant.start(plan.plant_platform, plan.initial_pose, plan.kind)
+        plant_params, plant_state, out0 = np.zeros(1), np.zeros(1), np.zeros(L.OUT_SIZE)
+        instance.output(out0)
+        advance = instance.advance
+    try:
+        return _run(plan, compiled, advance, plant_params, plant_state, out0)
+    finally:
+        if instance is not None:
+            instance.close()
+
+
+def _run(plan: RunPlan, compiled, advance, plant_params, plant_state, out0) -> SimulationResult:
+    controller, actuator, estimator = plan.controller, plan.actuator, plan.estimator
     trigger = controller.trigger
     platform, tau, n = plan.platform, plan.tau, plan.samples
     pose_d, twist_d = plan.pose_desired, plan.twist_desired
-    plant_params, plant_state, out0 = plant.init(plan.plant_platform, plan.initial_pose, plan.kind)
     controller.reset()
     rec = np.zeros((n, L.REC_SIZE))
     flags = np.zeros(n, dtype=np.int64)
     status = np.zeros(2, dtype=np.int64)
 
     use_compiled = _stage(plan.compilable, compiled)
-    kernels = (trigger.kernel_function, actuator.kernel_function, plant.advance, estimator.kernel)
+    kernels = (trigger.kernel_function, actuator.kernel_function, advance, estimator.kernel)
     if use_compiled:
         stages = tuple(ensure_compiled(f) for f in kernels)
         loop = ensure_compiled(run_loop)
@@ -198,12 +214,16 @@ def run_plan(plan: RunPlan, compiled: bool | None = None) -> SimulationResult:
         step_k = int(status[1])
         code = int(status[0])
         raise SimulationError(
-            f"simulation stopped at step {step_k} (t = {step_k * tau:.6g} s): {L.STATUS_MESSAGES[code]}"
+            f"simulation stopped at step {step_k} (t = {step_k * tau:.6g} s): {_status_text(code)}"
             f"{_leg_detail(platform, result, code)}; {rows} samples kept in exc.result",
             result=result,
             step=step_k,
         )
     return result
+
+
+def _status_text(code: int) -> str:
+    return L.STATUS_MESSAGES.get(code, f"status {code}, which no stage registered")
 
 
 def _leg_detail(platform: StewartPlatform, result: SimulationResult, code: int) -> str:

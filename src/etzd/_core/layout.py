@@ -217,7 +217,8 @@ GRID_POSE = 1
 GRID_TWIST = 7
 GRID_SIZE = 13
 
-# Status codes: 0 is success; the loop stops at the first other code and reports it.
+# Status codes: 0 is success; the loop stops at the first other code and reports it.  A plant registers
+# its own from 32 on (etzd.stages.register_status; the MuJoCo plant's engine failures are 32-34).
 STATUS_OK = 0
 STATUS_SINGULAR = 1
 STATUS_STROKE = 2
@@ -226,9 +227,6 @@ STATUS_NONFINITE = 4
 STATUS_TRIGGER = 5
 STATUS_ACTUATOR = 6
 STATUS_PLANT = 7
-STATUS_BAD_ACCELERATION = 8  # a physics engine's plant (etzd.mujoco): the engine reset a bad acceleration
-STATUS_BAD_STATE = 9  # ... a bad position or velocity
-STATUS_CONSTRAINT = 10  # ... the closed-chain constraints came apart
 
 STATUS_MESSAGES = {
     STATUS_SINGULAR: "the Jacobian became singular",
@@ -238,7 +236,4 @@ STATUS_MESSAGES = {
     STATUS_TRIGGER: "the trigger returned a non-finite value",
     STATUS_ACTUATOR: "the actuator reported a failure",
     STATUS_PLANT: "the plant reported a failure",
-    STATUS_BAD_ACCELERATION: "the physics engine found a bad acceleration (unstable: more armature or less gain)",
-    STATUS_BAD_STATE: "the physics engine found a bad position or velocity (unstable)",
-    STATUS_CONSTRAINT: "a leg tip separated from its platform anchor (the constraints failed)",
 }

@@ -12,6 +12,7 @@ import math
 
 from .._core import layout as L
 from .._core.jit import njit
+from ._status import STATUS_CONSTRAINT
 
 __all__ = ["free_joint_pose_into", "output_into", "state_status"]
 
@@ -72,5 +73,5 @@ def state_status(qpos, site_xpos, tips, anchors, separation_limit):
         if not math.isfinite(v):
             return L.STATUS_NONFINITE
     if not max_gap(site_xpos, tips, anchors) <= separation_limit:
-        return L.STATUS_CONSTRAINT
+        return STATUS_CONSTRAINT
     return L.STATUS_OK

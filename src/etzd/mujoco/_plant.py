@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import functools
 import inspect
 
 from ..errors import EtzdError
 from ..geometry import StewartPlatform
 from ..plants import Plant
-from . import _runs
+from ..stages import python_plant
 from ._model import model_xml
+from ._runs import MujocoRun
 
 __all__ = ["plant", "OPTIONS"]
 
@@ -37,7 +37,7 @@ def plant(**options) -> Plant:
     -------
     Plant
         Named ``"mujoco"`` with the defaults, ``"mujoco[gain=1e+09,...]"`` otherwise (the name is
-        the run's ``params["plant"]``).  Every run builds its own simulator (``etzd.mujoco._runs``).
+        the run's ``params["plant"]``).  Every run builds its own simulator (a :class:`etzd.stages.PythonPlant`).
 
     Raises
     ------
@@ -54,4 +54,4 @@ def plant(**options) -> Plant:
     settings = ",".join(f"{key}={value!r}" for key, value in sorted(options.items()))
     name = f"mujoco[{settings}]" if options else "mujoco"
     description = "MuJoCo multibody hexapod, velocity-servoed legs" + (f" ({settings})" if options else "")
-    return Plant(name, description, _runs.advance, functools.partial(_runs.init, **options))
+    return python_plant(MujocoRun, name, description, **options)

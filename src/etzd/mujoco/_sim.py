@@ -18,6 +18,7 @@ from ..errors import EtzdError, SimulationError
 from ..kinematics import rotation_matrix
 from ._kernels import free_joint_pose_into, max_gap, output_into, state_status
 from ._model import DEFAULTS, leg_frames, model_xml
+from ._status import STATUS_BAD_ACCELERATION, STATUS_BAD_STATE, STATUS_CONSTRAINT
 
 if TYPE_CHECKING:
     from ..geometry import StewartPlatform
@@ -34,12 +35,10 @@ __all__ = [
     "pose_from_free_joint",
 ]
 
-# The failure codes are the loop's (etzd._core.layout), so a status passes through the plant unchanged.
+# The loop's own codes, and the engine's failures registered with it (``_status``), so that a status
+# passes through the plant unchanged.
 STATUS_OK = L.STATUS_OK
 STATUS_NONFINITE = L.STATUS_NONFINITE
-STATUS_BAD_ACCELERATION = L.STATUS_BAD_ACCELERATION
-STATUS_BAD_STATE = L.STATUS_BAD_STATE
-STATUS_CONSTRAINT = L.STATUS_CONSTRAINT
 STATUS_MESSAGES = {
     code: L.STATUS_MESSAGES[code]
     for code in (STATUS_NONFINITE, STATUS_BAD_ACCELERATION, STATUS_BAD_STATE, STATUS_CONSTRAINT)

@@ -1,0 +1,414 @@
+"""The public stage API: write a trigger, a hold, a plant or an estimator for the one loop.
+
+The loop (docs/design.md, "The sampled-data loop") calls four stages per sample, each a function of
+``(params, state)`` float vectors that the stage owns:
+
+==========  ========================================================  ==============================
+stage       signature                                                 decorator
+==========  ========================================================  ==============================
+trigger     ``J = f(params, state, k, sig)``; an event when ``J > 0``   :func:`trigger_kernel`
+actuator    ``flags = f(params, state, k, sig, command, fresh,        :func:`actuator_kernel`
+            applied)``; ``applied`` (6) what the legs do
+plant       ``status = f(params, state, k, applied, tau, out)``       :func:`plant_kernel`,
+                                                                      or :class:`PythonPlant`
+estimator   ``status = f(params, state, k, model, sig)``              :func:`estimator_kernel`
+==========  ========================================================  ==============================
+
+A decorated kernel is compiled by numba with the loop's signature (and cached on disk when its
+module is a file), so the loop stays compiled; an undecorated Python function of the same
+arguments runs the same loop uncompiled.  The vectors a stage reads and writes have named offsets
+here: ``SIG_*`` (what the trigger and the actuator see at a sample, :func:`view` and
+:func:`etzd.signals` by name), ``OUT_*`` (a plant's output), ``FLAG_*`` (an actuator's flags),
+``STATUS_*`` (why a run stops; :func:`register_status` adds a plant's own), ``MODEL_*`` (the
+platform's model vector).  :class:`Channel` wraps any hold in the channel (delay, loss) and the
+platform's limits.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+from collections.abc import Callable
+
+import numpy as np
+
+from ._core import actuators as _act
+from ._core import layout as L
+from ._core.jit import ACTUATOR_SIG, ESTIMATOR_SIG, HAVE_NUMBA, PLANT_SIG, TRIGGER_SIG, njit
+from .actuators import Actuator, Hold
+from .errors import EtzdError
+from .plants import Plant
+from .triggers import signals
+
+__all__ = [
+    "trigger_kernel",
+    "actuator_kernel",
+    "plant_kernel",
+    "estimator_kernel",
+    "view",
+    "signals",
+    "PythonPlant",
+    "python_plant",
+    "register_status",
+    "status_message",
+    "Channel",
+    "STATUS_USER",
+    "SIG_E",
+    "SIG_E_DOT",
+    "SIG_POSE",
+    "SIG_TWIST",
+    "SIG_U_HELD",
+    "SIG_U_NEW",
+    "SIG_LENGTHS",
+    "SIG_POSE_D",
+    "SIG_TWIST_D",
+    "SIG_T",
+    "SIG_TAU",
+    "SIG_SINCE",
+    "SIG_INTEGRAL",
+    "SIG_SIZE",
+    "OUT_POSE",
+    "OUT_TWIST",
+    "OUT_LENGTHS",
+    "OUT_SIZE",
+    "FLAG_UPDATED",
+    "FLAG_SPEED",
+    "FLAG_STROKE",
+    "STATUS_OK",
+    "STATUS_PLANT",
+    "STATUS_NONFINITE",
+    "MODEL_A",
+    "MODEL_B",
+    "MODEL_C",
+    "MODEL_LMIN",
+    "MODEL_LMAX",
+    "MODEL_SIZE",
+]
+
+# The named offsets of the vectors a stage sees (``etzd._core.layout`` is their one definition).
+SIG_E, SIG_E_DOT, SIG_POSE, SIG_TWIST = L.SIG_E, L.SIG_E_DOT, L.SIG_POSE, L.SIG_TWIST
+SIG_U_HELD, SIG_U_NEW, SIG_LENGTHS = L.SIG_U_HELD, L.SIG_U_NEW, L.SIG_LENGTHS
+SIG_POSE_D, SIG_TWIST_D, SIG_T, SIG_TAU, SIG_SINCE = L.SIG_POSE_D, L.SIG_TWIST_D, L.SIG_T, L.SIG_TAU, L.SIG_SINCE
+SIG_INTEGRAL, SIG_SIZE = L.SIG_INTEGRAL, L.SIG_SIZE
+OUT_POSE, OUT_TWIST, OUT_LENGTHS, OUT_SIZE = L.OUT_POSE, L.OUT_TWIST, L.OUT_LENGTHS, L.OUT_SIZE
+FLAG_UPDATED, FLAG_SPEED, FLAG_STROKE = L.FLAG_UPDATED, L.FLAG_SPEED, L.FLAG_STROKE
+STATUS_OK, STATUS_PLANT, STATUS_NONFINITE = L.STATUS_OK, L.STATUS_PLANT, L.STATUS_NONFINITE
+MODEL_A, MODEL_B, MODEL_C, MODEL_LMIN, MODEL_LMAX = L.OFF_A, L.OFF_B, L.OFF_C, L.OFF_LMIN, L.OFF_LMAX
+MODEL_SIZE = L.MODEL_SIZE
+
+#: The first status code a plant may register (:func:`register_status`); lower ones are etzd's.
+STATUS_USER = 32
+
+_VIEWS = {
+    "e": L.SIG_E,
+    "e_dot": L.SIG_E_DOT,
+    "pose": L.SIG_POSE,
+    "twist": L.SIG_TWIST,
+    "u_held": L.SIG_U_HELD,
+    "u_new": L.SIG_U_NEW,
+    "leg_lengths": L.SIG_LENGTHS,
+    "pose_desired": L.SIG_POSE_D,
+    "twist_desired": L.SIG_TWIST_D,
+    "integral": L.SIG_INTEGRAL,
+}
+
+
+def _kernel(signature, what: str) -> Callable[[Callable], Callable]:
+    def decorate(func: Callable) -> Callable:
+        if not callable(func):
+            raise EtzdError(f"{what}: expected a function, got {func!r}")
+        source = inspect.getsourcefile(func) if inspect.isfunction(func) else None
+        cache = source is not None and os.path.isfile(source)  # a notebook's or exec's function compiles uncached
+        if not HAVE_NUMBA:
+            return njit()(func)
+        import numba
+
+        compiled = numba.njit(signature, cache=cache, error_model="numpy")(func)
+        if not hasattr(compiled, "py_func"):  # NUMBA_DISABLE_JIT=1
+            compiled.py_func = compiled
+        return compiled
+
+    return decorate
+
+
+def trigger_kernel(func: Callable) -> Callable:
+    """Compile ``J = func(params, state, k, sig)`` as a trigger kernel (an event when ``J > 0``).
+
+    Parameters
+    ----------
+    func : callable
+        Reads ``sig`` (offsets ``SIG_*``), may keep memory in ``state``; returns a float.
+
+    Returns
+    -------
+    callable
+        A numba function with the loop's trigger signature (the function itself without numba).
+    """
+    return _kernel(TRIGGER_SIG, "trigger_kernel")(func)
+
+
+def actuator_kernel(func: Callable) -> Callable:
+    """Compile ``flags = func(params, state, k, sig, command, fresh, applied)`` as a hold's kernel.
+
+    Parameters
+    ----------
+    func : callable
+        Writes into ``applied`` (6,) the leg velocities over ``[t_k, t_k + tau)`` from the
+        transmitted ``command`` (6,) (``fresh``: transmitted at this sample); returns ``FLAG_*``
+        bits (``>= 0``) or a negative number to stop the run.
+
+    Returns
+    -------
+    callable
+    """
+    return _kernel(ACTUATOR_SIG, "actuator_kernel")(func)
+
+
+def plant_kernel(func: Callable) -> Callable:
+    """Compile ``status = func(params, state, k, applied, tau, out)`` as a plant's ``advance``.
+
+    Parameters
+    ----------
+    func : callable
+        Moves ``state`` over one period with ``applied`` (6,) held and writes the output at the
+        new state into ``out`` (offsets ``OUT_*``); returns ``STATUS_OK`` or a registered code.
+
+    Returns
+    -------
+    callable
+    """
+    return _kernel(PLANT_SIG, "plant_kernel")(func)
+
+
+def estimator_kernel(func: Callable) -> Callable:
+    """Compile ``status = func(params, state, k, model, sig)`` as an estimator stage.
+
+    Parameters
+    ----------
+    func : callable
+        Replaces the measured pose in ``sig`` (and ``e``; a measured twist) by its estimate;
+        ``sig[SIG_U_HELD]`` is the command held over the last period.
+
+    Returns
+    -------
+    callable
+    """
+    return _kernel(ESTIMATOR_SIG, "estimator_kernel")(func)
+
+
+def view(sig: np.ndarray, name: str) -> np.ndarray:
+    """The 6-vector ``name`` of a ``sig`` vector, as a view (writing it writes ``sig``).
+
+    Parameters
+    ----------
+    sig : ndarray, shape (SIG_SIZE,)
+    name : str
+        ``e``, ``e_dot``, ``pose``, ``twist``, ``u_held``, ``u_new``, ``leg_lengths``,
+        ``pose_desired``, ``twist_desired`` or ``integral``.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+    """
+    if name not in _VIEWS:
+        raise EtzdError(f"view: unknown signal {name!r} (known: {', '.join(_VIEWS)})")
+    return sig[_VIEWS[name] : _VIEWS[name] + 6]
+
+
+def register_status(code: int, message: str) -> int:
+    """Name a status code a plant (or any stage) returns to stop a run.
+
+    Parameters
+    ----------
+    code : int
+        ``>= STATUS_USER``, not yet registered.
+    message : str
+        One line: what happened (the run's :class:`etzd.SimulationError` quotes it).
+
+    Returns
+    -------
+    int
+        ``code``.
+
+    Raises
+    ------
+    EtzdError
+        A code below ``STATUS_USER`` or one already registered with another message.
+    """
+    if isinstance(code, bool) or not isinstance(code, (int, np.integer)) or code < STATUS_USER:
+        raise EtzdError(f"register_status: expected a whole number >= {STATUS_USER}, got {code!r}")
+    if not isinstance(message, str) or not message.strip() or "\n" in message:
+        raise EtzdError(f"register_status: expected a one-line message, got {message!r}")
+    known = L.STATUS_MESSAGES.get(int(code))
+    if known is not None and known != message:
+        raise EtzdError(f"register_status: code {int(code)} is already {known!r}")
+    L.STATUS_MESSAGES[int(code)] = message
+    return int(code)
+
+
+def status_message(code: int) -> str:
+    """What a status code means (``"unknown status <code>"`` for an unregistered one).
+
+    Parameters
+    ----------
+    code : int
+
+    Returns
+    -------
+    str
+    """
+    return L.STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
+
+
+class PythonPlant:
+    """A plant with Python state (a physics engine): one instance per run.
+
+    Subclass it and implement :meth:`step` (and :meth:`output`); :func:`python_plant` makes the
+    :class:`etzd.Plant` that :func:`etzd.simulate` and the registries take.  The loop then runs its
+    Python definition around the compiled control step.
+
+    Parameters
+    ----------
+    platform : StewartPlatform
+        The geometry the plant moves.
+    pose0 : ndarray, shape (6,)
+        The true pose at ``t = 0``.
+    jacobian : int
+        The controller's Jacobian kind (a physical plant ignores it).
+    """
+
+    def __init__(self, platform, pose0: np.ndarray, jacobian: int) -> None:
+        self.platform = platform
+        self.pose = np.array(pose0, dtype=float)
+
+    def output(self, out: np.ndarray) -> None:
+        """Write the output at the current state into ``out`` (``OUT_*``): pose, twist, leg lengths.
+
+        Parameters
+        ----------
+        out : ndarray, shape (OUT_SIZE,)
+        """
+        out[OUT_POSE : OUT_POSE + 6] = self.pose
+        out[OUT_TWIST : OUT_TWIST + 6] = 0.0
+        out[OUT_LENGTHS : OUT_LENGTHS + 6] = self.platform.leg_lengths(self.pose)
+
+    def step(self, k: int, applied: np.ndarray, tau: float, out: np.ndarray) -> int:
+        """Advance one period with the leg velocities ``applied`` (6,) held; write ``out``.
+
+        Parameters
+        ----------
+        k : int
+            The sample the period starts at.
+        applied : ndarray, shape (6,)
+            m/s.
+        tau : float
+            s.
+        out : ndarray, shape (OUT_SIZE,)
+
+        Returns
+        -------
+        int
+            ``STATUS_OK`` or a code of :func:`register_status`.
+        """
+        raise NotImplementedError(f"{type(self).__name__}.step")
+
+    def close(self) -> None:
+        """Release what the run held (called once after the run, also when it fails)."""
+
+    def advance(self, params, state, k, applied, tau, out) -> int:
+        """The loop's plant signature, calling :meth:`step`."""
+        return self.step(k, applied, tau, out)
+
+
+def python_plant(cls: type, name: str, description: str = "", **options) -> Plant:
+    """The :class:`etzd.Plant` of a :class:`PythonPlant` subclass: ``cls(platform, pose0, jacobian,
+    **options)`` is built for every run.
+
+    Parameters
+    ----------
+    cls : type
+        A subclass of :class:`PythonPlant`.
+    name, description : str
+        The plant's name (the run's ``params["plant"]``) and one line.
+    **options
+        Passed to ``cls`` for every run.
+
+    Returns
+    -------
+    Plant
+    """
+    if not (isinstance(cls, type) and issubclass(cls, PythonPlant)):
+        raise EtzdError(f"python_plant: expected a subclass of etzd.stages.PythonPlant, got {cls!r}")
+    return Plant(name, description, advance=None, start=_Start(cls, options))
+
+
+class _Start:
+    """A picklable per-run factory (``Plant.start``): pool workers rebuild it by class path."""
+
+    def __init__(self, cls: type, options: dict) -> None:
+        self.cls, self.options = cls, options
+
+    def __call__(self, platform, pose0, jacobian) -> PythonPlant:
+        return self.cls(platform, pose0, jacobian, **self.options)
+
+
+class Channel(Hold):
+    """Any hold behind the channel (delay, loss) and within the platform's limits.
+
+    The inner hold's kernel gets the commands that arrive (``fresh``: one arrived at this sample,
+    ``delay`` periods after it was sent, unless lost); what it applies is then clipped at the leg
+    speed limit and stopped at the stroke, as the built-in holds are.
+
+    Parameters
+    ----------
+    hold : Actuator
+        The inner hold (its own kernel, parameters and state).
+    limits : bool
+        Enforce the speed limit and the stroke.
+    delay, loss, seed
+        As :class:`etzd.Hold`'s.
+    """
+
+    def __init__(self, hold: Actuator, limits: bool = True, delay: int = 0, loss: float = 0.0, seed: int = 0) -> None:
+        if not isinstance(hold, Actuator):
+            raise EtzdError(f"Channel: expected an etzd Actuator to wrap, got {hold!r}")
+        super().__init__(limits, delay, loss, seed)
+        self.inner = hold
+        self.name = f"{hold.name}+channel"
+        self.description = f"{hold.name} behind a channel (delay {self.delay}, loss {self.loss:g})"
+        self.bytes_per_update = hold.bytes_per_update
+        self._channel_state = L.AST_LINE + self.delay * L.AST_SLOT
+        inner_kernel = hold.kernel_function
+        split = self._channel_state
+        channel = getattr(_act._channel, "py_func", _act._channel)
+        limit = getattr(_act._limits_into, "py_func", _act._limits_into)
+
+        def kernel(params, state, k, sig, command, fresh, applied):
+            outer, inner_state = state[:split], state[split:]
+            if fresh:
+                outer[L.AST_PACKET : L.AST_PACKET + 6] = command
+            arrived = channel(params, outer, k, fresh, 6)
+            received = outer[L.AST_RX : L.AST_RX + 6].copy()
+            flags = int(inner_kernel(params[L.ACT_SIZE :], inner_state, k, sig, received, arrived, applied))
+            if flags < 0:
+                return flags
+            return flags | limit(params, sig, applied)
+
+        self.kernel = kernel
+
+    @property
+    def state_size(self) -> int:  # type: ignore[override]
+        return self._channel_state + max(int(self.inner.state_size), 1)
+
+    def params(self, platform, tau: float, pose_desired=None, twist_desired=None) -> np.ndarray:
+        inner = np.ascontiguousarray(self.inner.params(platform, tau, pose_desired, twist_desired), float)
+        return np.concatenate([super().params(platform, tau, pose_desired, twist_desired), inner])
+
+    def upload_bytes(self, samples: int) -> int:
+        return self.inner.upload_bytes(samples)
+
+    def as_dict(self) -> dict:
+        out = super().as_dict()
+        out["actuator"] = self.name
+        out["inner"] = self.inner.as_dict()
+        return out
