@@ -5,8 +5,9 @@ A custom trigger
 A trigger is one function, ``kernel(params, state, k, sig) -> J``: the loop recomputes and
 transmits the command when ``J > 0``.  ``sig`` holds what the loop measured at sample ``k`` (the
 error, its rate, the held command, ...; :func:`etzd.signals` builds one by name).  Compiled with
-numba at the loop's trigger signature, the kernel keeps the whole run compiled; a plain Python
-function of the same arguments runs the very same loop uncompiled (slower, identical results).
+numba at the loop's trigger signature (:func:`etzd.stages.trigger_kernel`), the kernel keeps the
+whole run compiled; a plain Python function of the same arguments runs the very same loop
+uncompiled (slower, identical results).  :mod:`etzd.stages` names the offsets of ``sig``.
 
 Here: send-on-delta with a *relative* floor, ``|e| > epsilon + rho |e_at_last_update|``, which
 remembers the error of the last update in its ``state``.
@@ -16,15 +17,14 @@ remembers the error of the last update in its ``state``.
 import numpy as np
 
 import etzd
-from etzd._core import layout
-from etzd._core.jit import TRIGGER_SIG, njit
+from etzd import stages
 
 
-@njit(TRIGGER_SIG)
+@stages.trigger_kernel
 def drift_kernel(params, state, k, sig):
     epsilon, rho = params[0], params[1]
-    e = np.max(np.abs(sig[layout.SIG_E : layout.SIG_E + 6]))
-    if sig[layout.SIG_SINCE] == 0.0:  # an update just happened: remember its error
+    e = np.max(np.abs(sig[stages.SIG_E : stages.SIG_E + 6]))
+    if sig[stages.SIG_SINCE] == 0.0:  # an update just happened: remember its error
         state[0] = e
     return e - (epsilon + rho * state[0])
 

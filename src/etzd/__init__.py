@@ -44,7 +44,6 @@ _LAZY: dict[str, str | None] = {
             "MixedTrigger",
             "DynamicTrigger",
             "signals",
-            "TRIGGERS",
         ),
         "triggers",
     ),
@@ -106,7 +105,6 @@ __all__ = [
     "MixedTrigger",
     "DynamicTrigger",
     "signals",
-    "TRIGGERS",
     "Actuator",
     "Hold",
     "FirstOrderHold",
@@ -200,7 +198,6 @@ if TYPE_CHECKING:  # the names as static analysers and IDEs see them
     from .sensors import Sensor
     from .simulate import run_plan, simulate
     from .triggers import (
-        TRIGGERS,
         AlwaysTrigger,
         DynamicTrigger,
         LyapunovFloorTrigger,

@@ -1,20 +1,47 @@
-"""One small registry class behind tasks, triggers, controllers, actuators and plants.
+"""One small registry class behind tasks, controllers (the rules), actuators, plants and estimators.
 
 The CLI's ``choices``, ``etzd tasks`` and the report's lists come from these registries, never
 from a hand-typed list; a user's own entry registered here is swept and reproduced like the
-built-ins.
+built-ins.  An entry may be an import path, ``"pkg.module:object"``, imported when first looked up:
+such a registration is replayed in every batch worker (a spawned process, a Dask worker on another
+machine; :func:`path_registrations`), where an object registered at run time would be unknown.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+import importlib
+import re
+from collections.abc import Callable, Iterable, Iterator
 from typing import Generic, TypeVar
 
 from .errors import EtzdError
 
-__all__ = ["Registry"]
+__all__ = ["Registry", "path_registrations", "replay_registrations"]
 
 T = TypeVar("T")
+
+_PATH = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*:[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*$")
+_REGISTRIES: dict[str, Registry] = {}  # every registry by its kind, for the workers' replay
+
+
+class _Path:
+    """An entry given as ``"pkg.module:object"``: imported at the first lookup."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+
+    def resolve(self, kind: str, name: str, error: type[EtzdError]):
+        module, _, attribute = self.path.partition(":")
+        try:
+            value = importlib.import_module(module)
+        except ImportError as exc:
+            raise error(f"{kind} {name!r}: cannot import {module!r} ({exc})") from None
+        for part in attribute.split("."):
+            try:
+                value = getattr(value, part)
+            except AttributeError:
+                raise error(f"{kind} {name!r}: {module!r} has no {attribute!r}") from None
+        return value
 
 
 class Registry(Generic[T]):
@@ -33,6 +60,8 @@ class Registry(Generic[T]):
         self.error = error
         self._entries: dict[str, T] = {}
         self._descriptions: dict[str, str] = {}
+        self._paths: dict[str, str] = {}  # names registered by import path, with the path
+        _REGISTRIES.setdefault(kind, self)
 
     def add(self, name: str, entry: T, description: str | None = None, replace: bool = False) -> T:
         """Register ``entry`` under ``name``.
@@ -41,10 +70,11 @@ class Registry(Generic[T]):
         ----------
         name : str
             Non-empty, without surrounding spaces.
-        entry : object
-            What the name stands for (a factory, a class, a plant, ...).
+        entry : object or str
+            What the name stands for (a factory, a class, a plant, ...), or its import path
+            ``"pkg.module:object"``, imported at the first lookup (and in every batch worker).
         description : str, optional
-            One line; ``entry.description`` when omitted.
+            One line; ``entry.description`` when omitted (for an import path: the path).
         replace : bool
             Replace an entry of the same name instead of refusing.
 
@@ -62,9 +92,45 @@ class Registry(Generic[T]):
             raise EtzdError(f"{self.kind} name: expected a non-empty name without surrounding spaces, got {name!r}")
         if name in self._entries and not replace:
             raise EtzdError(f"{self.kind} {name!r} is already registered (pass replace=True to replace it)")
+        self._paths.pop(name, None)
+        if isinstance(entry, str):
+            if not _PATH.match(entry):
+                raise EtzdError(f"{self.kind} {name!r}: {entry!r} is not an import path (pkg.module:object)")
+            self._paths[name] = entry
+            self._entries[name] = _Path(entry)  # type: ignore[assignment]
+            self._descriptions[name] = description if description is not None else entry
+            return entry  # type: ignore[return-value]
         self._entries[name] = entry
         self._descriptions[name] = description if description is not None else getattr(entry, "description", "")
         return entry
+
+    def remove(self, name: str) -> None:
+        """Unregister ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A registered name.
+
+        Raises
+        ------
+        EtzdError
+            (the registry's error class) For an unknown name.
+        """
+        if name not in self._entries:
+            self.get(name)  # raises, listing the known names
+        del self._entries[name]
+        del self._descriptions[name]
+        self._paths.pop(name, None)
+
+    def paths(self) -> dict[str, str]:
+        """The names registered by import path, with their paths.
+
+        Returns
+        -------
+        dict of str to str
+        """
+        return dict(self._paths)
 
     def register(self, name: str, description: str | None = None, replace: bool = False) -> Callable[[T], T]:
         """Decorator form of :meth:`add`.
@@ -91,9 +157,15 @@ class Registry(Generic[T]):
 
     def get(self, name: str) -> T:
         try:
-            return self._entries[name]
+            entry = self._entries[name]
         except (KeyError, TypeError):
             raise self.error(f"unknown {self.kind} {name!r} (known: {', '.join(self._entries)})") from None
+        if isinstance(entry, _Path):
+            entry = entry.resolve(self.kind, name, self.error)
+            self._entries[name] = entry  # imported once; paths() still names it for the workers
+            if self._descriptions[name] == self._paths[name]:
+                self._descriptions[name] = getattr(entry, "description", "") or self._paths[name]
+        return entry
 
     __getitem__ = get
 
@@ -146,3 +218,34 @@ class Registry(Generic[T]):
 
     def __repr__(self) -> str:
         return f"Registry({self.kind!r}: {', '.join(self._entries)})"
+
+
+def path_registrations() -> tuple[tuple[str, str, str], ...]:
+    """Every entry registered by import path in this process: ``(kind, name, path)`` triples.
+
+    Returns
+    -------
+    tuple
+        What a batch worker replays (:func:`replay_registrations`) before its first run.
+    """
+    return tuple((kind, name, path) for kind, reg in _REGISTRIES.items() for name, path in reg.paths().items())
+
+
+def replay_registrations(registrations: Iterable[tuple[str, str, str]]) -> None:
+    """Register ``(kind, name, path)`` triples (:func:`path_registrations` of another process) here.
+
+    Parameters
+    ----------
+    registrations : iterable of (str, str, str)
+
+    Raises
+    ------
+    EtzdError
+        A kind no registry of this process has.
+    """
+    for kind, name, path in registrations:
+        registry = _REGISTRIES.get(kind)
+        if registry is None:
+            raise EtzdError(f"registration of {kind} {name!r}: no {kind} registry in this process")
+        if registry.paths().get(name) != path:
+            registry.add(name, path, replace=True)

@@ -14,7 +14,8 @@ same arguments (the same loop then runs uncompiled).  ``state`` is a float array
 use as memory; it is zeroed by :meth:`etzd.Controller.reset` and before every run.
 
 Norms are infinity norms: ``|e|`` is the largest of the six error components (m and rad mixed,
-as MAPE and MAOE are), ``|u|`` the fastest leg (m/s).  Built-in rules (``TRIGGERS``), with what a
+as MAPE and MAOE are), ``|u|`` the fastest leg (m/s).  Built-in rules (registered, each with the ZD law,
+in the one rule registry :data:`etzd.CONTROLLERS`), with what a
 sample costs besides measuring:
 
 ==================  ===================================================  ===========================
@@ -39,7 +40,6 @@ from ._core import layout as L
 from ._core import triggers as kernels
 from ._validate import MAX_GAIN, MAX_SAMPLES, integer, non_negative_number, positive_number, whole_number
 from .errors import EtzdError
-from .registry import Registry
 
 __all__ = [
     "signals",
@@ -51,7 +51,6 @@ __all__ = [
     "RelativeTrigger",
     "MixedTrigger",
     "DynamicTrigger",
-    "TRIGGERS",
 ]
 
 #: Largest state vector a trigger may ask for, floats (8 MB): far above any rule's memory.
@@ -429,13 +428,3 @@ class DynamicTrigger(Trigger):
 
     def rule_params(self) -> dict:
         return {"sigma": self.sigma, "delta": self.delta, "beta": self.beta, "theta": self.theta, "eta0": self.eta0}
-
-
-TRIGGERS: Registry = Registry("trigger")
-TRIGGERS.add("always", AlwaysTrigger, "J = 1: every sample (ZD)")
-TRIGGERS.add("lyapunov", LyapunovTrigger, "J = V_dot + gamma V (eq. 4)")
-TRIGGERS.add("lyapunov-floor", LyapunovFloorTrigger, "eq. 4, and no update while |e|_inf <= epsilon")
-TRIGGERS.add("threshold", ThresholdTrigger, "send-on-delta: |e|_inf > epsilon (Miskowicz 2006)")
-TRIGGERS.add("relative", RelativeTrigger, "|u_held - u_new| > sigma |u_new| (Tabuada 2007)")
-TRIGGERS.add("mixed", MixedTrigger, "|u_held - u_new| > sigma |u_new| + delta (Donkers & Heemels 2012)")
-TRIGGERS.add("dynamic", DynamicTrigger, "mixed rule with a filter state eta (Girard 2015)")

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from ..config import RunConfig
 from ..errors import EtzdError
 from ..plugins import loaded
+from ..registry import path_registrations
 from . import worker
 
 __all__ = ["ChunkSizer", "ChunkStats", "run_chunks", "TARGET_SECONDS", "CHUNKS_PER_WORKER", "MAX_ATTEMPTS"]
@@ -124,13 +125,15 @@ def run_chunks(
     futures: dict[cf.Future, tuple[list[int], int, cf.Executor]] = {}
 
     plugins = tuple(loaded())
+    registrations = path_registrations()
 
     def submit(indices: list[int], attempt: int) -> None:
         items = [(specs[i].to_dict(), keep_trace) for i in indices]
         for _ in range(MAX_ATTEMPTS):
             executor = pool.executor
             try:
-                futures[executor.submit(worker.run_chunk, items, attempt, plugins)] = (indices, attempt, executor)
+                future = executor.submit(worker.run_chunk, items, attempt, plugins, registrations)
+                futures[future] = (indices, attempt, executor)
                 return
             except cf.BrokenExecutor:  # a worker died between two chunks: the pool refuses work
                 pool.renew()

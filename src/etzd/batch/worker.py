@@ -11,6 +11,7 @@ import time
 from ..config import RunConfig
 from ..errors import EtzdError
 from ..plugins import import_plugins
+from ..registry import replay_registrations
 from ..results import ARRAY_FIELDS, SimulationResult
 
 __all__ = ["simulate_one", "run_record", "run_chunk"]
@@ -32,15 +33,20 @@ def run_record(config: RunConfig, keep_trace: bool) -> tuple[dict, dict | None]:
 
 
 def run_chunk(
-    items: list[tuple[dict, bool]], attempt: int = 0, plugins: tuple[str, ...] = ()
+    items: list[tuple[dict, bool]],
+    attempt: int = 0,
+    plugins: tuple[str, ...] = (),
+    registrations: tuple[tuple[str, str, str], ...] = (),
 ) -> list[tuple[dict, dict | None, float]]:
     """Worker entry point: ``(configuration dict, keep arrays)`` pairs in, ``(record, arrays, seconds)`` out.
 
     ``attempt`` is unused by the work; it makes a resubmitted chunk a new task for executors that
     name tasks by their arguments (Dask's ``pure=True``).  ``plugins`` (:func:`etzd.plugins.loaded`
-    of the client) are imported first, once per worker process, so that their names resolve here.
+    of the client) are imported first, once per worker process, then the client's registrations by
+    import path (:func:`etzd.registry.path_registrations`) are replayed, so that their names resolve here.
     """
     import_plugins(plugins, "a batch worker")
+    replay_registrations(registrations)
     out = []
     for config, keep in items:
         start = time.perf_counter()
