@@ -92,5 +92,5 @@ def test_a_spawned_worker_knows_a_name_registered_by_path(scratch_rule):
     ((record, _, _),) = _spawned(items, path_registrations())
     assert record["error"] is None and record["params"]["controller"] == "threshold"
     assert record["metrics"]["update_count"] > 0
-    ((record, _, _),) = _spawned(items, ())  # without the replay the spawned process has never heard of it
-    assert "unknown controller 'by-path-threshold'" in record["error"]
+    with pytest.raises(EtzdError, match="unknown controller 'by-path-threshold'"):  # never heard of it
+        _spawned(items, ())
