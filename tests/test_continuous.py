@@ -293,8 +293,11 @@ def test_bad_input(kwargs, match):
 
 
 def test_bad_controller_and_factory_tolerances():
-    with pytest.raises(etzd.EtzdError, match="controller"):
-        simulate_continuous(PLATFORM, "rhomboid", etzd.ThresholdZD(50), duration=0.01)
+    with pytest.raises(etzd.EtzdError, match="continuous form .* not 'relative'"):
+        simulate_continuous(PLATFORM, "rhomboid", etzd.RelativeZD(50), duration=0.01)
+    python_rule = etzd.Controller(50, _PythonThreshold())
+    with pytest.raises(etzd.EtzdError, match="compiled trigger with a continuous form"):
+        simulate_continuous(PLATFORM, "rhomboid", python_rule, duration=0.01)
     with pytest.raises(etzd.EtzdError, match="min_interval"):
         simulate_continuous(PLATFORM, "rhomboid", etzd.ETZD(50, 15, min_interval=2), duration=0.01)
     for bad in (0.0, -1.0, float("inf")):
@@ -309,3 +312,30 @@ def test_singular_start_is_one_line():
     with pytest.raises(etzd.EtzdError) as info:
         simulate_continuous(PLATFORM, "rhomboid", etzd.ZD(50), duration=0.01, initial_pose=far)
     assert "\n" not in str(info.value)
+
+
+class _PythonThreshold(etzd.ThresholdTrigger):
+    """Send-on-delta as a plain Python kernel: a continuous form, but not compiled."""
+
+    def __init__(self):
+        super().__init__(1e-6)
+
+    @staticmethod
+    def kernel(params, state, k, sig):
+        return float(np.max(np.abs(sig[:6])) - params[0])
+
+
+@pytest.mark.parametrize("plant", ["pose", "legs"])
+def test_any_trigger_with_a_continuous_form_is_an_event_of_continuous_time(plant):
+    """Send-on-delta and the floored ETZD run as events of continuous time through their own kernels:
+    the compiled integrator equals scipy's, a floor above every error leaves the first update alone,
+    and a finer threshold fires more often."""
+    kwargs = {"plant": plant, "jacobian": "exact", "duration": 0.3, "min_dwell": 5e-4}
+    fine = simulate_continuous(PLATFORM, "rhomboid", etzd.ThresholdZD(50, 1e-6), **kwargs)
+    scipy = simulate_continuous(PLATFORM, "rhomboid", etzd.ThresholdZD(50, 1e-6), integrator="scipy", **kwargs)
+    coarse = simulate_continuous(PLATFORM, "rhomboid", etzd.ThresholdZD(50, 1e-5), **kwargs)
+    assert fine.update_count == scipy.update_count and np.allclose(fine.pose_actual, scipy.pose_actual, atol=1e-12)
+    assert 1 < coarse.update_count < fine.update_count
+    np.testing.assert_allclose(fine.J, np.abs(fine.error).max(axis=1) - 1e-6, rtol=0, atol=1e-15)  # its own kernel
+    floor = simulate_continuous(PLATFORM, "rhomboid", etzd.ETZDFloor(50, 15, 1.0), **kwargs)
+    assert floor.update_count == 1 and np.all(floor.J < 0)  # |e| never reaches 1: only t = 0 updates

@@ -151,5 +151,5 @@ def test_a_continuous_run_configuration_refuses_what_it_cannot_run(change, match
     fields = {"plant": "pose", "jacobian": "paper", "actuator": "ideal", "discretisation": "continuous", **change}
     with pytest.raises(EtzdError, match=match):
         RunConfig("rhomboid", "etzd", 50, 15, **fields)
-    with pytest.raises(EtzdError, match="zd or etzd"):
-        RunConfig("rhomboid", "threshold", 50, discretisation="continuous", actuator="ideal", options={"epsilon": 1e-6})
+    with pytest.raises(EtzdError, match="continuous form .* not 'relative'"):
+        RunConfig("rhomboid", "relative", 50, discretisation="continuous", actuator="ideal", plant="pose")

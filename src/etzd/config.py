@@ -251,8 +251,8 @@ class RunConfig:
         (docs/design.md) or the command just computed.
     discretisation : str
         ``"sampled"``: the sampled loop (:func:`etzd.simulate`); or a continuous-time run of
-        :data:`etzd.continuous.DISCRETISATIONS` (:func:`etzd.simulate_continuous`: ZD or ETZD,
-        plant ``"pose"`` or ``"legs"``, the ideal actuator and sensor).
+        :data:`etzd.continuous.DISCRETISATIONS` (:func:`etzd.simulate_continuous`: a trigger with a
+        continuous form, plant ``"pose"`` or ``"legs"``, the ideal actuator and sensor).
     estimator : {"none", "kalman"}
         What the law and the trigger see of the pose (:class:`etzd.Estimator`).
     estimator_gain, estimator_bias_gain : float
@@ -375,8 +375,12 @@ class RunConfig:
         if self.discretisation == "sampled":
             return
         what = f"discretisation {self.discretisation!r}"
-        if self.controller not in ("zd", "etzd") or self.options:
-            raise EtzdError(f"{what} runs the zd or etzd controller without options, not {self.controller!r}")
+        trigger = self.build_controller().trigger
+        if not (trigger.continuous and trigger.compiled):
+            raise EtzdError(
+                f"{what} runs a controller whose trigger has a continuous form (zd, etzd, etzd-floor, threshold), "
+                f"not {self.controller!r}"
+            )
         if self.plant not in CONTINUOUS_PLANTS:
             raise EtzdError(f"{what} integrates plant {' or '.join(map(repr, CONTINUOUS_PLANTS))}, not {self.plant!r}")
         if self.realistic:

@@ -1,4 +1,4 @@
-"""Continuous-time simulation: the plant by scipy's RK45, ETZD's trigger as an event function.
+"""Continuous-time simulation: the plant by scipy's RK45, the controller's trigger as an event function.
 
 The sampled loop (:func:`etzd.simulate`) evaluates the trigger at the samples ``t_k = k tau``.
 :func:`etzd.simulate_continuous` integrates the plant by the algorithm of ``scipy.integrate.solve_ivp``
@@ -6,8 +6,9 @@ The sampled loop (:func:`etzd.simulate`) evaluates the trigger at the samples ``
 ``solve_ivp`` to rounding; ``integrator="scipy"`` calls ``solve_ivp`` itself) and recomputes the
 held input ``u = A(r) (r_d_dot + lambda e)`` (eq. 2, the run's Jacobian kind) at ``t = 0`` and then
 
-* ``check="event"``: whenever ``J(t) = e.e_dot + gamma e.e / 2`` (eq. 4; ``e_dot = r_d_dot -
-  A^-1(r) u_held``, the ideal twist) crosses zero upward, located by a terminal event function
+* ``check="event"``: whenever the trigger's ``J(t)`` -- its own kernel, on the signals at ``t``:
+  for ETZD ``J = e.e_dot + gamma e.e / 2`` (eq. 4; ``e_dot = r_d_dot - A^-1(r) u_held``, the ideal
+  twist) -- crosses zero upward, located by a terminal event function
   (direction +1; scipy brackets a sign change at the steps' ends and solves it with brentq on the
   dense output); integration restarts at each event.  For ZD: the continuous law, ``u`` recomputed
   inside the right-hand side at every ``t`` (each evaluation counts as a recomputation).
@@ -45,18 +46,19 @@ from . import defaults
 from ._core import events as compiled
 from ._core import ivp as kernels
 from ._core import layout as L
+from ._core.jit import ensure_compiled
 from ._core.loop import fires
 from ._setup import initial_pose_of, resolve_task, run_params, task_arrays
 from ._validate import MAX_TIME, non_negative_number, positive_number
 from .actuators import get_actuator
-from .controllers import ETZD, ZD, Controller
+from .controllers import Controller
 from .errors import EtzdError, SimulationError
 from .geometry import StewartPlatform
 from .kinematics import JACOBIAN_KINDS
 from .plan import check_jacobian, check_rate, check_samples
 from .plants import get_plant
 from .results import SimulationResult
-from .triggers import LyapunovTrigger
+from .triggers import AlwaysTrigger
 
 __all__ = [
     "simulate_continuous",
@@ -125,6 +127,7 @@ class _System:
 
     ctx: np.ndarray
     grid: np.ndarray
+    rule: tuple  # the trigger: (compiled kernel, params, state, sig)
     work: np.ndarray = field(default_factory=lambda: np.zeros((6, 6, 6)))
 
     def _check(self, t: float) -> None:
@@ -139,7 +142,8 @@ class _System:
         return f
 
     def trigger(self, t: float, y: np.ndarray) -> float:
-        J = kernels.trigger_value(t, y, self.ctx, self.grid, self.work)
+        y = np.ascontiguousarray(y, dtype=float)
+        J = ensure_compiled(kernels.trigger_value)(t, y, self.ctx, self.grid, self.work, self.rule)
         if self.ctx[L.CT_STATUS] != 0.0:
             self._check(t)
         return J
@@ -247,16 +251,15 @@ def _run_law(system: _System, y0: np.ndarray, record: _Record, opts: dict) -> No
 def _run_samples(system: _System, y0: np.ndarray, record: _Record, opts: dict, tau: float, trigger) -> None:
     """The sampled loop's decisions (docs/design.md steps 1-3), each period by one ``solve_ivp`` call.
 
-    ``trigger``: the controller's (ETZD: eq. 4 with ``ctx``'s gamma; ZD: ``J = 1``), for its
-    ``min_interval`` and ``max_interval``.
+    ``trigger``: the controller's, for its ``min_interval`` and ``max_interval``; its kernel is
+    ``system.rule``'s.
     """
     times = record.times
-    lyapunov = isinstance(trigger, LyapunovTrigger)
     y, since = y0, 0
     for k in range(times.size):
         t = times[k]
         before = system.u.copy()
-        J = system.trigger(t, y) if lyapunov else 1.0
+        J = system.trigger(t, y)
         fire = fires.py_func(k, J, since, trigger.min_interval, trigger.max_interval)
         if fire:
             system.command(t, y)
@@ -267,17 +270,19 @@ def _run_samples(system: _System, y0: np.ndarray, record: _Record, opts: dict, t
             y = _solve(system, k * tau, k * tau + tau, y, opts).y[:, -1]
 
 
-def _run_compiled(system: _System, y0: np.ndarray, record: _Record, opts: dict, min_dwell: float, etzd: bool):
-    """:func:`_run_events` (ETZD) or :func:`_run_law` (ZD) in one compiled call, scipy's algorithm."""
+def _run_compiled(system: _System, y0: np.ndarray, record: _Record, opts: dict, min_dwell: float, law: bool):
+    """:func:`_run_events` (a trigger) or :func:`_run_law` (ZD) in one compiled call, scipy's algorithm."""
     tol = np.array([opts["rtol"], opts["atol"], opts["max_step"]])
     args = (system.ctx, system.grid, system.work, np.array(y0, dtype=float), record.times, tol)
     outputs = (record.states, record.u_before, record.u_after)
-    if etzd:
+    if not law:
         event_times = np.empty(MAX_EVENTS_PER_SAMPLE * (record.times.size + 1) + 2)
-        rows, events, status, t = compiled.run_events(*args, min_dwell, MAX_EVENTS_PER_SAMPLE, *outputs, event_times)
+        run_events = ensure_compiled(compiled.run_events)
+        limits = (min_dwell, MAX_EVENTS_PER_SAMPLE)
+        rows, events, status, t = run_events(*args, *limits, *outputs, event_times, system.rule)
         record.event_times = event_times[:events].tolist()
     else:
-        rows, events, status, t = compiled.run_law(*args, *outputs)
+        rows, events, status, t = ensure_compiled(compiled.run_law)(*args, *outputs, system.rule)
         record.events = int(events)
     record.rows = int(rows)
     if status != L.STATUS_OK:
@@ -308,14 +313,14 @@ def _grid(task, tau: float, n: int, pose_d: np.ndarray, twist_d: np.ndarray) -> 
     return grid
 
 
-def _context(platform: StewartPlatform, plant: int, kind: int, controller: Controller, pose0: np.ndarray):
+def _context(platform: StewartPlatform, plant: int, kind: int, controller: Controller, pose0: np.ndarray, tau: float):
     ctx = np.zeros(L.CT_SIZE)
     ctx[: L.MODEL_SIZE] = platform.model
     ctx[L.CT_PLANT] = plant
     ctx[L.CT_KIND] = kind
     ctx[L.CT_TWIST_KIND] = kind if plant == L.CT_PLANT_POSE else L.KIND_EXACT
     ctx[L.CT_LAMBDA] = controller.lam
-    ctx[L.CT_GAMMA] = controller.gamma if isinstance(controller, ETZD) else 0.0
+    ctx[L.CT_TAU] = tau
     ctx[L.CT_GUESS : L.CT_GUESS + 6] = pose0
     return ctx
 
@@ -335,8 +340,13 @@ def _checked(platform, task, controller, plant: str, jacobian: str, check: str, 
     """Validate the arguments of :func:`etzd.simulate_continuous` (one-line :class:`EtzdError`)."""
     if not isinstance(platform, StewartPlatform):
         raise EtzdError(f"platform: expected a StewartPlatform, got {type(platform).__name__}")
-    if not isinstance(controller, (ZD, ETZD)):
-        raise EtzdError(f"controller: the continuous simulation runs ZD or ETZD, got {controller!r}")
+    if not isinstance(controller, Controller):
+        raise EtzdError(f"controller: expected an etzd controller (ZD, ETZD, ...), got {controller!r}")
+    if not (controller.trigger.continuous and controller.trigger.compiled):
+        raise EtzdError(
+            f"controller: the continuous simulation runs a compiled trigger with a continuous form (a rule of e "
+            f"and e_dot: zd, etzd, etzd-floor, threshold), not {controller.trigger.name!r}"
+        )
     if check not in CHECKS:
         raise EtzdError(f"check: expected one of {list(CHECKS)}, got {check!r}")
     if not isinstance(plant, str) or plant not in CONTINUOUS_PLANTS:
@@ -369,22 +379,24 @@ def simulate_continuous(
     min_dwell: float = 0.0,
     integrator: str = "compiled",
 ) -> SimulationResult:
-    """Simulate ZD or ETZD in continuous time: the plant by ``solve_ivp`` (RK45), the trigger as an event.
+    """Simulate a controller in continuous time: the plant by ``solve_ivp`` (RK45), the trigger as an event.
 
     Parameters
     ----------
     platform : StewartPlatform
     task : Task or str
-    controller : ZD or ETZD
-        ``lam`` (and ``gamma``); ``min_interval`` / ``max_interval`` only with ``check="sample"``.
+    controller : Controller
+        Its trigger must have a continuous form (``trigger.continuous``: a compiled rule of ``e``
+        and ``e_dot``, such as ZD's, ETZD's (eq. 4), the floor's and send-on-delta); its kernel is
+        the event function.  ``min_interval`` / ``max_interval`` only with ``check="sample"``.
     plant : {"pose", "legs"}
         ``"pose"``: ``r_dot = A^-1(r) u`` with the run's Jacobian; ``"legs"``: ``l_dot = u``, the
         pose by forward kinematics.
     jacobian : {"paper", "exact"}
         The law's Jacobian (and the ``"pose"`` plant's).
     check : {"event", "sample"}
-        ``"event"``: ETZD's ``J`` crossing zero upward is an event of continuous time (ZD: the
-        continuous law); ``"sample"``: the trigger evaluated at ``t_k`` as in the sampled loop.
+        ``"event"``: the trigger's ``J`` crossing zero upward is an event of continuous time (ZD:
+        the continuous law); ``"sample"``: the trigger evaluated at ``t_k`` as in the sampled loop.
     rtol, atol : float
         The integrator's tolerances (> 0; ode45's defaults).  ``atol`` in m and rad (plant
         ``"pose"``) or m (``"legs"``).
@@ -436,7 +448,13 @@ def simulate_continuous(
     pose0 = initial_pose_of(platform, initial_pose)
     pose_d, twist_d = task_arrays(platform, task, tau, n, True)
     code = CONTINUOUS_PLANTS[plant]
-    system = _System(_context(platform, code, kind, controller, pose0), _grid(task, tau, n, pose_d, twist_d))
+    controller.reset()
+    trigger = controller.trigger
+    rule = (ensure_compiled(trigger.kernel_function), np.ascontiguousarray(trigger.params, float), controller.state,
+            np.zeros(L.SIG_SIZE))  # fmt: skip
+    ctx = _context(platform, code, kind, controller, pose0, tau)
+    system = _System(ctx, _grid(task, tau, n, pose_d, twist_d), rule)
+    law = isinstance(trigger, AlwaysTrigger)
     y0 = pose0.copy() if code == L.CT_PLANT_POSE else platform.leg_lengths(pose0)
     record = _Record(np.arange(n) * tau)
     params = run_params(task, controller, get_plant(plant), get_actuator("ideal"), jacobian, tau, duration, n,
@@ -448,8 +466,8 @@ def simulate_continuous(
         if check == "sample":
             _run_samples(system, y0, record, dict(opts), tau, controller.trigger)
         elif integrator == "compiled":
-            _run_compiled(system, y0, record, opts, min_dwell, isinstance(controller, ETZD))
-        elif isinstance(controller, ETZD):
+            _run_compiled(system, y0, record, opts, min_dwell, law)
+        elif not law:
             _run_events(system, y0, record, opts, min_dwell)
         else:
             _run_law(system, y0, record, opts)
@@ -457,19 +475,18 @@ def simulate_continuous(
         failure = stop
     record.events = record.events or len(record.event_times)
     params["events"] = int(record.events)
-    return _result(platform, system, record, pose_d, twist_d, params, failure, isinstance(controller, ETZD))
+    return _result(platform, system, record, pose_d, twist_d, params, failure)
 
 
-def _rows(system: _System, record: _Record, pose0: np.ndarray, lyapunov: bool):
+def _rows(system: _System, record: _Record, pose0: np.ndarray):
     """Pose, leg lengths and ``J`` of the recorded rows; a :class:`_Stop` for the first bad one, or None."""
     m = record.rows
     poses, lengths, J = np.zeros((m, 6)), np.zeros((m, 6)), np.zeros(m)
     system.ctx[L.CT_GUESS : L.CT_GUESS + 6] = pose0  # forward kinematics warm-started row to row
-    done = kernels.rows_into(record.times[:m], record.states[:m], record.u_before[:m], system.ctx, system.grid,
-                             system.work, poses, lengths, J)  # fmt: skip
+    rows_into = ensure_compiled(kernels.rows_into)
+    done = rows_into(record.times[:m], record.states[:m], record.u_before[:m], system.ctx, system.grid,
+                     system.work, poses, lengths, J, system.rule)  # fmt: skip
     failure = None if done == m else _Stop(L.STATUS_MESSAGES[int(system.ctx[L.CT_STATUS])], record.times[done])
-    if not lyapunov:
-        J[:] = 1.0  # ZD's trigger, which always fires
     return poses[:done], lengths[:done], J[:done], failure
 
 
@@ -484,9 +501,9 @@ def _stroke(platform: StewartPlatform, times: np.ndarray, lengths: np.ndarray):
     return int(k), _Stop(why, float(times[k]))
 
 
-def _result(platform, system, record, pose_d, twist_d, params, failure, lyapunov) -> SimulationResult:
+def _result(platform, system, record, pose_d, twist_d, params, failure) -> SimulationResult:
     """The run's :class:`SimulationResult`; a :class:`SimulationError` (with the rows before it) on a failure."""
-    poses, lengths, J, bad = _rows(system, record, np.asarray(params["initial_pose"]), lyapunov)
+    poses, lengths, J, bad = _rows(system, record, np.asarray(params["initial_pose"]))
     rows, out_of_stroke = _stroke(platform, record.times, lengths)
     failure = min((f for f in (failure, bad, out_of_stroke) if f is not None), key=lambda f: f.t, default=None)
     rows = min(rows, poses.shape[0], record.rows)

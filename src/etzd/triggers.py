@@ -101,7 +101,9 @@ class Trigger:
     """An event trigger: ``kernel(params, state, k, sig) -> J``; an event when ``J > 0``.
 
     Subclasses set ``name``, ``kernel``, and ``params`` (float array) and may set
-    ``state_size``, ``needs_command`` (the kernel reads ``SIG_U_NEW``), ``min_interval``
+    ``state_size``, ``needs_command`` (the kernel reads ``SIG_U_NEW``), ``continuous`` (the rule
+    is a function of ``e`` and ``e_dot`` at any time, so :func:`etzd.simulate_continuous` can run
+    it as an event of continuous time), ``min_interval``
     (at least this many samples between updates, a Zeno guard; 1: none) and
     ``max_interval`` (an update at least every this many samples, a heartbeat; 0: none);
     :meth:`set_intervals` validates the last two.
@@ -111,6 +113,7 @@ class Trigger:
     kernel: Callable = kernels.always
     state_size: int = 1
     needs_command: bool = False
+    continuous: bool = False
     min_interval: int = 1
     max_interval: int = 0
 
@@ -218,6 +221,7 @@ class AlwaysTrigger(Trigger):
     """
 
     name = "always"
+    continuous = True
     kernel = kernels.always
 
     def __init__(self, min_interval: int = 1, max_interval: int = 0) -> None:
@@ -237,6 +241,7 @@ class LyapunovTrigger(Trigger):
     """
 
     name = "lyapunov"
+    continuous = True
     kernel = kernels.lyapunov
 
     def __init__(self, gamma: float, min_interval: int = 1, max_interval: int = 0) -> None:
@@ -269,6 +274,7 @@ class LyapunovFloorTrigger(Trigger):
     """
 
     name = "lyapunov-floor"
+    continuous = True
     kernel = kernels.lyapunov_floor
 
     def __init__(self, gamma: float, epsilon: float, min_interval: int = 1, max_interval: int = 0) -> None:
@@ -299,6 +305,7 @@ class ThresholdTrigger(Trigger):
     """
 
     name = "threshold"
+    continuous = True
     kernel = kernels.threshold
 
     def __init__(self, epsilon: float, min_interval: int = 1, max_interval: int = 0) -> None:

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import kinematics as K
 from . import layout as L
-from .jit import PLANT_SIG, njit
+from .jit import CT_ROWS_SIG, CT_TRIGGER_SIG, PLANT_SIG, njit
 from .loop import law_into
 from .plants import _lengths_at, _twist, _write_out
 
@@ -316,8 +316,14 @@ def rate_into(t, y, ctx, grid, work, f):
 
 
 @njit(inline=True)
-def _measure(ctx, t, y, u, grid, work, pose, lengths):
-    """Pose and leg lengths of ``y``, and ``J = e.e_dot + gamma e.e / 2`` with the twist ``A^-1 u``."""
+def _measure(ctx, t, y, u, grid, work, pose, lengths, rule):
+    """Pose and leg lengths of ``y``, and the trigger's ``J`` with the twist ``A^-1 u`` (the held input).
+
+    ``rule = (kernel, params, state, sig)``: the run's trigger and a ``sig`` vector that receives the
+    signals at ``(t, y)`` -- ``e``, ``e_dot`` (ideal twist), the pose and twist, the held input, the
+    leg lengths, the desired pose and twist, ``t`` and ``tau`` -- what the sampled loop's measurement
+    writes; ``J = kernel(params, state, k, sig)`` with ``k = floor(t / tau)``.
+    """
     status = _pose_of(ctx, y, work, pose)
     if status != L.STATUS_OK:
         return math.nan, status
@@ -331,21 +337,34 @@ def _measure(ctx, t, y, u, grid, work, pose, lengths):
     pose_d = work[5, 2]
     twist_d = work[5, 3]
     desired_into(grid, t, pose_d, twist_d)
-    v = 0.0
-    v_dot = 0.0
+    kernel, params, state, sig = rule
     for i in range(6):
-        e = pose_d[i] - pose[i]
-        v += e * e
-        v_dot += e * (twist_d[i] - twist[i])
-    return v_dot + ctx[L.CT_GAMMA] * 0.5 * v, L.STATUS_OK
+        sig[L.SIG_E + i] = pose_d[i] - pose[i]
+        sig[L.SIG_E_DOT + i] = twist_d[i] - twist[i]
+        sig[L.SIG_POSE + i] = pose[i]
+        sig[L.SIG_TWIST + i] = twist[i]
+        sig[L.SIG_U_HELD + i] = u[i]
+        sig[L.SIG_LENGTHS + i] = lengths[i]
+        sig[L.SIG_POSE_D + i] = pose_d[i]
+        sig[L.SIG_TWIST_D + i] = twist_d[i]
+    tau = ctx[L.CT_TAU]
+    sig[L.SIG_T] = t
+    sig[L.SIG_TAU] = tau
+    return kernel(params, state, int(t / tau), sig), L.STATUS_OK
 
 
 @njit()
-def trigger_value(t, y, ctx, grid, work):
-    """ETZD's ``J(t)`` (eq. 4) at state ``y`` with the held input (the event function)."""
-    J, status = _measure(ctx, t, y, ctx[L.CT_U : L.CT_U + 6], grid, work, work[5, 5], work[4, 1])
+def trigger_at(t, y, ctx, grid, work, rule):
+    """The trigger's ``J(t)`` (eq. 4 for ETZD) at state ``y`` with the held input (the event function)."""
+    J, status = _measure(ctx, t, y, ctx[L.CT_U : L.CT_U + 6], grid, work, work[5, 5], work[4, 1], rule)
     ctx[L.CT_STATUS] = status
     return J
+
+
+@njit(CT_TRIGGER_SIG, lazy=True)
+def trigger_value(t, y, ctx, grid, work, rule):
+    """:func:`trigger_at`, typed for a call from Python (the trigger as a first-class function)."""
+    return trigger_at(t, y, ctx, grid, work, rule)
 
 
 @njit()
@@ -359,15 +378,15 @@ def command_into(t, y, ctx, grid, work):
     return status
 
 
-@njit()
-def rows_into(times, states, u_before, ctx, grid, work, poses, lengths, J):
+@njit(CT_ROWS_SIG, lazy=True)
+def rows_into(times, states, u_before, ctx, grid, work, poses, lengths, J, rule):
     """Per recorded sample: the pose and leg lengths of ``states[k]`` and ``J`` with ``u_before[k]``.
 
     Returns the number of complete rows (fewer on a failure, whose status is in ``ctx[CT_STATUS]``).
     """
     ctx[L.CT_STATUS] = L.STATUS_OK
     for k in range(times.shape[0]):
-        J[k], status = _measure(ctx, times[k], states[k], u_before[k], grid, work, poses[k], lengths[k])
+        J[k], status = _measure(ctx, times[k], states[k], u_before[k], grid, work, poses[k], lengths[k], rule)
         if status != L.STATUS_OK:
             ctx[L.CT_STATUS] = status
             return k

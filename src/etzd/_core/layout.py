@@ -196,21 +196,22 @@ IVP_STATE_SIZE = IVP_STEPS + 3
 
 # ``ctx`` of the continuous-time simulation (``etzd.continuous``, kernels in ``_core/ivp.py``): the
 # model, the plant (CT_PLANT_*), the law's Jacobian kind, the kind of the twist A^-1 u (the pose
-# plant's: the run's; the legs': exact), lambda, gamma, whether the law runs inside the right-hand
-# side (continuous ZD), the held input, the forward-kinematics warm start (legs), and the status
-# of the last kernel call (a ``STATUS_*`` code, which the Python side turns into an error).
+# plant's: the run's; the legs': exact), lambda, whether the law runs inside the right-hand side
+# (continuous ZD), the held input, the forward-kinematics warm start (legs), the status of the last
+# kernel call (a ``STATUS_*`` code, which the Python side turns into an error) and the period.  The
+# trigger is the run's own kernel, called with a ``sig`` vector (``ivp.trigger_value``).
 CT_PLANT_POSE = 0
 CT_PLANT_LEGS = 1
 CT_PLANT = MODEL_SIZE
 CT_KIND = MODEL_SIZE + 1
 CT_TWIST_KIND = MODEL_SIZE + 2
 CT_LAMBDA = MODEL_SIZE + 3
-CT_GAMMA = MODEL_SIZE + 4
-CT_LAW = MODEL_SIZE + 5
-CT_U = MODEL_SIZE + 6
+CT_LAW = MODEL_SIZE + 4
+CT_U = MODEL_SIZE + 5
 CT_GUESS = CT_U + 6
 CT_STATUS = CT_GUESS + 6
-CT_SIZE = CT_STATUS + 1
+CT_TAU = CT_STATUS + 1  # the control period, s (the trigger's k = floor(t / tau) and sig's tau)
+CT_SIZE = CT_TAU + 1
 # The desired path between samples (``ivp.desired_into``): rows ``[t_j, r_d(t_j) (6), r_d_dot(t_j) (6)]``.
 GRID_T = 0
 GRID_POSE = 1
