@@ -218,7 +218,7 @@ def test_lazy_package_names_resolve():
 
 def test_tables_have_dataframes_and_short_reprs(tmp_path):
     pytest.importorskip("pandas")
-    configs = [etzd.RunConfig("rhomboid", c, 50.0, 15.0, duration=0.05) for c in ("zd", "etzd")]
+    configs = [etzd.RunConfig("rhomboid", c, 50.0, g, duration=0.05) for c, g in (("zd", None), ("etzd", 15.0))]
     table = etzd.Study(configs).run(workers=1, progress=False)
     frame = table.to_dataframe()
     assert list(frame["controller"]) == ["zd", "etzd"] and list(frame["label"]) == ["ZD", "ETZD"]

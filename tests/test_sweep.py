@@ -73,8 +73,9 @@ def test_config_key_names_the_run():
     assert a.key() == RunConfig("rhomboid", "etzd", 50.0, 15.0, duration=8.0).resolved().key()
     assert a.key() != RunConfig("rhomboid", "ETZD", 50, 16).resolved().key()
     assert a.key() != RunConfig("rhomboid", "ETZD", 50, 15, actuator="ideal").resolved().key()
-    # ZD has no gamma: the same run whatever gamma is passed.
-    assert RunConfig("rhomboid", "ZD", 50, 15).key() == RunConfig("rhomboid", "ZD", 50).key()
+    # ZD has no gamma: one given is refused, not dropped.
+    with pytest.raises(EtzdError, match="gamma: the zd controller takes no gamma"):
+        RunConfig("rhomboid", "ZD", 50, 15)
     with pytest.raises(EtzdError, match="gamma is required"):
         RunConfig("rhomboid", "ETZD", 50)
     with pytest.raises(EtzdError, match="unknown controller"):
@@ -212,7 +213,7 @@ def test_cli_sweep(tmp_path, capsys):
         (["--values", "0,10"], "--param gamma = 0: gamma: expected a positive"),
         (["--task", "square"], "unknown task"),
         (["--controller", "pid"], "unknown controller"),
-        (["--controller", "zd"], "zd has no gamma"),
+        (["--controller", "zd"], "the zd controller takes no gamma"),
         (["--param", "lambda", "--values", "10,20"], "--gamma is required"),
         (["--param", "lambda", "--gamma", "5", "--values", "4000"], "unstable"),
         (["--param", "mu", "--gamma", "5"], "--param mu: the etzd controller takes no mu"),

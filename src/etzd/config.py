@@ -43,7 +43,7 @@ from .results import SimulationResult
 from .sensors import Sensor
 from .simulate import run_plan
 
-__all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task", "factory_parameters"]
+__all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task", "factory_parameters", "takes_gamma"]
 
 
 def _is_file_task(name: str) -> bool:
@@ -139,6 +139,21 @@ def _options(value: Any) -> tuple:
     return tuple(sorted((name, real_number(name, v)) for name, (_, v) in zip(names, pairs, strict=True)))
 
 
+def takes_gamma(controller: str) -> bool:
+    """Whether a registered controller's factory takes ``gamma`` (ETZD's trigger parameter).
+
+    Parameters
+    ----------
+    controller : str
+        A registered name, in any case.
+
+    Returns
+    -------
+    bool
+    """
+    return _accepts(CONTROLLERS.get(CONTROLLERS.canonical(str(controller))), "gamma")
+
+
 def factory_parameters(factory) -> dict[str, Any] | None:
     """The keyword parameters of a controller factory after ``lam``, with their defaults.
 
@@ -221,7 +236,8 @@ class RunConfig:
     lam : float
         ``lambda``, 1/s.
     gamma : float or None
-        ETZD's trigger parameter, 1/s; None (and ignored) for a controller that takes none.
+        ETZD's trigger parameter, 1/s; required by a controller that takes one, refused by one that
+        takes none (:func:`takes_gamma`).
     options : tuple of (name, value)
         Further keyword arguments of the controller's factory (``epsilon``, ``sigma``, ...,
         ``min_interval``, ``max_interval``); each must be one of its parameters, and every parameter
@@ -315,7 +331,8 @@ class RunConfig:
         factory = CONTROLLERS.get(self.controller)
         set_(self, "lam", positive_number("lambda", self.lam, maximum=MAX_GAIN, unit="1/s"))
         if not _accepts(factory, "gamma"):
-            set_(self, "gamma", None)
+            if self.gamma is not None:
+                raise EtzdError(f"gamma: the {self.controller} controller takes no gamma (only etzd and etzd-floor do)")
         elif self.gamma is None:
             raise EtzdError(f"gamma is required for the {self.controller} controller")
         else:

@@ -127,7 +127,8 @@ class _System:
 
     ctx: np.ndarray
     grid: np.ndarray
-    rule: tuple  # the trigger: (compiled kernel, params, state, sig)
+    kernel: object  # the trigger's compiled kernel
+    rule: tuple  # its memory: (params, state, sig)
     work: np.ndarray = field(default_factory=lambda: np.zeros((6, 6, 6)))
 
     def _check(self, t: float) -> None:
@@ -143,7 +144,7 @@ class _System:
 
     def trigger(self, t: float, y: np.ndarray) -> float:
         y = np.ascontiguousarray(y, dtype=float)
-        J = ensure_compiled(kernels.trigger_value)(t, y, self.ctx, self.grid, self.work, self.rule)
+        J = ensure_compiled(kernels.trigger_value)(t, y, self.ctx, self.grid, self.work, self.kernel, self.rule)
         if self.ctx[L.CT_STATUS] != 0.0:
             self._check(t)
         return J
@@ -279,10 +280,10 @@ def _run_compiled(system: _System, y0: np.ndarray, record: _Record, opts: dict, 
         event_times = np.empty(MAX_EVENTS_PER_SAMPLE * (record.times.size + 1) + 2)
         run_events = ensure_compiled(compiled.run_events)
         limits = (min_dwell, MAX_EVENTS_PER_SAMPLE)
-        rows, events, status, t = run_events(*args, *limits, *outputs, event_times, system.rule)
+        rows, events, status, t = run_events(*args, *limits, *outputs, event_times, system.kernel, system.rule)
         record.event_times = event_times[:events].tolist()
     else:
-        rows, events, status, t = ensure_compiled(compiled.run_law)(*args, *outputs, system.rule)
+        rows, events, status, t = ensure_compiled(compiled.run_law)(*args, *outputs, system.kernel, system.rule)
         record.events = int(events)
     record.rows = int(rows)
     if status != L.STATUS_OK:
@@ -450,10 +451,9 @@ def simulate_continuous(
     code = CONTINUOUS_PLANTS[plant]
     controller.reset()
     trigger = controller.trigger
-    rule = (ensure_compiled(trigger.kernel_function), np.ascontiguousarray(trigger.params, float), controller.state,
-            np.zeros(L.SIG_SIZE))  # fmt: skip
+    rule = (np.ascontiguousarray(trigger.params, float), controller.state, np.zeros(L.SIG_SIZE))
     ctx = _context(platform, code, kind, controller, pose0, tau)
-    system = _System(ctx, _grid(task, tau, n, pose_d, twist_d), rule)
+    system = _System(ctx, _grid(task, tau, n, pose_d, twist_d), ensure_compiled(trigger.kernel_function), rule)
     law = isinstance(trigger, AlwaysTrigger)
     y0 = pose0.copy() if code == L.CT_PLANT_POSE else platform.leg_lengths(pose0)
     record = _Record(np.arange(n) * tau)
@@ -485,7 +485,7 @@ def _rows(system: _System, record: _Record, pose0: np.ndarray):
     system.ctx[L.CT_GUESS : L.CT_GUESS + 6] = pose0  # forward kinematics warm-started row to row
     rows_into = ensure_compiled(kernels.rows_into)
     done = rows_into(record.times[:m], record.states[:m], record.u_before[:m], system.ctx, system.grid,
-                     system.work, poses, lengths, J, system.rule)  # fmt: skip
+                     system.work, poses, lengths, J, system.kernel, system.rule)  # fmt: skip
     failure = None if done == m else _Stop(L.STATUS_MESSAGES[int(system.ctx[L.CT_STATUS])], record.times[done])
     return poses[:done], lengths[:done], J[:done], failure
 

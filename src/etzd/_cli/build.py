@@ -56,7 +56,7 @@ def run_config(
 
     ``lenient``: options the controller does not take are dropped (one of several controllers).
     """
-    from ..config import CONTROLLERS, RunConfig, factory_parameters
+    from ..config import CONTROLLERS, RunConfig, factory_parameters, takes_gamma
 
     config, sensor, options, flags = split_fields(given(args))
     values = {**(base or {}), **config}
@@ -65,6 +65,8 @@ def run_config(
         accepted = factory_parameters(CONTROLLERS.get(CONTROLLERS.canonical(name.strip())))
         if accepted is not None:
             options = {k: v for k, v in options.items() if k in accepted}
+        if not takes_gamma(name.strip()):  # a comma list: --gamma is for the controllers that take one
+            values.pop("gamma", None)
     try:
         return RunConfig(
             getattr(args, "task", None) or "rhomboid",

@@ -151,24 +151,24 @@ def _dense_coefficients(K, Q):
 
 
 @njit()
-def _event_at(t, Q, y_old, t_old, h, ctx, grid, work, y, rule):
+def _event_at(t, Q, y_old, t_old, h, ctx, grid, work, y, kernel, rule):
     _dense(Q, y_old, t_old, h, t, y)
-    J = _trigger(t, y, ctx, grid, work, rule)
+    J = _trigger(t, y, ctx, grid, work, kernel, rule)
     return J, int(ctx[L.CT_STATUS])
 
 
 @njit()
-def _brentq(xa, xb, Q, y_old, t_old, h, ctx, grid, work, y, rule):
+def _brentq(xa, xb, Q, y_old, t_old, h, ctx, grid, work, y, kernel, rule):
     """scipy's ``brentq`` (brentq.c) on ``J(t, dense(t))`` over ``[xa, xb]``: ``(root, status, t_fail)``."""
     xpre, xcur = xa, xb
     xblk = 0.0
     fblk = 0.0
     spre = 0.0
     scur = 0.0
-    fpre, status = _event_at(xpre, Q, y_old, t_old, h, ctx, grid, work, y, rule)
+    fpre, status = _event_at(xpre, Q, y_old, t_old, h, ctx, grid, work, y, kernel, rule)
     if status != L.STATUS_OK:
         return xpre, status
-    fcur, status = _event_at(xcur, Q, y_old, t_old, h, ctx, grid, work, y, rule)
+    fcur, status = _event_at(xcur, Q, y_old, t_old, h, ctx, grid, work, y, kernel, rule)
     if status != L.STATUS_OK:
         return xcur, status
     if fpre == 0.0:
@@ -215,14 +215,14 @@ def _brentq(xa, xb, Q, y_old, t_old, h, ctx, grid, work, y, rule):
             xcur += scur
         else:
             xcur += delta if sbis > 0 else -delta
-        fcur, status = _event_at(xcur, Q, y_old, t_old, h, ctx, grid, work, y, rule)
+        fcur, status = _event_at(xcur, Q, y_old, t_old, h, ctx, grid, work, y, kernel, rule)
         if status != L.STATUS_OK:
             return xcur, status
     return xcur, STATUS_ROOT  # no convergence in 100 iterations (scipy raises)
 
 
 @njit()
-def _segment(t0, t1, y0, times, k0, kend, armed, tol, ctx, grid, work, K, Q, vec, states, y_end, nfev, rule):
+def _segment(t0, t1, y0, times, k0, kend, armed, tol, ctx, grid, work, K, Q, vec, states, y_end, nfev, kernel, rule):
     """``solve_ivp`` from ``(t0, y0)`` to ``t1`` with ``t_eval = times[k0:kend]`` (and ``t1``), the
     event ``J`` (terminal, upward) when ``armed``.
 
@@ -244,7 +244,7 @@ def _segment(t0, t1, y0, times, k0, kend, armed, tol, ctx, grid, work, K, Q, vec
         return status, t0 + h_abs, False
     g = 0.0
     if armed:
-        g = _trigger(t0, y, ctx, grid, work, rule)
+        g = _trigger(t0, y, ctx, grid, work, kernel, rule)
         if ctx[L.CT_STATUS] != 0.0:
             return int(ctx[L.CT_STATUS]), t0, False
     t, kk, reached = t0, k0, t0
@@ -274,11 +274,11 @@ def _segment(t0, t1, y0, times, k0, kend, armed, tol, ctx, grid, work, K, Q, vec
         _dense_coefficients(K, Q)
         end, fired = t_new, False
         if armed:
-            g_new = _trigger(t_new, y_new, ctx, grid, work, rule)
+            g_new = _trigger(t_new, y_new, ctx, grid, work, kernel, rule)
             if ctx[L.CT_STATUS] != 0.0:
                 return int(ctx[L.CT_STATUS]), t_new, False
             if g <= 0.0 and g_new >= 0.0:
-                end, status = _brentq(t, t_new, Q, y, t, h, ctx, grid, work, y_dense, rule)
+                end, status = _brentq(t, t_new, Q, y, t, h, ctx, grid, work, y_dense, kernel, rule)
                 if status != L.STATUS_OK:
                     return status, end, False
                 fired = True
@@ -307,10 +307,10 @@ def _buffers():
 
 @njit(CT_EVENTS_SIG, lazy=True)
 def run_events(
-    ctx, grid, work, y0, times, tol, min_dwell, max_per_sample, states, u_before, u_after, event_times, rule
+    ctx, grid, work, y0, times, tol, min_dwell, max_per_sample, states, u_before, u_after, event_times, kernel, rule
 ):
-    """A trigger as an event of continuous time (:func:`etzd.continuous`'s segments); ``rule`` the
-    trigger (``ivp.trigger_at``).
+    """A trigger as an event of continuous time (:func:`etzd.continuous`'s segments); ``kernel`` and
+    ``rule`` the trigger (``ivp.trigger_at``).
 
     Each segment starts at an update or a sample: armed when ``J < 0`` there and no dwell is
     pending, else disarmed up to the dwell's end (no dwell: the next sample), where ``J > 0`` is
@@ -348,14 +348,14 @@ def run_events(
         until = t + min_dwell if update else t
         armed = False
         if until <= t:
-            J = _trigger(t, y, ctx, grid, work, rule)
+            J = _trigger(t, y, ctx, grid, work, kernel, rule)
             if ctx[L.CT_STATUS] != 0.0:
                 return k, events, int(ctx[L.CT_STATUS]), t
             armed = J < 0.0
         stop = t_last if armed else min(until if until > t else times[k], t_last)
         kend = np.searchsorted(times, stop, side="right")
         status, end, fired = _segment(t, stop, y, times, k, kend, armed, tol, ctx, grid, work, K, Q, vec,
-                                      states, y_end, nfev, rule)  # fmt: skip
+                                      states, y_end, nfev, kernel, rule)  # fmt: skip
         if status != L.STATUS_OK:
             return k, events, status, end
         while k < kend and times[k] < end:
@@ -367,7 +367,7 @@ def run_events(
             y[i] = y_end[i]
         update = fired
         if not fired and not armed:
-            J = _trigger(end, y, ctx, grid, work, rule)
+            J = _trigger(end, y, ctx, grid, work, kernel, rule)
             if ctx[L.CT_STATUS] != 0.0:
                 return k, events, int(ctx[L.CT_STATUS]), end
             update = J > 0.0
@@ -375,9 +375,9 @@ def run_events(
 
 
 @njit(CT_LAW_SIG, lazy=True)
-def run_law(ctx, grid, work, y0, times, tol, states, u_before, u_after, rule):
+def run_law(ctx, grid, work, y0, times, tol, states, u_before, u_after, kernel, rule):
     """Continuous ZD: the law inside the right-hand side over the whole run, then the law's
-    input at each sample.  Returns ``(rows, evaluations, status, t)``; ``rule`` (ZD's trigger) is
+    input at each sample.  Returns ``(rows, evaluations, status, t)``; ``kernel`` (ZD's trigger) is
     never evaluated."""
     n = times.shape[0]
     u = ctx[L.CT_U : L.CT_U + 6]
@@ -385,7 +385,7 @@ def run_law(ctx, grid, work, y0, times, tol, states, u_before, u_after, rule):
     if n > 1:
         ctx[L.CT_LAW] = 1.0
         status, end, _ = _segment(0.0, times[n - 1], y0, times, 0, n, False, tol, ctx, grid, work, K, Q, vec,
-                                  states, y_end, nfev, rule)  # fmt: skip
+                                  states, y_end, nfev, kernel, rule)  # fmt: skip
         ctx[L.CT_LAW] = 0.0
         if status != L.STATUS_OK:
             return 0, nfev[0], status, end

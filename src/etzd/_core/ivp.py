@@ -316,11 +316,11 @@ def rate_into(t, y, ctx, grid, work, f):
 
 
 @njit(inline=True)
-def _measure(ctx, t, y, u, grid, work, pose, lengths, rule):
+def _measure(ctx, t, y, u, grid, work, pose, lengths, kernel, rule):
     """Pose and leg lengths of ``y``, and the trigger's ``J`` with the twist ``A^-1 u`` (the held input).
 
-    ``rule = (kernel, params, state, sig)``: the run's trigger and a ``sig`` vector that receives the
-    signals at ``(t, y)`` -- ``e``, ``e_dot`` (ideal twist), the pose and twist, the held input, the
+    ``kernel`` is the run's trigger, ``rule = (params, state, sig)`` its memory and a ``sig`` vector
+    that receives the signals at ``(t, y)`` -- ``e``, ``e_dot`` (ideal twist), the pose and twist, the held input, the
     leg lengths, the desired pose and twist, ``t`` and ``tau`` -- what the sampled loop's measurement
     writes; ``J = kernel(params, state, k, sig)`` with ``k = floor(t / tau)``.
     """
@@ -337,7 +337,7 @@ def _measure(ctx, t, y, u, grid, work, pose, lengths, rule):
     pose_d = work[5, 2]
     twist_d = work[5, 3]
     desired_into(grid, t, pose_d, twist_d)
-    kernel, params, state, sig = rule
+    params, state, sig = rule
     for i in range(6):
         sig[L.SIG_E + i] = pose_d[i] - pose[i]
         sig[L.SIG_E_DOT + i] = twist_d[i] - twist[i]
@@ -354,17 +354,17 @@ def _measure(ctx, t, y, u, grid, work, pose, lengths, rule):
 
 
 @njit()
-def trigger_at(t, y, ctx, grid, work, rule):
+def trigger_at(t, y, ctx, grid, work, kernel, rule):
     """The trigger's ``J(t)`` (eq. 4 for ETZD) at state ``y`` with the held input (the event function)."""
-    J, status = _measure(ctx, t, y, ctx[L.CT_U : L.CT_U + 6], grid, work, work[5, 5], work[4, 1], rule)
+    J, status = _measure(ctx, t, y, ctx[L.CT_U : L.CT_U + 6], grid, work, work[5, 5], work[4, 1], kernel, rule)
     ctx[L.CT_STATUS] = status
     return J
 
 
 @njit(CT_TRIGGER_SIG, lazy=True)
-def trigger_value(t, y, ctx, grid, work, rule):
+def trigger_value(t, y, ctx, grid, work, kernel, rule):
     """:func:`trigger_at`, typed for a call from Python (the trigger as a first-class function)."""
-    return trigger_at(t, y, ctx, grid, work, rule)
+    return trigger_at(t, y, ctx, grid, work, kernel, rule)
 
 
 @njit()
@@ -379,14 +379,14 @@ def command_into(t, y, ctx, grid, work):
 
 
 @njit(CT_ROWS_SIG, lazy=True)
-def rows_into(times, states, u_before, ctx, grid, work, poses, lengths, J, rule):
+def rows_into(times, states, u_before, ctx, grid, work, poses, lengths, J, kernel, rule):
     """Per recorded sample: the pose and leg lengths of ``states[k]`` and ``J`` with ``u_before[k]``.
 
     Returns the number of complete rows (fewer on a failure, whose status is in ``ctx[CT_STATUS]``).
     """
     ctx[L.CT_STATUS] = L.STATUS_OK
     for k in range(times.shape[0]):
-        J[k], status = _measure(ctx, times[k], states[k], u_before[k], grid, work, poses[k], lengths[k], rule)
+        J[k], status = _measure(ctx, times[k], states[k], u_before[k], grid, work, poses[k], lengths[k], kernel, rule)
         if status != L.STATUS_OK:
             ctx[L.CT_STATUS] = status
             return k

@@ -118,19 +118,20 @@ if HAVE_NUMBA:
         types.Tuple((_vec, _vec, _vec, _ivec)),  # setup: model, law, plant output at t_0, options
         types.Tuple((_mat, _ivec, _ivec)),  # record: rec, flags, status (code, step)
     )
-    #: The continuous-time simulation's trigger: ``rule = (kernel, params, state, sig)``.
-    _ct_rule = types.Tuple((types.FunctionType(TRIGGER_SIG), _vec, _vec, _vec))
-    #: ``J = trigger_value(t, y, ctx, grid, work, rule)`` (``etzd._core.ivp``).
-    CT_TRIGGER_SIG = _f8(_f8, _vec, _vec, _mat, _work, _ct_rule)
-    #: ``rows = rows_into(times, states, u_before, ctx, grid, work, poses, lengths, J, rule)``.
-    CT_ROWS_SIG = _i8(_vec, _mat, _mat, _vec, _mat, _work, _mat, _mat, _vec, _ct_rule)
+    #: The continuous-time simulation's trigger: its kernel, then ``rule = (params, state, sig)``.
+    _ct_rule = (types.FunctionType(TRIGGER_SIG), types.UniTuple(_vec, 3))
+    #: ``J = trigger_value(t, y, ctx, grid, work, kernel, rule)`` (``etzd._core.ivp``).
+    CT_TRIGGER_SIG = _f8(_f8, _vec, _vec, _mat, _work, *_ct_rule)
+    #: ``rows = rows_into(times, states, u_before, ctx, grid, work, poses, lengths, J, kernel, rule)``.
+    CT_ROWS_SIG = _i8(_vec, _mat, _mat, _vec, _mat, _work, _mat, _mat, _vec, *_ct_rule)
     #: ``(rows, events, status, t) = run_events(ctx, grid, work, y0, times, tol, min_dwell, max_per_sample,
-    #: states, u_before, u_after, event_times, rule)`` (``etzd._core.events``).
+    #: states, u_before, u_after, event_times, kernel, rule)`` (``etzd._core.events``).
     CT_EVENTS_SIG = types.Tuple((_i8, _i8, _i8, _f8))(
-        _vec, _mat, _work, _vec, _vec, _vec, _f8, _i8, _mat, _mat, _mat, _vec, _ct_rule
+        _vec, _mat, _work, _vec, _vec, _vec, _f8, _i8, _mat, _mat, _mat, _vec, *_ct_rule
     )
-    #: ``(rows, evaluations, status, t) = run_law(ctx, grid, work, y0, times, tol, states, u_before, u_after, rule)``.
-    CT_LAW_SIG = types.Tuple((_i8, _i8, _i8, _f8))(_vec, _mat, _work, _vec, _vec, _vec, _mat, _mat, _mat, _ct_rule)
+    #: ``(rows, evaluations, status, t) = run_law(ctx, grid, work, y0, times, tol, states, u_before, u_after,
+    #: kernel, rule)``.
+    CT_LAW_SIG = types.Tuple((_i8, _i8, _i8, _f8))(_vec, _mat, _work, _vec, _vec, _vec, _mat, _mat, _mat, *_ct_rule)
 else:  # pragma: no cover
     CT_TRIGGER_SIG = CT_ROWS_SIG = CT_EVENTS_SIG = CT_LAW_SIG = None
     TRIGGER_SIG = ACTUATOR_SIG = PLANT_SIG = ESTIMATOR_SIG = LOOP_SIG = None

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._io import check_output_folder, file_stem, safe_stem
-from ..config import RunConfig, _is_file_task, load_platform, load_task
+from ..config import RunConfig, _is_file_task, load_platform, load_task, takes_gamma
 from ..errors import EtzdError
 from ..plotting import plot_sweep
 from .montecarlo import STAT_SUFFIXES, SUMMARY_COLUMNS
@@ -125,15 +125,16 @@ def sweep_configs(
         raise EtzdError("--lambda is required when sweeping gamma")
     configs = []
     for name in (c.strip() for c in controllers):
-        probe = RunConfig(task, name, 1.0 if lam is None else lam, 1.0 if gamma is None else gamma, **common)
-        takes_gamma = probe.gamma is not None
-        if param == "gamma" and not takes_gamma:
+        has_gamma = takes_gamma(name)
+        probe_gamma = (1.0 if gamma is None else gamma) if has_gamma else None
+        probe = RunConfig(task, name, 1.0 if lam is None else lam, probe_gamma, **common)
+        if param == "gamma" and not has_gamma:
             raise EtzdError(f"--param gamma: {probe.controller_label} has no gamma; sweep gamma with --controller etzd")
-        if param == "lambda" and takes_gamma and gamma is None:
+        if param == "lambda" and has_gamma and gamma is None:
             raise EtzdError(f"--gamma is required for the {probe.controller} controller")
         for value in values:
             lam_v, gamma_v = (value, gamma) if param == "lambda" else (lam, value)
-            configs.append(RunConfig(task, name, lam_v, gamma_v if takes_gamma else None, **common))
+            configs.append(RunConfig(task, name, lam_v, gamma_v if has_gamma else None, **common))
     return configs
 
 

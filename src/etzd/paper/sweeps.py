@@ -76,7 +76,7 @@ def lambda_figure(ctx: Context, task: str, number: int, gamma: float, grid: str,
         title = f"Figure {number}: {task}, ZD vs ETZD, γ = {gamma:g}\n({ctx.model_title()})"
     else:
         title = f"Figure {number}: {task}, ZD vs ETZD, γ = {gamma:g}, λ ∈ (0, {end:g}] ({ctx.model_title()})"
-    specs = [ctx.spec(task, c, lam, gamma) for c in ("ZD", "ETZD") for lam in ctx.grid(grid)]
+    specs = [ctx.spec(task, c, lam, gamma if c == "ETZD" else None) for c in ("ZD", "ETZD") for lam in ctx.grid(grid)]
     return _sweep_experiment(ctx, number, specs, "lambda", panels, title, {"gamma": gamma})
 
 
