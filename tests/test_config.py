@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import stat
@@ -153,3 +154,23 @@ def test_unknown_registry_name_is_one_line():
         CONTROLLERS.get("pid")
     with pytest.raises(EtzdError, match="already registered"):
         CONTROLLERS.add("zd", etzd.ZD)
+
+
+def test_result_params_are_the_configurations_fields():
+    """One identity: a run's params carry exactly RunConfig's fields under the same names, what follows
+    from them under "derived"; a run of objects names the same fields."""
+    config = RunConfig("rhomboid", "threshold", 50.0, options={"epsilon": 3e-6}, duration=0.05, delay=1, loss=0.1,
+                       loss_seed=4, integral_gain=5.0, sensor={"position_std": 1e-7, "seed": 2})  # fmt: skip
+    params = config.run().params
+    names = {f.name for f in dataclasses.fields(RunConfig)}
+    assert set(params) - {"derived"} == names
+    for name in names - {"options", "sensor", "duration", "initial_pose"}:
+        assert params[name] == getattr(config, name), name
+    assert params["options"]["epsilon"] == 3e-6 and params["duration"] == 0.05 and params["initial_pose"] == [0.0] * 6
+    assert params["sensor"] == config.sensor.as_dict()
+    assert params["derived"]["label"] == "threshold (λ=50, epsilon=3e-06)" and params["derived"]["samples"] == 100
+    direct = etzd.simulate(etzd.StewartPlatform.default(), "rhomboid", etzd.ThresholdZD(50.0, 3e-6), duration=0.05)
+    assert set(direct.params) == set(params) and direct.params["controller"] == "threshold"
+    assert direct.params["actuator"] == "zoh" and direct.params["lam"] == 50.0
+    ideal = etzd.simulate(etzd.StewartPlatform.default(), "rhomboid", etzd.ZD(50.0), duration=0.01, actuator="ideal")
+    assert ideal.params["actuator"] == "ideal" and ideal.params["derived"]["limits"] is False

@@ -96,7 +96,7 @@ def test_rk45_loop_equals_sample_reference(kind):
     assert np.abs(loop.pose_actual - ref.pose_actual).max() < 1e-13
     assert np.abs(loop.u - ref.u).max() < 1e-12
     assert np.array_equal(loop.updated, ref.updated)
-    assert loop.update_count == ref.update_count == ref.params["events"]
+    assert loop.update_count == ref.update_count == ref.params["derived"]["events"]
     assert np.allclose(loop.J, ref.J, rtol=1e-9, atol=1e-20)
 
 
@@ -157,7 +157,7 @@ def test_continuous_zd_decays_at_rate_lambda(task):
     assert np.abs(result.error - expected).max() < 1e-9 * np.abs(e0).max()
     rate = -np.polyfit(result.t, np.log(np.abs(result.error[:, 0])), 1)[0]
     assert rate == pytest.approx(lam, rel=1e-6)
-    assert result.update_count == result.params["events"] > len(result)  # every evaluation recomputes u
+    assert result.update_count == result.params["derived"]["events"] > len(result)  # every evaluation recomputes u
 
 
 def _events_run(monkeypatch=None, **kwargs):
@@ -180,7 +180,7 @@ def test_etzd_events(monkeypatch):
     result, after = _events_run(monkeypatch)
     times = result.event_times
     assert times[0] == 0.0 and np.all(np.diff(times) > 0)
-    assert 3 < result.update_count == times.size == result.params["events"] == len(after)
+    assert 3 < result.update_count == times.size == result.params["derived"]["events"] == len(after)
     assert result.metrics["update_count"] == times.size
     assert all(J < 0 for _, J in after[1:])  # each update makes J negative at once
     scale = (np.abs(result.error).max(axis=1) ** 2).max()
@@ -217,7 +217,7 @@ def test_compiled_integrator_is_solve_ivp(case):
     fast = simulate_continuous(PLATFORM, task, controller, **options)
     ref = simulate_continuous(PLATFORM, task, controller, integrator="scipy", **options)
     assert len(fast) == len(ref) == 500
-    assert fast.params["events"] == ref.params["events"] > 5
+    assert fast.params["derived"]["events"] == ref.params["derived"]["events"] > 5
     assert np.array_equal(fast.updated, ref.updated)
     if fast.event_times is not None or ref.event_times is not None:
         assert np.allclose(fast.event_times, ref.event_times, rtol=0, atol=1e-15)
@@ -263,10 +263,12 @@ def test_result_params():
     result = simulate_continuous(PLATFORM, "rhomboid", etzd.ETZD(50, 15), check="sample", duration=0.05)
     params = result.params
     assert params["discretisation"] == "continuous-sample"
-    assert (params["rtol"], params["atol"], params["max_step"]) == (1e-3, 1e-6, None)
-    assert params["events"] == result.update_count == np.count_nonzero(result.updated)
-    for key in ("task", "controller", "label", "plant", "jacobian", "tau", "samples", "gamma"):
+    derived = params["derived"]
+    assert (derived["rtol"], derived["atol"], derived["max_step"]) == (1e-3, 1e-6, None)
+    assert derived["events"] == result.update_count == np.count_nonzero(result.updated)
+    for key in ("task", "controller", "plant", "jacobian", "tau", "gamma"):
         assert key in params
+    assert {"label", "samples", "trigger"} <= set(derived) and params["controller"] == "etzd"
     result.to_json()
 
 

@@ -102,7 +102,7 @@ def test_trigger_with_the_new_command_fires_every_sample_when_gamma_exceeds_two_
 def test_held_input_is_the_default_and_differs():
     kw = dict(duration=0.3, initial_pose=OFFSET)
     held = simulate(PLATFORM, "ellipse", ETZD(50, 15), **kw)
-    assert held.update_count > 1 and "trigger_input" not in held.params
+    assert held.update_count > 1 and held.params["trigger_input"] == "held"
     explicit = simulate(PLATFORM, "ellipse", ETZD(50, 15), trigger_input="held", **kw)
     np.testing.assert_array_equal(held.pose_actual, explicit.pose_actual)
 
@@ -130,7 +130,7 @@ def test_a_continuous_run_configuration_is_simulate_continuous():
     direct = simulate_continuous(PLATFORM, "rhomboid", ETZD(50, 15), plant="pose", jacobian="paper", duration=0.05,
                                  min_dwell=5e-4)  # fmt: skip
     np.testing.assert_array_equal(res.pose_actual, direct.pose_actual)
-    assert res.metrics["update_count"] == direct.metrics["update_count"] == res.params["events"]
+    assert res.metrics["update_count"] == direct.metrics["update_count"] == res.params["derived"]["events"]
     assert res.config is config and RunConfig.from_dict(config.to_dict()) == config
     assert "discretisation" not in RunConfig("rhomboid", "etzd", 50, 15, **fields).to_dict()
     assert config.key() != RunConfig("rhomboid", "etzd", 50, 15, **fields).key()

@@ -35,7 +35,7 @@ def test_estimator_none_is_the_plain_run_bit_for_bit():
     none = simulate(PLATFORM, "rhomboid", etzd.ETZD(50, 15), sensor=NOISY, duration=1.0, estimator="none", **LEGS)
     np.testing.assert_array_equal(plain.pose_actual, none.pose_actual)
     np.testing.assert_array_equal(plain.u, none.u)
-    assert "estimator" not in none.params and "integral_gain" not in none.params
+    assert none.params["estimator"] == "none" and none.params["integral_gain"] == 0.0
 
 
 def test_kalman_with_gain_one_is_the_measurement():
@@ -68,7 +68,11 @@ def test_kalman_keeps_a_sparse_trigger_sparse_under_sensor_noise():
     est = simulate(PLATFORM, "rhomboid", etzd.ThresholdZD(50, epsilon=2.5e-6), estimator=Estimator("kalman"), **kw)
     assert est.metrics["update_count"] < raw.metrics["update_count"] / 5  # noise no longer crosses epsilon
     assert est.metrics["MAPE"] < 1.25 * raw.metrics["MAPE"]
-    assert est.params["estimator"] == {"estimator": "kalman", "gain": 0.02, "bias_gain": 0.0}
+    assert (est.params["estimator"], est.params["estimator_gain"], est.params["estimator_bias_gain"]) == (
+        "kalman",
+        0.02,
+        0.0,
+    )
 
 
 def test_bias_state_learns_a_constant_disturbance():
@@ -184,7 +188,10 @@ def test_the_plant_moves_the_perturbed_geometry_and_the_law_the_nominal_one():
     real = perturbed_platform(PLATFORM, 5e-4, 123)
     np.testing.assert_allclose(run.leg_lengths, real.leg_lengths(run.pose_actual), atol=1e-11)
     assert np.abs(run.leg_lengths - PLATFORM.leg_lengths(run.pose_actual)).max() > 1e-4
-    assert run.params["plant_platform"] == real.name
+    assert run.params["calibration_error"] == 5e-4 and run.params["calibration_seed"] == 123
+    assert run.params["plant_platform"] is None  # the nominal geometry's, perturbed
+    direct = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50.0), duration=0.05, plant_platform=real, **LEGS)
+    assert direct.params["plant_platform"] == real.name and direct.params["calibration_error"] is None
     # the feed-forward holds the nominal leg rates: a sparse trigger leans on the integral to correct them
     ff = dict(actuator="feedforward", calibration_error=5e-4, calibration_seed=123, **LEGS)
     plain = RunConfig("rhomboid", "threshold", 50.0, options=(("epsilon", 1e-5),), **ff).run().metrics

@@ -65,7 +65,7 @@ def test_wall_clock_run_counts_packets_and_times_periods():
     assert timing["packets_sent"] == result.update_count == timing["drive"]["updates_received"]
     assert timing["compute_p50_us"] > 0.0 and timing["jitter_p50_us"] >= 0.0
     assert result.timing.jitter.shape == result.timing.compute.shape == (200,)
-    assert "timing" in result.summary() and result.params["hardware"] == "in-process"
+    assert "timing" in result.summary() and result.params["derived"]["hardware"] == "in-process"
 
 
 def test_a_lost_drive_ends_the_run_with_its_samples():

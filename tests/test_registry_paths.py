@@ -90,7 +90,7 @@ def test_a_spawned_worker_knows_a_name_registered_by_path(scratch_rule):
     config = RunConfig("rhomboid", scratch_rule, lam=50.0, options={"epsilon": 2e-6}, duration=0.02)
     items = [(config.to_dict(), False)]
     ((record, _, _),) = _spawned(items, path_registrations())
-    assert record["error"] is None and record["params"]["controller"] == "threshold"
+    assert record["error"] is None and record["params"]["controller"] == scratch_rule  # the run's name
     assert record["metrics"]["update_count"] > 0
     with pytest.raises(EtzdError, match="unknown controller 'by-path-threshold'"):  # never heard of it
         _spawned(items, ())

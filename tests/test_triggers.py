@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import etzd
-from etzd import CONTROLLERS, TRIGGERS, Controller, RunConfig, Trigger, signals, simulate
+from etzd import CONTROLLERS, Controller, RunConfig, Trigger, signals, simulate
 
 PLATFORM = etzd.StewartPlatform.default()
 OFFSET = np.array([0.001, -0.0008, 0.0006, 0.002, -0.0015, 0.0025])
@@ -30,9 +30,18 @@ def _make(name, **extra):
     return CONTROLLERS.get(name)(50.0, **params)
 
 
-def test_every_registered_controller_and_trigger_has_settings():
+def test_every_registered_rule_has_settings_and_one_trigger():
     assert set(CONTROLLERS.names()) == set(SETTINGS)
-    assert {"always", "lyapunov", "lyapunov-floor", "threshold", "relative", "mixed", "dynamic"} <= set(TRIGGERS)
+    triggers = {name: _make(name).trigger.name for name in CONTROLLERS.names()}  # the one rule registry
+    assert set(triggers.values()) == {
+        "always",
+        "lyapunov",
+        "lyapunov-floor",
+        "threshold",
+        "relative",
+        "mixed",
+        "dynamic",
+    }
 
 
 # ----------------------------------------------------------------------------- the rules at the boundary
@@ -120,7 +129,7 @@ def test_zeno_guard_and_heartbeat(name):
     res = simulate(PLATFORM, "rhomboid", _make(name, min_interval=3, max_interval=40), duration=0.5)
     gaps = np.diff(np.flatnonzero(res.updated))
     assert gaps.min() >= 3 and gaps.max() <= 40
-    assert res.params.get("min_interval") == 3 and res.params.get("max_interval") == 40
+    assert res.params["options"]["min_interval"] == 3 and res.params["options"]["max_interval"] == 40
 
 
 def test_heartbeat_alone_and_guard_alone():
@@ -133,11 +142,11 @@ def test_heartbeat_alone_and_guard_alone():
 def test_run_config_names_the_triggers_and_bounds():
     cfg = RunConfig("ellipse", "threshold", 50, options={"epsilon": 3e-6, "max_interval": 100}, duration=0.5)
     res = cfg.run()
-    assert res.params["controller"] == "threshold" and res.params["epsilon"] == 3e-6
+    assert res.params["controller"] == "threshold" and res.params["options"]["epsilon"] == 3e-6
     assert np.diff(np.flatnonzero(res.updated)).max() <= 100
     assert RunConfig.from_dict(cfg.to_dict()) == cfg
     floor = RunConfig("ellipse", "etzd-floor", 50, 15, options={"epsilon": 1e-6}, duration=0.2).run()
-    assert floor.params["trigger"] == "lyapunov-floor"
+    assert floor.params["derived"]["trigger"] == "lyapunov-floor" and floor.params["controller"] == "etzd-floor"
     with pytest.raises(etzd.EtzdError, match="min_interval"):
         etzd.ThresholdZD(50, 1e-6, min_interval=0.5)
 

@@ -1,8 +1,7 @@
 """What a simulation needs before it runs, shared by the sampled loop (:func:`etzd.simulate`) and
 the continuous-time one (:func:`etzd.simulate_continuous`): the task resolved and sampled at the
 control instants (kept for the pure built-in tasks), the workspace check of its path (skipped for a
-path already checked), the initial pose validated, the zero noise of a noise-free run, and the run's
-JSON-able parameters."""
+path already checked), the initial pose validated and the zero noise of a noise-free run."""
 
 from __future__ import annotations
 
@@ -14,7 +13,7 @@ from .errors import EtzdError, SingularityError, TaskError, UnreachablePoseError
 from .geometry import StewartPlatform
 from .kinematics import as_batch, check_path
 
-__all__ = ["sample_task", "task_arrays", "no_noise", "initial_pose_of", "resolve_task", "run_params"]
+__all__ = ["sample_task", "task_arrays", "no_noise", "initial_pose_of", "resolve_task"]
 
 
 # The samples of the last few paths of built-in analytic tasks, read-only, by the parameters their
@@ -126,25 +125,3 @@ def resolve_task(task):
     if not hasattr(task, "sample") or not hasattr(task, "name"):
         raise TaskError(f"task: expected an etzd task or a task name, got {task!r}")
     return task
-
-
-def run_params(task, controller, plant, actuator, jacobian, tau, duration, n, pose0, sensor, platform) -> dict:
-    """Everything that defines a run, JSON-able (``SimulationResult.params``)."""
-    return {
-        "task": task.name,
-        "controller": controller.name,
-        **{k: v for k, v in controller.as_dict().items() if k != "controller"},
-        "label": controller.label,
-        "actuator": actuator.name,
-        **{k: v for k, v in actuator.as_dict().items() if k != "actuator"},
-        "bytes_per_update": int(actuator.bytes_per_update),
-        "upload_bytes": int(actuator.upload_bytes(n)),
-        "plant": plant.name,
-        "jacobian": jacobian,
-        "tau": tau,
-        "duration": duration,
-        "samples": n,
-        "initial_pose": pose0.tolist(),
-        "sensor": None if sensor is None else sensor.as_dict(),
-        "platform": platform.name,
-    }

@@ -221,6 +221,27 @@ _OMITTED_DEFAULTS = {
 }
 
 
+# the fields a result's ``params`` takes from its configuration (the others the run's objects give)
+_NAMED_FIELDS = (
+    "task",
+    "controller",
+    "platform",
+    "trigger_input",
+    "discretisation",
+    "estimator",
+    "estimator_gain",
+    "estimator_bias_gain",
+    "integral_gain",
+    "plant_platform",
+    "calibration_error",
+    "calibration_seed",
+)
+
+
+def _json_field(value: Any) -> Any:
+    return value.as_dict() if isinstance(value, Sensor) else value
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Everything that defines one run, by name.
@@ -546,6 +567,9 @@ class RunConfig:
             result = self._run_continuous()
         else:
             result = run_plan(self.plan(rng, check_task))
+        # the run's fields under their own names: what the objects cannot say (files, registry names,
+        # the calibration) from this configuration, what they resolved (duration, pose) from the run
+        result.params.update({name: _json_field(getattr(self, name)) for name in _NAMED_FIELDS})
         result.config = self
         return result
 

@@ -48,14 +48,14 @@ from ._core import ivp as kernels
 from ._core import layout as L
 from ._core.jit import ensure_compiled
 from ._core.loop import fires
-from ._setup import initial_pose_of, resolve_task, run_params, task_arrays
+from ._setup import initial_pose_of, resolve_task, task_arrays
 from ._validate import MAX_TIME, non_negative_number, positive_number
 from .actuators import get_actuator
 from .controllers import Controller
 from .errors import EtzdError, SimulationError
 from .geometry import StewartPlatform
 from .kinematics import JACOBIAN_KINDS
-from .plan import check_jacobian, check_rate, check_samples
+from .plan import check_jacobian, check_rate, check_samples, run_params
 from .plants import get_plant
 from .results import SimulationResult
 from .triggers import AlwaysTrigger
@@ -427,10 +427,11 @@ def simulate_continuous(
     SimulationResult
         One row per sample ``t_k``: error, pose, the input held at ``t_k`` (after a recomputation
         at ``t_k``), leg lengths, ``J`` at ``t_k`` with the input held before it (ZD: 1);
-        ``updated[k]``: ``u`` recomputed in ``[t_k, t_(k+1))``.  ``params`` as :func:`etzd.simulate`'s
-        plus ``discretisation`` (``"continuous-event"`` / ``"continuous-sample"``), ``rtol``,
-        ``atol``, ``max_step`` and ``events``: how many times ``u`` was recomputed (continuous ZD:
-        the right-hand side's evaluations), which ``metrics["update_count"]`` reports.
+        ``updated[k]``: ``u`` recomputed in ``[t_k, t_(k+1))``.  ``params`` as :func:`etzd.simulate`'s,
+        ``discretisation`` ``"continuous-event"`` / ``"continuous-sample"`` (a :class:`etzd.RunConfig`'s
+        own name when run from one), and under ``derived`` also ``rtol``, ``atol``, ``max_step`` and
+        ``events``: how many times ``u`` was recomputed (continuous ZD: the right-hand side's
+        evaluations), which ``metrics["update_count"]`` reports.
 
     Raises
     ------
@@ -458,9 +459,10 @@ def simulate_continuous(
     y0 = pose0.copy() if code == L.CT_PLANT_POSE else platform.leg_lengths(pose0)
     record = _Record(np.arange(n) * tau)
     params = run_params(task, controller, get_plant(plant), get_actuator("ideal"), jacobian, tau, duration, n,
-                         pose0, None, platform)  # fmt: skip
-    params.update({"discretisation": f"continuous-{check}", "rtol": opts["rtol"], "atol": opts["atol"]})
-    params["max_step"] = opts["max_step"] if np.isfinite(opts["max_step"]) else None
+                        pose0, None, platform, discretisation=f"continuous-{check}")  # fmt: skip
+    # the integrator's settings, which a named discretisation fixes
+    params["derived"].update({"rtol": opts["rtol"], "atol": opts["atol"]})
+    params["derived"]["max_step"] = opts["max_step"] if np.isfinite(opts["max_step"]) else None
     failure = None
     try:  # a failure keeps the rows before it
         if check == "sample":
@@ -474,7 +476,7 @@ def simulate_continuous(
     except _Stop as stop:
         failure = stop
     record.events = record.events or len(record.event_times)
-    params["events"] = int(record.events)
+    params["derived"]["events"] = int(record.events)
     return _result(platform, system, record, pose_d, twist_d, params, failure)
 
 

@@ -75,7 +75,7 @@ class SimulationResult:
         The platform it ran on (not serialised; None: unknown).
     event_times : ndarray (M,) or None
         A continuous-time run's update times, s (:func:`etzd.simulate_continuous`; not serialised);
-        its count ``params["events"]`` is the run's ``update_count``.
+        its count ``params["derived"]["events"]`` is the run's ``update_count``.
     """
 
     t: np.ndarray
@@ -167,10 +167,28 @@ class SimulationResult:
             **{name: np.asarray(arrays[name]) for name in ARRAY_FIELDS},
         )
 
+    def derived(self, key: str, default: Any = None) -> Any:
+        """A figure derived from the run's fields (``params["derived"]``: ``label``, ``bytes_per_update``,
+        ``events``, ...), or from the top level of a result saved before they had a key of their own.
+
+        Parameters
+        ----------
+        key : str
+        default : object
+
+        Returns
+        -------
+        object
+        """
+        derived = self.params.get("derived")
+        if isinstance(derived, dict) and key in derived:
+            return derived[key]
+        return self.params.get(key, default)
+
     @property
     def controller(self) -> str:
         """The controller's display name (``ZD``, ``ETZD``, ...)."""
-        return str(self.params.get("controller", "controller"))
+        return str(self.derived("controller_label", self.params.get("controller", "controller")))
 
     @property
     def saturated(self) -> np.ndarray:
@@ -186,20 +204,21 @@ class SimulationResult:
         """See :func:`etzd.metrics.compute_metrics`."""
         if self.t.size == 0:
             raise EtzdError("this result holds no samples")
-        bytes_model = {k: int(self.params[k]) for k in ("bytes_per_update", "upload_bytes") if k in self.params}
-        bytes_model["update_count"] = self.params.get("events")  # a continuous-time run's count
+        sizes = {k: self.derived(k) for k in ("bytes_per_update", "upload_bytes")}
+        bytes_model = {k: int(v) for k, v in sizes.items() if v is not None}
+        bytes_model["update_count"] = self.derived("events")  # a continuous-time run's count
         return compute_metrics(self.error, self.updated, self.u_applied, self.tau, self.u, self.flags, **bytes_model)
 
     @property
     def update_count(self) -> int:
         """Number of times the input was computed: the samples flagged in ``updated`` (ZD: every sample),
         or a continuous-time run's ``params["events"]`` (several can fall in one period)."""
-        events = self.params.get("events")
+        events = self.derived("events")
         return int(np.count_nonzero(self.updated)) if events is None else int(events)
 
     @property
     def label(self) -> str:
-        return str(self.params.get("label", "run"))
+        return str(self.derived("label", "run"))
 
     @property
     def task_name(self) -> str:
