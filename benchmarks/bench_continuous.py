@@ -1,4 +1,4 @@
-"""The adaptive plant "pose-rk45" and the continuous-time simulation: cost and update counts (issue 12).
+"""The adaptive plant "pose-rk45" and the continuous-time simulation: cost and update counts.
 
 Run: ``python benchmarks/bench_continuous.py`` (after ``pip install .``).  The paper's settings on
 its model (plant pose, Jacobian paper, ideal hold, 8 s): rhomboid ETZD lambda 50 gamma 15, ellipse

@@ -31,7 +31,7 @@ def median_per_call(func: Callable[[], object], number: int, repeats: int) -> fl
 
 
 def ellipse_path(n: int) -> np.ndarray:
-    """Poses (n, 6) along the DESIGN.md ellipse task sampled every TAU seconds."""
+    """Poses (n, 6) along the docs/design.md ellipse task sampled every TAU seconds."""
     t = np.arange(n) * TAU
     s = 2 * np.pi * t / 4.0
     return np.column_stack(

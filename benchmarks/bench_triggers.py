@@ -1,4 +1,4 @@
-"""Updates against accuracy for every trigger x hold, on both tasks (issue 8); and the speed of each.
+"""Updates against accuracy for every trigger x hold, on both tasks; and the speed of each.
 
 Run: ``python benchmarks/bench_triggers.py`` (after ``pip install .``).  lambda = 50, plant legs,
 Jacobian exact, 8 s (16 000 samples), noise-free unless stated.  For each task: ZD's MAPE, then

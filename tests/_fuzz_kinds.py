@@ -1,6 +1,6 @@
 """The registry of the kinds of bad input the fuzz suite covers: each case registers its kind when it passes.
 
-``tests/conftest.py`` prints the count at the end of the run (issue 11 asks for at least 100 overall).
+``tests/conftest.py`` prints the count at the end of the run (the reliability rules ask for at least 100 overall).
 """
 
 from __future__ import annotations

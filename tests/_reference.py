@@ -1,4 +1,4 @@
-"""The simplest per-sample numpy implementation of DESIGN.md's sampled-data loop.
+"""The simplest per-sample numpy implementation of docs/design.md's sampled-data loop.
 
 An independent oracle for :func:`etzd.simulate` (tests) and the baseline of
 ``benchmarks/bench_simulate.py``.  It uses only public API calls.

@@ -1,4 +1,4 @@
-"""Faults (issue 11): an ``etzd sweep`` killed (SIGINT, SIGTERM, SIGKILL) at seeded random moments, then
+"""Faults: an ``etzd sweep`` killed (SIGINT, SIGTERM, SIGKILL) at seeded random moments, then
 resumed, writes the very CSV of an uninterrupted sweep and leaves no process behind; a stored run that
 was damaged on disk is detected, named on stderr and recomputed."""
 

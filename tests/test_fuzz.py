@@ -1,4 +1,4 @@
-"""Fuzz of the public boundary (issue 11): bad input ends in a typed one-line EtzdError, never a traceback
+"""Fuzz of the public boundary: bad input ends in a typed one-line EtzdError, never a traceback
 from deep inside numpy or scipy, never a silent wrong result; each case within a bounded time.
 
 Three parts: a corpus of bad files (``tests/fuzz_corpus/``, plus files too large or too odd to keep in the

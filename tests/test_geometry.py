@@ -84,7 +84,7 @@ def test_default_home_leg_lengths_and_stroke(default):
     stroke_up, stroke_down = default.max_leg_length - home, home - default.min_leg_length
     np.testing.assert_allclose(stroke_up, stroke_down, atol=1e-15)
     np.testing.assert_allclose(stroke_up, stroke_up[0], atol=1e-15)
-    assert 0.15 - 1e-12 <= stroke_up[0] <= 0.2  # DESIGN.md: +-0.15 m (the code may add a margin)
+    assert 0.15 - 1e-12 <= stroke_up[0] <= 0.2  # docs/design.md: +-0.15 m (the code may add a margin)
 
 
 def test_symmetric_defaults_follow_the_parameters():

@@ -1,7 +1,7 @@
 """Kinematics: rotations, leg vectors, both Jacobians, forward kinematics, batching, errors.
 
 Reference values are built here independently with plain numpy from the formulas of
-DESIGN.md (``T = Rz(psi) Ry(theta) Rx(phi)``, ``l_i = c + T b'_i - a_i``, eq. 9 rows),
+docs/design.md (``T = Rz(psi) Ry(theta) Rx(phi)``, ``l_i = c + T b'_i - a_i``, eq. 9 rows),
 never by calling the code under test.
 """
 
@@ -28,7 +28,7 @@ def platform() -> etzd.StewartPlatform:
 
 @pytest.fixture(scope="module")
 def narrow_platform() -> etzd.StewartPlatform:
-    """Default layout with the DESIGN.md stroke of +-0.15 m stated explicitly (the default may differ)."""
+    """Default layout with the docs/design.md stroke of +-0.15 m stated explicitly (the default may differ)."""
     return etzd.StewartPlatform.symmetric(stroke=0.15)
 
 

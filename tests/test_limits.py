@@ -1,4 +1,4 @@
-"""Work bounds (issue 11): a run, a sweep or a parameter that would exhaust memory or overflow is refused
+"""Work bounds: a run, a sweep or a parameter that would exhaust memory or overflow is refused
 up front, in one line naming the limit and how to go past it -- fast, never a MemoryError."""
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ TAU = 5e-4
 
 
 def zigzag_platform() -> StewartPlatform:
-    """DESIGN.md's default: base joint ``120k + 15s`` deg joins platform joint ``120k + 45s`` deg."""
+    """docs/design.md's default: base joint ``120k + 15s`` deg joins platform joint ``120k + 45s`` deg."""
     k, s = np.repeat(np.arange(3), 2), np.tile([-1.0, 1.0], 3)
 
     def ring(radius, deg):

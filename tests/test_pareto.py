@@ -1,4 +1,4 @@
-"""Tests of the Pareto study (issue 8): the front, ``etzd pareto`` and the registered experiment."""
+"""Tests of the Pareto study: the front, ``etzd pareto`` and the registered experiment."""
 
 from __future__ import annotations
 

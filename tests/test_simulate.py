@@ -1,4 +1,4 @@
-"""The sampled-data loop: the paper's theorems, DESIGN.md semantics, determinism, failures."""
+"""The sampled-data loop: the paper's theorems, the semantics of docs/design.md, determinism, failures."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Tests of etzd.tasks: the equations of DESIGN.md, analytic twists, CSV and user tasks, validation."""
+"""Tests of etzd.tasks: the equations of docs/design.md, analytic twists, CSV and user tasks, validation."""
 
 from __future__ import annotations
 

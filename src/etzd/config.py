@@ -204,7 +204,7 @@ _REALISM_FIELDS = (
     "calibration_seed",
 )
 
-# fields left out of the identity at their defaults (added after stores had keyed runs without them)
+# fields left out of the identity at their defaults: a neutral field never changes the key of a run that does not use it
 _OMITTED_DEFAULTS = {
     "delay": 0,
     "loss": 0.0,

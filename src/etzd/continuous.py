@@ -87,7 +87,7 @@ _TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
 #: keywords of :func:`etzd.simulate_continuous` (``min_dwell_periods`` is ``min_dwell`` in control periods).
 #: ``"sampled"`` is the sampled loop, :func:`etzd.simulate`.
 DISCRETISATIONS: dict[str, tuple[str, dict]] = {
-    "sampled": ("the sampled-data loop (DESIGN.md)", {}),
+    "sampled": ("the sampled-data loop (docs/design.md)", {}),
     "continuous": (
         "continuous time, the trigger an event function (solve_ivp RK45, ode45's default tolerances)",
         {"check": "event", "rtol": 1e-3, "atol": 1e-6},

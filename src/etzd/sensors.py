@@ -128,7 +128,7 @@ class Sensor:
             "orientation_std": self.orientation_std,
             "twist": self.twist,
             "seed": self.seed,
-            # left out at zero, so that the identity of a run from before leg-length noise is unchanged
+            # left out at zero: a run without leg-length noise keeps its identity (its store key)
             **({"leg_length_std": self.leg_length_std} if self.leg_length_std else {}),
             **({"twist_filter": self.twist_filter} if self.twist == "filtered" else {}),
         }

@@ -1,6 +1,6 @@
 """Kernels of the built-in estimators (signature :data:`etzd._core.jit.ESTIMATOR_SIG`).
 
-The estimator stage sits between the sensor and the law/trigger (DESIGN.md, "The sampled-data
+The estimator stage sits between the sensor and the law/trigger (docs/design.md, "The sampled-data
 loop"): it gets the measured pose in ``sig[SIG_POSE]`` and writes its estimate there, with
 ``e = r_d - r_hat``; the record keeps the true and the measured pose.
 

@@ -161,7 +161,7 @@ def _differences(summaries: dict[str, dict]) -> list[str]:
         r = base["numbers"]["rhomboid"]
         out.append(
             f"**Absolute errors.** The paper gives no equations for its paths, so our tasks are the project's "
-            f'(DESIGN.md, "The two tasks") and absolute errors differ: on the paper\'s model our noise-free ZD '
+            f'(docs/design.md, "The two tasks") and absolute errors differ: on the paper\'s model our noise-free ZD '
             f"rhomboid MAPE is {sci(r['ZD']['MAPE'])} m against the paper's {sci(t2['ZD']['MAPE'])} m "
             f"({r['ZD']['MAPE'] / t2['ZD']['MAPE']:.2f}×) and MAOE {sci(r['ZD']['MAOE'])} rad against "
             f"{sci(t2['ZD']['MAOE'])} rad ({r['ZD']['MAOE'] / t2['ZD']['MAOE']:.2f}×); the same order of magnitude, "

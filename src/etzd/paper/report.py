@@ -62,7 +62,7 @@ def _header(summaries: dict[str, dict]) -> str:
         "",
         "The figures use the paper's own model unless a section says otherwise: plant `pose` (forward Euler of "
         "ṙ = A⁻¹(r)u) with the paper's Jacobian, eq. (9), τ = 5×10⁻⁴ s, 8 s (16000 samples), start on the path. "
-        "The paths are the project's (DESIGN.md), since the paper gives no equations. The paper gives the ranges "
+        "The paths are the project's (docs/design.md), since the paper gives no equations. The paper gives the ranges "
         "of its sweeps, not their steps; ours are stated in each section.",
         "",
     ]
