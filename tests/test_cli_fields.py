@@ -244,7 +244,7 @@ def test_a_band_of_one_point_is_drawn_as_an_error_bar():
 
 
 def test_path_panel_axes_are_no_tighter_than_the_path():
-    from etzd.plotting import PATH_AXIS_SHARE, _path_limits
+    from etzd.plotting._run import PATH_AXIS_SHARE, _path_limits
 
     t = np.linspace(0.0, 1.0, 50)
     desired = np.column_stack([0.1 * np.cos(t), 0.1 * np.sin(t), 0 * t, 0 * t, 0 * t, 0 * t])

@@ -132,7 +132,7 @@ def test_plot_run_returns_figures_without_prefix(tmp_path):
     ("label", "controller"), [("ETZD(λ=50, γ=15)", "ETZD"), ("ZD (λ=50)", "ZD"), ("ETZD: λ=50", "ETZD")]
 )
 def test_run_colour_follows_the_controller_named_in_the_label(label, controller):
-    from etzd.plotting import CONTROLLER_COLORS, _controller_of, _group_colors
+    from etzd.plotting._style import CONTROLLER_COLORS, _controller_of, _group_colors
 
     name = _controller_of(SimpleNamespace(label=label))
     assert name == controller

@@ -21,7 +21,8 @@ def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats
     both tasks (circles rhomboid, squares ellipse), the best ones filled black, the target dashed."""
     from matplotlib.ticker import LogFormatter
 
-    from ..plotting import _new_figure, save_figure
+    from ..plotting import save_figure
+    from ..plotting._style import _new_figure
 
     conditions = list(dict.fromkeys(s["condition"] for s in studies))
     fig = _new_figure((3.2 * len(conditions) + 0.6, 3.6))

@@ -1,0 +1,70 @@
+"""Writing figures: the formats, each file atomically, under the etzd style."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .._io import atomic_path
+from ..errors import EtzdError
+from ._style import DPI, FORMATS, _style
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+
+def _check_formats(formats: Sequence[str]) -> tuple[str, ...]:
+    if isinstance(formats, str):
+        formats = (formats,)
+    chosen = tuple(dict.fromkeys(f.lower().lstrip(".") for f in formats))
+    bad = [f for f in chosen if f not in FORMATS]
+    if not chosen or bad:
+        raise EtzdError(f"formats: expected a non-empty subset of {FORMATS}, got {tuple(formats)!r}")
+    return chosen
+
+
+def _save_atomic(fig: Figure, path: Path, fmt: str) -> Path:
+    """Write ``fig`` to ``path`` atomically (:func:`etzd._io.atomic_path`)."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as handle:
+        fig.savefig(handle, format=fmt, dpi=DPI)
+    return path
+
+
+def _finish(fig: Figure) -> Figure:
+    """Lay ``fig`` out under the style, so its ticks exist and are styled even if saved outside it."""
+    # The first constrained-layout pass sizes margins for the tick labels of the axes before
+    # they are resized; the pass of the next draw or save then settles, so no label is clipped.
+    fig.get_layout_engine().execute(fig)
+    return fig
+
+
+def _save_all(fig: Figure, stem: Path, formats: Sequence[str]) -> list[Path]:
+    return [_save_atomic(fig, stem.with_name(f"{stem.name}.{fmt}"), fmt) for fmt in formats]
+
+
+def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence[str] = ("png",)) -> list[Path]:
+    """Save a figure returned by :func:`plot_run` / :func:`plot_sweep` (``out_path=None``).
+
+    Under the etzd style, atomically, once per format.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    out_path : path-like
+        The file; its suffix is replaced by each format's.
+    formats : sequence of {"png", "svg", "pdf"}
+        The formats to write.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    chosen = _check_formats(formats)
+    path = Path(out_path)
+    stem = path.with_suffix("") if path.suffix.lstrip(".").lower() in FORMATS else path
+    with _style():
+        return _save_all(fig, stem, chosen)
