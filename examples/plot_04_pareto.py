@@ -3,7 +3,7 @@ The Pareto study of triggers and holds
 ======================================
 
 Which trigger, with which hold, sends the fewest updates for a given accuracy?  Every trigger of
-:data:`etzd.paper.pareto.TRIGGER_GRID` runs over its parameter range with each hold (``zoh``,
+:data:`etzd.studies.pareto.TRIGGER_GRID` runs over its parameter range with each hold (``zoh``,
 ``foh``, ``feedforward``) on the consistent model at ``lambda = 50``; a run is on the front when no
 other run has both fewer updates (or bytes) and a smaller MAPE.  ``etzd pareto`` runs 10 values of
 each range over 8 s; here 3 values (109 runs) over the full 8 s rhomboid.
@@ -14,8 +14,8 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
 from etzd.batch import Runner
-from etzd.paper.pareto import describe, pareto_study
 from etzd.plotting import plot_pareto
+from etzd.studies.pareto import describe, pareto_study
 
 out = tempfile.mkdtemp(prefix="etzd-pareto-")
 with ThreadPoolExecutor(1) as serial:

@@ -1,4 +1,4 @@
-"""Tests of the Pareto study (issue 8): the front, ``etzd pareto`` and the registered experiment."""
+"""Tests of the Pareto study: the front, ``etzd pareto`` and the registered experiment."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 from etzd import paper
 from etzd.cli import main
-from etzd.paper.pareto import (
+from etzd.studies.pareto import (
     HOLDS,
     PARETO_COLUMNS,
     best_configuration,

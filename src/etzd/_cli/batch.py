@@ -96,7 +96,7 @@ def sweep(args: argparse.Namespace) -> int:
 
 def pareto(args: argparse.Namespace) -> int:
     from ..batch import batch_executor
-    from ..paper.pareto import LAM, PARETO_MODEL, describe, pareto_study
+    from ..studies.pareto import LAM, PARETO_MODEL, describe, pareto_study
 
     if args.condition is not None:
         from ..realistic_cli import cmd_pareto
