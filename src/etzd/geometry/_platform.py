@@ -1,4 +1,4 @@
-"""The Stewart platform model: an immutable description of a 6-6 hexapod.
+"""The Stewart platform class: an immutable 6-6 hexapod, its constructors and its kinematic methods.
 
 Frames (paper Appendix): {O1} fixed to the base with its origin at the base
 centre; {O2} fixed to the mobile platform with its origin at the platform
@@ -8,104 +8,16 @@ Leg ``i`` joins base joint ``a_i`` (in {O1}) to platform joint ``b'_i`` (in {O2}
 
 from __future__ import annotations
 
-import json
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from . import kinematics
-from ._core import layout as L
-from ._io import atomic_write_text
-from ._validate import (
-    MAX_POSITION,
-    MAX_RATE,
-    as_float_array,
-    describe,
-    file_limit,
-    integer,
-    non_negative_number,
-    number_in_range,
-    one_line_text,
-    positive_number,
-    read_bounded,
-    real_array,
-)
-from .errors import ConfigError, EtzdError, GeometryError
-
-__all__ = ["StewartPlatform"]
-
-_DEFAULTS = dict(
-    base_radius=0.5,
-    platform_radius=0.3,
-    base_half_angle_deg=15.0,
-    platform_half_angle_deg=15.0,
-    home_height=0.5,
-    stroke=0.16,
-    max_leg_speed=0.5,
-)
-_TOML_FIELDS = {
-    "name",
-    "base_joints",
-    "platform_joints",
-    "home_height",
-    "stroke",
-    "min_leg_length",
-    "max_leg_length",
-    "max_leg_speed",
-    "max_condition",
-    "min_leg_clearance",
-    "fk_tolerance",
-    "fk_max_iterations",
-    "base_radius",
-    "platform_radius",
-    "base_half_angle_deg",
-    "platform_half_angle_deg",
-}
-
-
-#: Largest accepted platform file, bytes: a platform is a few KiB of TOML, and tomllib parses about
-#: 4 MB/s, so 1 MiB bounds the parse to a quarter of a second.  ``ETZD_MAX_FILE_MIB`` raises it.
-MAX_PLATFORM_FILE_BYTES = 2**20
-#: Largest accepted Newton tolerance, m / rad: a looser one would return a wrong pose as converged.
-MAX_FK_TOLERANCE = 1e-3
-#: Largest accepted Newton iteration limit (it converges in under 10 from any pose it can reach).
-MAX_FK_ITERATIONS = 10_000
-
-
-def _frozen_array(value, shape: tuple[int, ...], name: str) -> np.ndarray:
-    arr = as_float_array(name, value, GeometryError, shape=shape, max_abs=MAX_POSITION, unit="m")
-    arr.setflags(write=False)
-    return arr
-
-
-def _per_leg(value, name: str) -> np.ndarray:
-    expected = f"{name}: expected a number or 6 numbers (m)"
-    if isinstance(value, (bool, np.bool_, str, bytes, dict)) or value is None:
-        raise GeometryError(f"{expected}, got {describe(value)}")
-    arr = real_array(name, value, GeometryError, wanted="() or (6,)")
-    if arr.ndim > 1:
-        raise GeometryError(f"{expected}, got shape {arr.shape}")
-    if arr.ndim == 1 and arr.shape != (6,):
-        raise GeometryError(f"{expected}, got {arr.shape[0]} values")
-    return _frozen_array(np.broadcast_to(arr, (6,)), (6,), name)
-
-
-def _length(name: str, value) -> float:
-    return positive_number(name, value, GeometryError, maximum=MAX_POSITION, unit="m")
-
-
-def _check_joints(joints: np.ndarray, name: str, scale: float) -> None:
-    for i in range(6):
-        for j in range(i + 1, 6):
-            if np.linalg.norm(joints[i] - joints[j]) < 1e-9 * scale:
-                raise GeometryError(f"{name}: joints {i + 1} and {j + 1} coincide at {joints[i].tolist()}")
-    centred = joints - joints.mean(axis=0)
-    s = np.linalg.svd(centred, compute_uv=False)
-    if s[1] < 1e-9 * scale:
-        raise GeometryError(f"{name}: all six joints are collinear")
+from .. import kinematics
+from . import _files
+from ._fields import check_home, checked_fields, model_vector
+from ._symmetric import _DEFAULTS, symmetric_layout
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,67 +65,10 @@ class StewartPlatform:
     model: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        a = _frozen_array(self.base_joints, (6, 3), "base_joints")
-        b = _frozen_array(self.platform_joints, (6, 3), "platform_joints")
-        lo = _per_leg(self.min_leg_length, "min_leg_length")
-        hi = _per_leg(self.max_leg_length, "max_leg_length")
-        checked = dict(
-            base_joints=a,
-            platform_joints=b,
-            min_leg_length=lo,
-            max_leg_length=hi,
-            home_height=_length("home_height", self.home_height),
-            max_leg_speed=positive_number("max_leg_speed", self.max_leg_speed, GeometryError, maximum=MAX_RATE),
-            max_condition=positive_number("max_condition", self.max_condition, GeometryError),
-            fk_tolerance=positive_number("fk_tolerance", self.fk_tolerance, GeometryError, maximum=MAX_FK_TOLERANCE),
-            fk_max_iterations=integer(
-                "fk_max_iterations", self.fk_max_iterations, GeometryError, minimum=1, maximum=MAX_FK_ITERATIONS
-            ),
-            min_leg_clearance=non_negative_number(
-                "min_leg_clearance", self.min_leg_clearance, GeometryError, maximum=MAX_POSITION, unit="m"
-            ),
-            name=one_line_text("name", self.name, GeometryError),
-        )
-        for attr, value in checked.items():
+        for attr, value in checked_fields(self).items():
             object.__setattr__(self, attr, value)
-        scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))), self.home_height)
-        _check_joints(a, "base_joints", scale)
-        _check_joints(b, "platform_joints", scale)
-        for i in range(6):
-            if not 0 < lo[i] < hi[i]:
-                raise GeometryError(f"leg {i + 1}: stroke [{lo[i]}, {hi[i]}] m is not 0 < min < max")
-        model = np.zeros(L.MODEL_SIZE)
-        model[L.OFF_A : L.OFF_A + 18] = a.ravel()
-        model[L.OFF_B : L.OFF_B + 18] = b.ravel()
-        model[L.OFF_C + 2] = self.home_height
-        model[L.OFF_LMIN : L.OFF_LMIN + 6] = lo
-        model[L.OFF_LMAX : L.OFF_LMAX + 6] = hi
-        model[L.OFF_TOL] = self.fk_tolerance
-        model[L.OFF_MAXIT] = self.fk_max_iterations
-        model.setflags(write=False)
-        object.__setattr__(self, "model", model)
-        self._check_home()
-
-    def _check_home(self) -> None:
-        home = self.home_leg_lengths
-        for i in range(6):
-            if not self.min_leg_length[i] <= home[i] <= self.max_leg_length[i]:
-                raise GeometryError(
-                    f"home pose outside the stroke: leg {i + 1} length {home[i]:.6f} m not in "
-                    f"[{self.min_leg_length[i]:.6f}, {self.max_leg_length[i]:.6f}] m"
-                )
-        cond = self.condition_number(np.zeros(6))
-        if not cond <= self.max_condition:
-            raise GeometryError(
-                f"the Jacobian at the home pose is singular or near-singular "
-                f"(condition number {cond:.4g} > max_condition {self.max_condition:.4g})"
-            )
-        distance, (i, j) = kinematics.closest_legs(self, np.zeros(6))
-        if distance < self.min_leg_clearance:
-            raise GeometryError(
-                f"legs {i + 1} and {j + 1} meet at the home pose: their segments are {float(distance):.3g} m apart "
-                f"(min_leg_clearance {self.min_leg_clearance:.3g} m)"
-            )
+        object.__setattr__(self, "model", model_vector(self))
+        check_home(self)
 
     # ------------------------------------------------------------------ constructors
 
@@ -264,28 +119,11 @@ class StewartPlatform:
         GeometryError
             For a length that is not positive and finite, or a half angle outside (0, 60) deg.
         """
-        base_radius, platform_radius = _length("base_radius", base_radius), _length("platform_radius", platform_radius)
-        stroke, home_height = _length("stroke", stroke), _length("home_height", home_height)
-        why = "legs would cross"
-        base_half_angle_deg = number_in_range(
-            "base_half_angle_deg", base_half_angle_deg, 0.0, 60.0, GeometryError, unit="deg", why=why
+        a, b, home_height, lo, hi = symmetric_layout(
+            base_radius, platform_radius, base_half_angle_deg, platform_half_angle_deg, home_height, stroke
         )
-        platform_half_angle_deg = number_in_range(
-            "platform_half_angle_deg", platform_half_angle_deg, 0.0, 60.0, GeometryError, unit="deg", why=why
-        )
-        k = np.repeat(np.arange(3), 2)
-        s = np.tile([-1.0, 1.0], 3)
-        base_deg = 120.0 * k + s * base_half_angle_deg
-        plat_deg = 120.0 * k + s * (60.0 - platform_half_angle_deg)
-
-        def ring(radius: float, deg: np.ndarray) -> np.ndarray:
-            rad = np.radians(deg)
-            return np.column_stack([radius * np.cos(rad), radius * np.sin(rad), np.zeros(6)])
-
-        a, b = ring(base_radius, base_deg), ring(platform_radius, plat_deg)
-        home = np.linalg.norm(b + [0.0, 0.0, home_height] - a, axis=1)
         options.setdefault("name", "symmetric")
-        return cls(a, b, home_height, home - stroke, home + stroke, max_leg_speed=max_leg_speed, **options)
+        return cls(a, b, home_height, lo, hi, max_leg_speed=max_leg_speed, **options)
 
     @classmethod
     def default(cls) -> StewartPlatform:
@@ -323,26 +161,7 @@ class StewartPlatform:
             Naming the file and the field, for a file that cannot be read, is not TOML or holds a
             geometry that cannot exist.
         """
-        path = Path(path)
-        limit = file_limit(MAX_PLATFORM_FILE_BYTES)
-        text = read_bounded(path, "a platform TOML file", ConfigError, max_bytes=limit)
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-        except RecursionError:
-            raise ConfigError(f"{path}: not valid TOML: arrays or tables nested too deeply") from None
-        if not data or data.get("platform") == {}:
-            raise ConfigError(f"{path}: no platform fields (an empty file?); the default platform needs no file")
-        if "platform" not in data:
-            return cls.from_dict(data, source=str(path))
-        outside = [key for key in data if key != "platform"]
-        if outside:
-            raise ConfigError(
-                f"{path}: top-level key {outside[0]!r} outside the [platform] table "
-                "(put every field in [platform], or drop the table header)"
-            )
-        return cls.from_dict(data["platform"], source=str(path))
+        return _files.read_toml(cls, path)
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>") -> StewartPlatform:
@@ -364,45 +183,7 @@ class StewartPlatform:
         ConfigError
             Naming ``source`` and the field.
         """
-        if not isinstance(data, dict):
-            raise ConfigError(f"{source}: expected a table of platform fields, got {describe(data)}")
-        unknown = sorted((key for key in data if key not in _TOML_FIELDS), key=str)
-        if unknown:
-            raise ConfigError(f"{source}: unknown field {unknown[0]!r} (known: {', '.join(sorted(_TOML_FIELDS))})")
-        try:
-            return cls._from_fields(dict(data))
-        except EtzdError as exc:
-            raise ConfigError(f"{source}: {exc}") from None
-
-    @classmethod
-    def _from_fields(cls, data: dict) -> StewartPlatform:
-        explicit = "base_joints" in data or "platform_joints" in data
-        ring_keys = ("base_radius", "platform_radius", "base_half_angle_deg", "platform_half_angle_deg")
-        if explicit and any(k in data for k in ring_keys):
-            raise GeometryError("give either base_joints/platform_joints or the symmetric parameters, not both")
-        has_limits = "min_leg_length" in data or "max_leg_length" in data
-        if has_limits and "stroke" in data:
-            raise GeometryError("give either stroke or min_leg_length/max_leg_length, not both")
-        data.setdefault("name", "custom")
-        if not explicit:
-            params = {k: data.pop(k) for k in list(data) if k in _DEFAULTS}
-            if has_limits:
-                raise GeometryError("min_leg_length/max_leg_length need explicit base_joints/platform_joints")
-            return cls.symmetric(**{**_DEFAULTS, **params}, **data)
-        for key in ("base_joints", "platform_joints", "home_height"):
-            if key not in data:
-                raise GeometryError(f"missing field {key!r}")
-        a = _frozen_array(data.pop("base_joints"), (6, 3), "base_joints")
-        b = _frozen_array(data.pop("platform_joints"), (6, 3), "platform_joints")
-        height = _length("home_height", data.pop("home_height"))
-        if not has_limits:
-            stroke = _length("stroke", data.pop("stroke", _DEFAULTS["stroke"]))
-            home = np.linalg.norm(b + [0.0, 0.0, height] - a, axis=1)
-            data["min_leg_length"], data["max_leg_length"] = home - stroke, home + stroke
-        for key in ("min_leg_length", "max_leg_length"):
-            if key not in data:
-                raise GeometryError(f"missing field {key!r} (give both min_leg_length and max_leg_length)")
-        return cls(a, b, height, **data)
+        return _files.from_dict(cls, data, source)
 
     def to_toml(self, path: str | os.PathLike) -> Path:
         """Write this platform as TOML (explicit joints; reads back identical with :meth:`from_toml`).
@@ -417,25 +198,7 @@ class StewartPlatform:
         Path
             The file written.
         """
-
-        def vec(v) -> str:
-            return "[" + ", ".join(repr(float(x)) for x in v) + "]"
-
-        lines = [
-            "[platform]",
-            f"name = {json.dumps(self.name, ensure_ascii=False)}",
-            f"home_height = {self.home_height!r}",
-            f"max_leg_speed = {self.max_leg_speed!r}",
-            f"max_condition = {self.max_condition!r}",
-            f"min_leg_clearance = {self.min_leg_clearance!r}",
-            f"fk_tolerance = {self.fk_tolerance!r}",
-            f"fk_max_iterations = {self.fk_max_iterations}",
-            "base_joints = [" + ", ".join(vec(r) for r in self.base_joints) + "]",
-            "platform_joints = [" + ", ".join(vec(r) for r in self.platform_joints) + "]",
-            f"min_leg_length = {vec(self.min_leg_length)}",
-            f"max_leg_length = {vec(self.max_leg_length)}",
-        ]
-        return atomic_write_text(path, "\n".join(lines) + "\n")
+        return _files.write_toml(self, path)
 
     # ------------------------------------------------------------------ kinematics
 
