@@ -7,18 +7,7 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from ._save import _finish, save_figure
-from ._style import (
-    _BLACK,
-    _BLUE,
-    _GREEN,
-    _GREY,
-    _ORANGE,
-    _PURPLE,
-    _SKY_BLUE,
-    _VERMILLION,
-    _new_figure,
-    _style,
-)
+from ._style import _BLACK, _BLUE, _GREEN, _GREY, _ORANGE, _PURPLE, _SKY_BLUE, _VERMILLION, _new_figure, _style
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

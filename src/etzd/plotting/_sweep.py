@@ -11,13 +11,7 @@ import numpy as np
 
 from ..errors import EtzdError
 from ._save import _check_formats, _finish, _save_all
-from ._style import (
-    FORMATS,
-    _group_colors,
-    _new_figure,
-    _sci_y,
-    _style,
-)
+from ._style import FORMATS, _group_colors, _new_figure, _sci_y, _style
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
