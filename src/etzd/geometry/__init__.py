@@ -18,3 +18,6 @@ from ._files import MAX_PLATFORM_FILE_BYTES as MAX_PLATFORM_FILE_BYTES
 from ._platform import StewartPlatform
 
 __all__ = ["StewartPlatform"]
+
+# Pickles name a class by its module: the platform is named here, where it is imported from.
+StewartPlatform.__module__ = __name__

@@ -12,50 +12,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from ..errors import EtzdError
+from ..studies import pareto as _study
 from ..studies._pareto_front import _settings_of
 from ..studies._pareto_grid import _config
-from ..studies.pareto import (
-    FULL_POINTS,
-    HOLDS,
-    LAM,
-    PARAMETERS,
-    PARETO_COLUMNS,
-    PARETO_MODEL,
-    TARGETS,
-    TRIGGER_GRID,
-    ParetoOutput,
-    best_configuration,
-    describe,
-    pareto_configs,
-    pareto_front,
-    pareto_study,
-    trigger_settings,
-)
+from ..studies.pareto import FULL_POINTS, LAM, PARETO_MODEL, describe, pareto_configs, pareto_study
 from .context import Context, sensor_dict
 from .markdown import sci, sensor_text, table
 from .models import NOISE_SENSOR
 from .registry import experiment
 
-__all__ = [
-    "LAM",
-    "HOLDS",
-    "TRIGGER_GRID",
-    "TARGETS",
-    "PARAMETERS",
-    "PARETO_COLUMNS",
-    "PARETO_MODEL",
-    "FULL_POINTS",
-    "REPRODUCE_POINTS",
-    "CHANNEL",
-    "ParetoOutput",
-    "pareto_front",
-    "trigger_settings",
-    "pareto_configs",
-    "pareto_study",
-    "best_configuration",
-    "describe",
-    "pareto",
-]
+__all__ = ["REPRODUCE_POINTS", "CHANNEL", "pareto"]
 
 #: The channel the best configurations are re-run over: delay (control periods), loss probability.
 CHANNEL = {"delay": 2, "loss": 0.1}
@@ -218,3 +184,10 @@ def _robustness(ctx: Context, task: str, summary: dict) -> dict:
                 "delay 2, loss 0.1": _rerun(ctx, task, best, summary["reference"], **CHANNEL),
             }
     return out
+
+
+def __getattr__(name: str):
+    """The general study's names (``etzd.studies.pareto.__all__``) are importable from here too."""
+    if name in _study.__all__:
+        return getattr(_study, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -29,7 +29,7 @@ from ._csv import MAX_TASK_ROWS as MAX_TASK_ROWS
 from ._csv import MIN_TIME_STEP as MIN_TIME_STEP
 from ._csv import TASK_ROWS_ENV as TASK_ROWS_ENV
 from ._csv import from_csv
-from ._function import from_function
+from ._function import _UserFunction, from_function
 from ._registry import TASKS, get, names
 from ._task import Task
 
@@ -47,3 +47,6 @@ __all__ = [
 
 # POSE_COLUMNS, the names of the six pose components in order (also the CSV columns after ``t``), is defined
 # with their limits in the validation layer and re-exported here.
+
+# Pickles name a class by its module: these classes are named here, where they are imported from.
+Task.__module__ = _UserFunction.__module__ = __name__
