@@ -10,7 +10,7 @@ import pytest
 
 from etzd import paper
 from etzd.cli import main
-from etzd.paper.pareto import (
+from etzd.studies.pareto import (
     HOLDS,
     PARETO_COLUMNS,
     best_configuration,
