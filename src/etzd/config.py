@@ -10,188 +10,36 @@ A CSV task and a registered custom task, controller, actuator or plant are named
 from __future__ import annotations
 
 import hashlib
-import inspect
 import json
 import os
 from dataclasses import asdict, dataclass, field, fields, replace
-from functools import lru_cache
 from pathlib import Path
-from typing import Any
 
 from . import defaults, tasks
+from ._config_files import _file_digest, _is_file_task, load_platform, load_task
+from ._config_options import _accepts, _check_options, _options, _sensor, factory_parameters, takes_gamma
+from ._config_run import RunningMixin
+from ._config_table import TableMixin
 from ._validate import (
     MAX_GAIN,
     MAX_SAMPLES,
     MAX_TIME,
     non_negative_number,
     positive_number,
-    read_bounded_bytes,
     real_number,
     sample_count,
     whole_number,
 )
 from .actuators import ACTUATORS
-from .calibration import perturbed_platform
-from .continuous import CONTINUOUS_PLANTS, DISCRETISATIONS, simulate_continuous
+from .continuous import CONTINUOUS_PLANTS, DISCRETISATIONS
 from .controllers import CONTROLLERS
 from .errors import ConfigError, EtzdError
 from .estimators import Estimator
-from .geometry import StewartPlatform
-from .plan import TRIGGER_INPUTS, RunPlan, check_integral_gain, check_jacobian, check_rate, plan_run
+from .plan import TRIGGER_INPUTS, check_integral_gain, check_jacobian, check_rate
 from .plants import PLANTS
-from .results import SimulationResult
 from .sensors import Sensor
-from .simulate import run_plan
 
 __all__ = ["RunConfig", "CONFIG_COLUMNS", "load_platform", "load_task", "factory_parameters", "takes_gamma"]
-
-
-def _is_file_task(name: str) -> bool:
-    """Whether ``name`` names a CSV file rather than a registered task.
-
-    A registered name always means the registered task (a file of that name is given as ``./name``);
-    any other name is a file when it ends in ``.csv``, holds a path separator or is an existing file.
-    """
-    if name in tasks.TASKS:
-        return False
-    return (
-        name.endswith(".csv") or os.sep in name or (os.altsep is not None and os.altsep in name) or Path(name).is_file()
-    )
-
-
-def _file_digest(path: str, what: str) -> str:
-    """A short hash of a file's content, read bounded; recomputed whenever its mtime or size changes."""
-    try:
-        status = os.stat(path)
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from exc  # a file-system error
-    return _digest_of(path, status.st_mtime_ns, status.st_size, what)
-
-
-@lru_cache(maxsize=32)
-def _digest_of(path: str, mtime_ns: int, size: int, what: str) -> str:
-    # keyed on (mtime, size): an edited file is hashed again; a FIFO or an oversized file is refused
-    return hashlib.sha1(read_bounded_bytes(path, what, ConfigError)).hexdigest()[:16]
-
-
-@lru_cache(maxsize=16)
-def _platform_cached(path: str | None, digest: str | None) -> StewartPlatform:
-    return StewartPlatform.default() if path is None else StewartPlatform.from_toml(path)
-
-
-@lru_cache(maxsize=16)
-def _perturbed_cached(path: str | None, digest: str | None, sigma: float, seed: int) -> StewartPlatform:
-    return perturbed_platform(_platform_cached(path, digest), sigma, seed)
-
-
-def load_platform(path: str | None) -> StewartPlatform:
-    """The platform of a TOML file, built once per file content and process.
-
-    Parameters
-    ----------
-    path : str or None
-        A platform TOML file; None: :meth:`etzd.StewartPlatform.default`.
-
-    Returns
-    -------
-    StewartPlatform
-    """
-    return _platform_cached(path, None if path is None else _file_digest(path, "a platform TOML file"))
-
-
-def load_task(name: str):
-    """A registered task by name, or a task CSV file (columns ``t, x, y, z, phi, theta, psi``).
-
-    Parameters
-    ----------
-    name : str
-        A name of ``etzd.tasks.TASKS`` or the path of a CSV file.
-
-    Returns
-    -------
-    Task
-    """
-    return tasks.from_csv(name) if _is_file_task(name) else tasks.get(name)
-
-
-def _accepts(factory, parameter: str) -> bool:
-    try:
-        return parameter in inspect.signature(factory).parameters
-    except (TypeError, ValueError):
-        return True
-
-
-def _options(value: Any) -> tuple:
-    """A rule's options as sorted ``(name, float)`` pairs, from a mapping or ``(name, value)`` pairs."""
-    if isinstance(value, dict):
-        pairs = list(value.items())
-    elif isinstance(value, (tuple, list)) and all(isinstance(p, (tuple, list)) and len(p) == 2 for p in value):
-        pairs = [tuple(p) for p in value]
-    else:
-        shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
-        raise EtzdError(f"options: expected a mapping or (name, value) pairs, such as {{'epsilon': 1e-6}}, got {shown}")
-    names = [str(name) for name, _ in pairs]
-    if len(set(names)) != len(names):
-        raise EtzdError(f"options: {next(n for n in names if names.count(n) > 1)!r} is given twice")
-    for name in names:
-        if name in ("lam", "gamma"):
-            raise EtzdError(f"options: {name!r} is a field of its own, not an option")
-    return tuple(sorted((name, real_number(name, v)) for name, (_, v) in zip(names, pairs, strict=True)))
-
-
-def takes_gamma(controller: str) -> bool:
-    """Whether a registered controller's factory takes ``gamma`` (ETZD's trigger parameter).
-
-    Parameters
-    ----------
-    controller : str
-        A registered name, in any case.
-
-    Returns
-    -------
-    bool
-    """
-    return _accepts(CONTROLLERS.get(CONTROLLERS.canonical(str(controller))), "gamma")
-
-
-def factory_parameters(factory) -> dict[str, Any] | None:
-    """The keyword parameters of a controller factory after ``lam``, with their defaults.
-
-    Required parameters map to :data:`inspect.Parameter.empty`; None when the signature cannot be
-    read or takes ``**kwargs`` (then any option is passed on unchecked).
-    """
-    try:
-        parameters = list(inspect.signature(factory).parameters.values())[1:]
-    except (TypeError, ValueError):
-        return None
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters):
-        return None
-    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
-    return {p.name: p.default for p in parameters if p.kind in kinds}
-
-
-def _check_options(controller: str, factory, options: dict) -> None:
-    """Every option a parameter of the controller's factory; every required parameter given."""
-    accepted = factory_parameters(factory)
-    if accepted is None:
-        return
-    for name in options:
-        if name not in accepted or name == "gamma":
-            takes = ", ".join(n for n in accepted if n != "gamma") or "no parameters"
-            raise EtzdError(f"{name}: the {controller} controller takes no {name} (it takes: {takes})")
-    for name, default in accepted.items():
-        if default is inspect.Parameter.empty and name != "gamma" and name not in options:
-            raise EtzdError(f"{name} is required for the {controller} controller")
-
-
-def _sensor(value: Any) -> Sensor | None:
-    if value is None or isinstance(value, Sensor):
-        return value
-    if isinstance(value, dict):
-        return Sensor(**value)
-    if isinstance(value, (tuple, list)) and 4 <= len(value) <= 6:
-        return Sensor(*value)
-    raise EtzdError(f"sensor: expected a Sensor, a dict of its fields or None, got {value!r}")
 
 
 _REALISM_FIELDS = (
@@ -221,29 +69,8 @@ _OMITTED_DEFAULTS = {
 }
 
 
-# the fields a result's ``params`` takes from its configuration (the others the run's objects give)
-_NAMED_FIELDS = (
-    "task",
-    "controller",
-    "platform",
-    "trigger_input",
-    "discretisation",
-    "estimator",
-    "estimator_gain",
-    "estimator_bias_gain",
-    "integral_gain",
-    "plant_platform",
-    "calibration_error",
-    "calibration_seed",
-)
-
-
-def _json_field(value: Any) -> Any:
-    return value.as_dict() if isinstance(value, Sensor) else value
-
-
 @dataclass(frozen=True)
-class RunConfig:
+class RunConfig(RunningMixin, TableMixin):
     """Everything that defines one run, by name.
 
     Parameters
@@ -455,15 +282,6 @@ class RunConfig:
         defaults_ = {"delay": 0, "loss": 0.0, "seed": 0}
         return {k: v for k, v in values.items() if v != defaults_[k]}
 
-    def build_actuator(self):
-        """The actuator: the registered factory called with :attr:`channel`.
-
-        Returns
-        -------
-        Actuator
-        """
-        return ACTUATORS.get(self.actuator)(**self.channel)
-
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>") -> RunConfig:
         """A configuration from :meth:`to_dict`'s fields.
@@ -538,173 +356,6 @@ class RunConfig:
         """
         text = json.dumps(self.identity(), sort_keys=True, allow_nan=False)
         return hashlib.sha1(text.encode()).hexdigest()[:20]
-
-    # -------------------------------------------------------------------- running
-
-    def build_controller(self):
-        factory = CONTROLLERS.get(self.controller)
-        kwargs = dict(self.options)
-        if self.gamma is not None:
-            kwargs["gamma"] = self.gamma
-        return factory(self.lam, **kwargs)
-
-    def run(self, rng=None, check_task: bool = True) -> SimulationResult:
-        """Build the platform, task, controller and actuator, and simulate.
-
-        Parameters
-        ----------
-        rng : numpy.random.Generator, optional
-            Source of the sensor noise; ``default_rng(sensor.seed)`` when omitted.
-        check_task : bool
-            Check the path against the workspace first (:func:`etzd.simulate`).
-
-        Returns
-        -------
-        SimulationResult
-            With ``result.config`` this configuration.
-        """
-        if self.discretisation != "sampled":
-            result = self._run_continuous()
-        else:
-            result = run_plan(self.plan(rng, check_task))
-        # the run's fields under their own names: what the objects cannot say (files, registry names,
-        # the calibration) from this configuration, what they resolved (duration, pose) from the run
-        result.params.update({name: _json_field(getattr(self, name)) for name in _NAMED_FIELDS})
-        result.config = self
-        return result
-
-    def plan(self, rng=None, check_task: bool = True) -> RunPlan:
-        """The run's validated plan (:func:`etzd.plan_run`): the objects built, the path sampled.
-
-        Parameters
-        ----------
-        rng : numpy.random.Generator, optional
-            Source of the sensor noise; ``default_rng(sensor.seed)`` when omitted.
-        check_task : bool
-            Check the path against the workspace first.
-
-        Returns
-        -------
-        RunPlan
-
-        Raises
-        ------
-        EtzdError
-            For a continuous-time ``discretisation`` (:func:`etzd.simulate_continuous` runs those).
-        """
-        if self.discretisation != "sampled":
-            raise EtzdError(f"plan: discretisation {self.discretisation!r} runs in continuous time, not a sampled plan")
-        return plan_run(
-            load_platform(self.platform),
-            load_task(self.task),
-            self.build_controller(),
-            tau=self.tau,
-            duration=self.duration,
-            plant=self.plant,
-            jacobian=self.jacobian,
-            initial_pose=self.initial_pose,
-            sensor=self.sensor,
-            rng=rng,
-            check_task=check_task,
-            actuator=self.build_actuator(),
-            trigger_input=self.trigger_input,
-            estimator=self.build_estimator(),
-            integral_gain=self.integral_gain,
-            plant_platform=self.build_plant_platform(),
-        )
-
-    def build_estimator(self) -> Estimator:
-        """The estimator of the ``estimator`` field with its gains.
-
-        Returns
-        -------
-        Estimator
-        """
-        return Estimator(self.estimator, self.estimator_gain, self.estimator_bias_gain)
-
-    def build_plant_platform(self) -> StewartPlatform | None:
-        """The geometry the plant moves: ``plant_platform`` (or ``platform``) with the calibration error.
-
-        Returns
-        -------
-        StewartPlatform or None
-            None when that is the controller's own geometry.
-        """
-        if self.plant_platform is None and self.calibration_error == 0.0:
-            return None
-        source = self.platform if self.plant_platform is None else self.plant_platform
-        digest = None if source is None else _file_digest(source, "a platform TOML file")
-        return _perturbed_cached(source, digest, self.calibration_error, self.calibration_seed)
-
-    def _run_continuous(self) -> SimulationResult:
-        options = dict(DISCRETISATIONS[self.discretisation][1])
-        options["min_dwell"] = options.pop("min_dwell_periods", 0.0) * self.tau
-        return simulate_continuous(
-            load_platform(self.platform),
-            load_task(self.task),
-            self.build_controller(),
-            plant=self.plant,
-            jacobian=self.jacobian,
-            tau=self.tau,
-            duration=self.duration,
-            initial_pose=self.initial_pose,
-            **options,
-        )
-
-    @property
-    def controller_label(self) -> str:
-        """The controller's display name (``ZD``, ``ETZD``, ...)."""
-        return str(getattr(CONTROLLERS.get(self.controller), "name", self.controller))
-
-    @property
-    def label(self) -> str:
-        gamma = "" if self.gamma is None else f", γ={self.gamma:g}"
-        return f"{self.controller_label} (λ={self.lam:g}{gamma})"
-
-    @property
-    def parameters(self) -> dict:
-        """Every parameter of the controller's factory that ran but ``lam`` and ``gamma``: the options,
-        and the factory's defaults of the others (``{"epsilon": 2e-06, "max_interval": 0, ...}``)."""
-        accepted = factory_parameters(CONTROLLERS.get(self.controller)) or {}
-        values = {n: d for n, d in accepted.items() if n != "gamma" and d is not inspect.Parameter.empty}
-        return dict(sorted({**values, **dict(self.options)}.items()))
-
-    def columns(self) -> dict:
-        """The configuration as the leading columns of a sweep's CSV.
-
-        ``controller`` is the registry name (``"etzd"``), ``label`` the display name (``"ETZD"``),
-        ``options`` every parameter of :attr:`parameters` (defaults included) as ``name=value;...``.
-
-        Returns
-        -------
-        dict
-            :data:`etzd.config.CONFIG_COLUMNS` to their values.
-        """
-        sensor = self.sensor or Sensor()
-        return {
-            "task": self.task,
-            "controller": self.controller,
-            "actuator": self.actuator,
-            "plant": self.plant,
-            "jacobian": self.jacobian,
-            "tau": self.tau,
-            "duration": self.duration,
-            "lambda": self.lam,
-            "gamma": self.gamma,
-            "noise_position": sensor.position_std,
-            "noise_orientation": sensor.orientation_std,
-            "twist": sensor.twist,
-            "seed": None if self.sensor is None else sensor.seed,
-            "options": ";".join(f"{name}={value!r}" for name, value in self.parameters.items()),
-            "noise_legs": sensor.leg_length_std,
-            "delay": self.delay,
-            "loss": self.loss,
-            "twist_filter": sensor.twist_filter if sensor.twist == "filtered" else None,
-            "trigger_input": self.trigger_input,
-            "discretisation": self.discretisation,
-            "label": self.controller_label,
-            "loss_seed": self.loss_seed,
-        }
 
 
 #: The leading columns of a sweep's CSV (:meth:`etzd.RunConfig.columns`).
