@@ -1,7 +1,7 @@
 """Compiled continuous time: scipy's ``solve_ivp`` (RK45, events, ``t_eval``) as one compiled run.
 
-:func:`run_events` is :func:`etzd.continuous`'s event-located ETZD run and :func:`run_law` its
-continuous ZD, each in one compiled call: the same sequence of segments, and in each segment the
+:func:`run_events` is :func:`etzd.continuous`'s event-located run of a trigger (the run's own kernel)
+and :func:`run_law` its continuous ZD, each one compiled call: the same segments, and in each the
 algorithm of ``scipy.integrate.solve_ivp(fun, (t0, t1), y0, method="RK45", t_eval=..., events=...,
 rtol=..., atol=..., max_step=...)``:
 
@@ -14,9 +14,7 @@ rtol=..., atol=..., max_step=...)``:
 * the requested sample times inside each step from that dense output.
 
 Every right-hand side, event and law evaluation is the kernel :mod:`etzd._core.ivp` gives scipy,
-in scipy's order, so the results equal scipy's to rounding (a dot product's order).
-
-Failures return a status and the time they happened: a kernel's ``STATUS_*`` code (the time of
+in scipy's order, so the results equal scipy's to rounding (a dot product's order).  Failures return a status and the time they happened: a kernel's ``STATUS_*`` code (the time of
 the failing call), :data:`STATUS_STEP` (the step size fell below ``10 ulp(t)``: the time of the
 last sample the segment reached), :data:`STATUS_ZENO` (too many events per sample) or
 :data:`STATUS_ROOT` (the event's bracket lost its sign change to rounding).
@@ -309,12 +307,11 @@ def _buffers():
 def run_events(
     ctx, grid, work, y0, times, tol, min_dwell, max_per_sample, states, u_before, u_after, event_times, kernel, rule
 ):
-    """A trigger as an event of continuous time (:func:`etzd.continuous`'s segments); ``kernel`` and
-    ``rule`` the trigger (``ivp.trigger_at``).
+    """A trigger (``kernel``, ``rule``: ``ivp.trigger_at``) as an event of continuous time.
 
-    Each segment starts at an update or a sample: armed when ``J < 0`` there and no dwell is
-    pending, else disarmed up to the dwell's end (no dwell: the next sample), where ``J > 0`` is
-    an update.  Fills ``states``, ``u_before``, ``u_after`` (rows ``0..rows-1``) and ``event_times``.
+    Each segment starts at an update or a sample: armed when ``J < 0`` there and no dwell is pending,
+    else disarmed up to the dwell's end (no dwell: the next sample), where ``J > 0`` is an update.
+    Fills ``states``, ``u_before``, ``u_after`` (rows ``0..rows-1``) and ``event_times``.
     Returns ``(rows, events, status, t)``: ``t`` the time of a failure.
     """
     n = times.shape[0]
@@ -376,9 +373,8 @@ def run_events(
 
 @njit(CT_LAW_SIG, lazy=True)
 def run_law(ctx, grid, work, y0, times, tol, states, u_before, u_after, kernel, rule):
-    """Continuous ZD: the law inside the right-hand side over the whole run, then the law's
-    input at each sample.  Returns ``(rows, evaluations, status, t)``; ``kernel`` (ZD's trigger) is
-    never evaluated."""
+    """Continuous ZD: the law inside the right-hand side, then its input at each sample (``kernel``,
+    ZD's trigger, never evaluated).  Returns ``(rows, evaluations, status, t)``."""
     n = times.shape[0]
     u = ctx[L.CT_U : L.CT_U + 6]
     K, Q, vec, y_end, nfev = _buffers()
