@@ -14,10 +14,11 @@ rtol=..., atol=..., max_step=...)``:
 * the requested sample times inside each step from that dense output.
 
 Every right-hand side, event and law evaluation is the kernel :mod:`etzd._core.ivp` gives scipy,
-in scipy's order, so the results equal scipy's to rounding (a dot product's order).  Failures return a status and the time they happened: a kernel's ``STATUS_*`` code (the time of
-the failing call), :data:`STATUS_STEP` (the step size fell below ``10 ulp(t)``: the time of the
-last sample the segment reached), :data:`STATUS_ZENO` (too many events per sample) or
-:data:`STATUS_ROOT` (the event's bracket lost its sign change to rounding).
+in scipy's order, so the results equal scipy's to rounding (a dot product's order).  Failures
+return a status and the time they happened: a kernel's ``STATUS_*`` code (the time of the failing
+call), :data:`STATUS_STEP` (the step size fell below ``10 ulp(t)``: the time of the last sample
+the segment reached), :data:`STATUS_ZENO` (too many events per sample) or :data:`STATUS_ROOT`
+(the event's bracket lost its sign change to rounding).
 """
 
 from __future__ import annotations
