@@ -45,8 +45,8 @@ fig_gamma = plot_sweep(
 # ``tau r_d_ddot / (2 lambda)``.
 lams = [20, 50, 100, 200, 500, 1000, 2000]
 configs = [
-    etzd.RunConfig("ellipse", c, lam=lam, gamma=25, plant="pose", jacobian="paper", actuator="ideal", duration=2.0)
-    for c in ("zd", "etzd")
+    etzd.RunConfig("ellipse", c, lam=lam, gamma=g, plant="pose", jacobian="paper", actuator="ideal", duration=2.0)
+    for c, g in (("zd", None), ("etzd", 25))
     for lam in lams
 ]
 with ThreadPoolExecutor(1) as serial:

@@ -22,9 +22,9 @@ models = {
 }
 metrics = ("update_count", "MAPE", "AAPE", "MAOE", "AAOE")
 ours = {
-    (model, name): etzd.RunConfig("rhomboid", name.lower(), lam=RHOMBOID["lam"], gamma=RHOMBOID["gamma"], **kw).run()
+    (model, name): etzd.RunConfig("rhomboid", name.lower(), lam=RHOMBOID["lam"], gamma=gamma, **kw).run()
     for model, kw in models.items()
-    for name in ("ZD", "ETZD")
+    for name, gamma in (("ZD", None), ("ETZD", RHOMBOID["gamma"]))
 }
 
 # %%
