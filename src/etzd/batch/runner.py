@@ -7,7 +7,11 @@
   wrong schema) is recomputed and overwritten; :attr:`Runner.rejected` lists the files and why, one
   line each also on stderr unless ``progress`` is off (the command line prints a summary always);
 * runs go to the executor in chunks (:mod:`etzd.batch.chunks`); without one, to a local process
-  pool.  Results do not depend on the executor, the number of workers or the order runs finish in.
+  pool.  Results do not depend on the executor, the number of workers or the order runs finish in;
+* before a local pool forks, this process runs a few samples of each kind of run in the batch
+  (:mod:`etzd.batch.warmup`), so that the workers inherit the compiled kernels; used as a context
+  manager (``with Runner(...) as runner:``) the runner keeps one pool for all its batches, forked
+  again only when a batch brings a kind of run its workers have not inherited.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from .chunks import ChunkStats, run_chunks
 from .executor import LocalPool, executor_workers
 from .progress import progress_bar
 from .store import RunStore, StoredRunError, make_record, result_from_arrays
+from .warmup import kernel_kind, warm_up
 from .worker import run_record
 
 __all__ = ["Runner"]
@@ -78,6 +83,27 @@ class Runner:
         self.chunks = ChunkStats()  # chunk sizes and resubmissions, over all batches
         self._records: dict[str, dict] = {}
         self._traces: dict[str, SimulationResult] = {}
+        self._warm: set = set()  # kinds of run (warmup.kernel_kind) this process has run
+        self._keep_pool = False  # inside ``with``: one local pool for every batch
+        self._pool: LocalPool | None = None
+        self._pool_kinds: frozenset = frozenset()  # the kinds warm in this process when the pool forked
+
+    def __enter__(self) -> Runner:
+        self._keep_pool = True
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Shut down the runner's local pool (if any) and stop keeping one."""
+        self._keep_pool = False
+        self._close_pool()
+
+    def _close_pool(self) -> None:
+        if self._pool is not None:
+            pool, self._pool = self._pool, None
+            pool.__exit__(None, None, None)
 
     # -------------------------------------------------------------- public
 
@@ -217,10 +243,28 @@ class Runner:
                     for spec in specs:
                         done([spec], [run_record(spec, keep_trace)])
                 else:
-                    with LocalPool(min(self.workers, len(specs))) as pool:
-                        self._chunked(pool, specs, keep_trace, done)
+                    self._local(specs, keep_trace, done)
             finally:
                 self.seconds += time.perf_counter() - start
+
+    def _local(self, specs: list[RunConfig], keep_trace: bool, done) -> None:
+        """Compute on a local pool whose workers fork with every kind of run in ``specs`` warm."""
+        warm_up(specs, self._warm)
+        if not self._keep_pool:
+            with LocalPool(min(self.workers, len(specs))) as pool:
+                self._chunked(pool, specs, keep_trace, done)
+            return
+        kinds = {kernel_kind(s) for s in specs}
+        if self._pool is not None and not kinds <= self._pool_kinds:
+            self._close_pool()
+        if self._pool is None:
+            self._pool = LocalPool(self.workers)
+            self._pool_kinds = frozenset(self._warm)
+        try:
+            self._chunked(self._pool, specs, keep_trace, done)
+        except BaseException:  # an interrupt or a failed batch: the pool's workers go with it
+            self._close_pool()
+            raise
 
     def _chunked(self, pool, specs: list[RunConfig], keep_trace: bool, done) -> None:
         workers = min(self.workers, len(specs))

@@ -119,8 +119,8 @@ def run(
     dict
         The experiment's summary.
     """
-    runner = Runner(Path(out) / "runs", workers=workers, resume=resume, progress=progress, executor=executor)
-    return run_one(name, make_context(out, runner, options))
+    with Runner(Path(out) / "runs", workers=workers, resume=resume, progress=progress, executor=executor) as runner:
+        return run_one(name, make_context(out, runner, options))
 
 
 def reproduce(
@@ -151,7 +151,8 @@ def reproduce(
     report : bool
         Write ``report.md``.
     runner : etzd.batch.Runner, optional
-        Computes the runs (shared with the caller); one on ``out/runs/`` when omitted.
+        Computes the runs (shared with the caller); when omitted, one on ``out/runs/`` that keeps
+        one local pool for the whole reproduction.
     executor : concurrent.futures.Executor, optional
         Computes the runs; None: a local pool of ``workers`` processes.
     **options
@@ -170,7 +171,9 @@ def reproduce(
     for name in chosen:
         get(name)
     out = Path(out)
-    runner = runner or Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor)
+    if runner is None:  # one runner, and one local pool, for every experiment
+        with Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor) as own:
+            return reproduce(out, chosen, report=report, runner=own, **options)
     ctx = make_context(out, runner, options)
     summaries, seconds = {}, {}
     start = time.perf_counter()

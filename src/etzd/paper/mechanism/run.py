@@ -42,8 +42,8 @@ def _grids(variant: Variant) -> dict[str, str]:
     return LAMBDA_GRIDS if variant.discretisation == "sampled" else COARSE_GRIDS
 
 
-def _specs(ctx: Context, variant: Variant) -> list[RunConfig]:
-    """Rhomboid ZD and ETZD and ellipse ETZD at the paper's settings, then the two lambda sweeps."""
+def _specs(ctx: Context, variant: Variant, sweeps: bool = True) -> list[RunConfig]:
+    """Rhomboid ZD and ETZD and ellipse ETZD at the paper's settings, then (``sweeps``) the two lambda sweeps."""
     fields_ = variant.fields
     rh, el = RHOMBOID, ELLIPSE
     specs = [
@@ -51,22 +51,28 @@ def _specs(ctx: Context, variant: Variant) -> list[RunConfig]:
         ctx.spec("rhomboid", "ETZD", rh["lam"], rh["gamma"], **fields_),
         ctx.spec("ellipse", "ETZD", el["lam"], el["gamma"], **fields_),
     ]
+    if not sweeps:
+        return specs
     for task, grid in _grids(variant).items():
         specs += [ctx.spec(task, "ETZD", lam, _SETTINGS[task]["gamma"], **fields_) for lam in ctx.grid(grid)]
     return specs
 
 
-def _numbers(ctx: Context, variant: Variant, rows: Sequence[dict]) -> dict:
+def _setting_numbers(rows: Sequence[dict]) -> dict[str, Any]:
+    """The numbers of the three runs at the paper's settings (the first three of :func:`_specs`)."""
     zd, rh, el = rows[:3]
     failed = [r["error"] for r in rows[:3] if r["error"] is not None]
-    out: dict[str, Any] = {
+    return {
         "failed": failed[0] if failed else None,
         "counts": {"rhomboid": rh["update_count"], "ellipse": el["update_count"]},
         "shares": {"rhomboid": rh["update_ratio"], "ellipse": el["update_ratio"]},
         "table2": {"ZD": {m: zd[m] for m in _TABLE2}, "ETZD": {m: rh[m] for m in _TABLE2}},
         "ellipse": {m: el[m] for m in ("MAPE", "MAOE")},
-        "sweeps": {},
     }
+
+
+def _numbers(ctx: Context, variant: Variant, rows: Sequence[dict]) -> dict:
+    out = {**_setting_numbers(rows), "sweeps": {}}
     start = 3
     for task, grid in _grids(variant).items():
         lams = ctx.grid(grid)
@@ -84,14 +90,16 @@ def _numbers(ctx: Context, variant: Variant, rows: Sequence[dict]) -> dict:
     return out
 
 
-def _run(ctx: Context, variants: Sequence[Variant], label: str) -> list[dict]:
-    """The numbers of every variant, all runs submitted at once (and recalled when stored)."""
-    specs = [_specs(ctx, v) for v in variants]
+def _run(ctx: Context, variants: Sequence[Variant], label: str, sweeps: bool = True) -> list[dict]:
+    """The numbers of every variant, all runs submitted at once (and recalled when stored); without
+    ``sweeps``, only the runs at the paper's settings and their numbers (no sweeps, no distance)."""
+    specs = [_specs(ctx, v, sweeps) for v in variants]
     flat = [s for group in specs for s in group]
     rows = [record_row(r) for r in ctx.runner.metrics(flat, label=label)]
     out, start = [], 0
     for variant, group in zip(variants, specs, strict=True):
-        out.append(_numbers(ctx, variant, rows[start : start + len(group)]))
+        block = rows[start : start + len(group)]
+        out.append(_numbers(ctx, variant, block) if sweeps else _setting_numbers(block))
         start += len(group)
     return out
 
@@ -149,7 +157,8 @@ def mechanism(ctx: Context) -> dict:
         for e in noisy
         for s in SPREAD_SEEDS
     ]
-    spread_numbers = _run(ctx, spread_variants, "paper-mechanism seeds")
+    # their counts at the paper's settings: the spread needs no sweep
+    spread_numbers = _run(ctx, spread_variants, "paper-mechanism seeds", sweeps=False)
     spread = []
     for i, e in enumerate(noisy):
         block = spread_numbers[i * len(SPREAD_SEEDS) : (i + 1) * len(SPREAD_SEEDS)]
@@ -167,7 +176,8 @@ def mechanism(ctx: Context) -> dict:
             "coarse_points": len(ctx.grid(COARSE_GRIDS["rhomboid"])),
             "variants": len(entries),
             "duration": ctx.duration or PAPER["samples"] * ctx.tau,
-            "runs": sum(len(_specs(ctx, v)) for v in [*cross, *fixed, *refined, *extra, *spread_variants]),
+            "runs": sum(len(_specs(ctx, v)) for v in [*cross, *fixed, *refined, *extra])
+            + sum(len(_specs(ctx, v, sweeps=False)) for v in spread_variants),
             "refined": REFINED,
             "refine_steps": list(REFINE_STEPS),
             "mujoco": mujoco,
