@@ -189,7 +189,7 @@ def fk_into(model, target, pose, R, lv, lens, A, M, piv, f, dr):
     tol = model[OFF_TOL]
     max_iter = int(model[OFF_MAXIT])
     for it in range(max_iter):
-        legs_into(model, pose, R, lv, lens, A, KIND_EXACT)
+        legs_into(model, pose, R, lv, lens, A, np.int64(KIND_EXACT))  # a typed kind: no literal specialisation
         for i in range(6):
             f[i] = lens[i] - target[i]
         if solve6_into(A, f, dr, M, piv) != 0:
@@ -210,16 +210,18 @@ def fk_into(model, target, pose, R, lv, lens, A, M, piv, f, dr):
 
 
 @njit()
-def batch_legs(model, poses, kind, lv_out, lens_out, A_out):
+def batch_legs(model_in, poses, kind, lv_out, lens_out, A_out):
     """Legs (and Jacobians if ``kind >= 0``) for poses (M, 6) into (M, 6, 3), (M, 6), (M, 6, 6)."""
+    model = model_in.copy()  # writable, as the loop's: the kernels it calls compile for one model type
     R = np.empty((3, 3))
     for m in range(poses.shape[0]):
         legs_into(model, poses[m], R, lv_out[m], lens_out[m], A_out[m], kind)
 
 
 @njit()
-def batch_fk(model, lengths, guesses, poses_out, iterations_out):
+def batch_fk(model_in, lengths, guesses, poses_out, iterations_out):
     """Forward kinematics for leg lengths (M, 6), warm-started at ``guesses`` (M, 6)."""
+    model = model_in.copy()  # writable, as the loop's: the kernels it calls compile for one model type
     R = np.empty((3, 3))
     lv = np.empty((6, 3))
     lens = np.empty(6)

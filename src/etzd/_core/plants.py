@@ -6,6 +6,8 @@ the Jacobian are reused while the pose is unchanged) and take ``params = [model.
 
 from __future__ import annotations
 
+import numpy as np
+
 from . import kinematics as K
 from . import layout as L
 from .jit import PLANT_SIG, njit
@@ -112,7 +114,7 @@ def _chord_fk(model, target, pose, work):
     tol = model[L.OFF_TOL]
     v = work[4]
     for it in range(8):
-        K.legs_into(model, pose, work[0], work[1], v[0], work[2], -1)
+        K.legs_into(model, pose, work[0], work[1], v[0], work[2], np.int64(-1))  # typed: no literal specialisation
         for i in range(6):
             v[1, i] = v[0, i] - target[i]
         K.lu6_solve(work[3], v[4], v[1], v[2])

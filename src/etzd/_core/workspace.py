@@ -93,7 +93,7 @@ def new_reference(A, A_ref, LU, piv, x, e):
 
 
 @njit()
-def check_path(model, poses, twists, max_condition, max_speed, uncertain, result_index, result_value):
+def check_path(model_in, poses, twists, max_condition, max_speed, uncertain, result_index, result_value):
     """Check poses (M, 6) in order; stop at the first one that fails for certain.
 
     Per sample: the stroke of every leg; gimbal lock; the conditioning of the exact
@@ -108,6 +108,7 @@ def check_path(model, poses, twists, max_condition, max_speed, uncertain, result
     every sample passes), ``result_value`` (1,) the offending value.  Returns the number of
     uncertain samples written (all at or before the failing sample).
     """
+    model = model_in.copy()  # writable, as the loop's: the kernels it calls compile for one model type
     R = np.empty((3, 3))
     lv = np.empty((6, 3))
     lens = np.empty(6)
@@ -127,7 +128,7 @@ def check_path(model, poses, twists, max_condition, max_speed, uncertain, result
     result_value[0] = 0.0
     for m in range(poses.shape[0]):
         pose = poses[m]
-        legs_into(model, pose, R, lv, lens, A, KIND_EXACT)
+        legs_into(model, pose, R, lv, lens, A, np.int64(KIND_EXACT))  # a typed kind: no literal specialisation
         code = CHECK_OK
         leg = -1
         value = 0.0
@@ -215,18 +216,19 @@ def batch_segment_distance(p, u, q, v, out):
 
 
 @njit()
-def batch_leg_clearance(model, poses, distance_out, pair_out):
+def batch_leg_clearance(model_in, poses, distance_out, pair_out):
     """Minimum distance between any two of the six leg segments ``a_i + s l_i`` for poses (M, 6).
 
     Writes the distance (M,), m, and the two legs (0-based, ``i < j``) that realise it (M, 2).
     """
+    model = model_in.copy()  # writable, as the loop's: the kernels it calls compile for one model type
     R = np.empty((3, 3))
     lv = np.empty((6, 3))
     lens = np.empty(6)
     A = np.empty((1, 1))
     a = model[OFF_A : OFF_A + 18].reshape((6, 3))
     for m in range(poses.shape[0]):
-        legs_into(model, poses[m], R, lv, lens, A, -1)
+        legs_into(model, poses[m], R, lv, lens, A, np.int64(-1))
         best = math.inf
         best_i, best_j = 0, 1
         for i in range(6):
