@@ -17,7 +17,8 @@ from ..config import RunConfig
 
 __all__ = ["WARM_SAMPLES", "kernel_kind", "warm_up"]
 
-#: Samples of a warm-up run: enough for every stage of the loop to run once after the first sample.
+#: Samples of a warm-up run after the channel's delay: enough for every stage of the loop to run once
+#: after the first sample.
 WARM_SAMPLES = 4
 
 
@@ -54,7 +55,7 @@ def kernel_kind(spec: RunConfig) -> tuple:
 
 
 def warm_up(specs: Sequence[RunConfig], warm: set) -> int:
-    """Simulate :data:`WARM_SAMPLES` samples of one run of each kind in ``specs`` not yet in ``warm``.
+    """Simulate :data:`WARM_SAMPLES` samples (after the delay) of one run of each kind in ``specs`` not yet in ``warm``.
 
     A warm-up run that fails (a path that leaves the workspace, ...) is ignored: the run itself
     reports it.
@@ -79,7 +80,7 @@ def warm_up(specs: Sequence[RunConfig], warm: set) -> int:
         warm.add(kind)
         added += 1
         try:
-            replace(spec, duration=WARM_SAMPLES * spec.tau).run()
+            replace(spec, duration=(WARM_SAMPLES + spec.delay) * spec.tau).run()
         except Exception:  # an optimisation only: the run itself reports its own failure
             pass
     return added
