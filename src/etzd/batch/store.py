@@ -112,7 +112,8 @@ def make_record(config: RunConfig, result: dict, arrays: dict | None = None) -> 
         "error": result["error"],
         "arrays": None if arrays is None else arrays_digest(arrays),
     }
-    record = json.loads(record_json(record))
+    # compact, so that json's C encoder does it (an indent takes the pure-Python one): the same values
+    record = json.loads(json.dumps(record, sort_keys=True, allow_nan=False))
     record["checksum"] = _checksum(record)
     return record
 
