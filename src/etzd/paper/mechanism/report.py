@@ -152,9 +152,9 @@ def _grid_text(grid: dict) -> str:
         "computed. Each variant runs ZD and ETZD on the rhomboid (γ = 15, λ = 50), ETZD on the ellipse (γ = 25, "
         f"λ = 100), and ETZD over λ ∈ {{{lams['rhomboid'][0]:g}, …, {lams['rhomboid'][-1]:g}}} (rhomboid) and "
         f"{{{lams['ellipse'][0]:g}, …, {lams['ellipse'][-1]:g}}} (ellipse), {len(lams['rhomboid'])} points each "
-        f"({grid['coarse_points']} in continuous time and on MuJoCo); noise seed 0. The closest noisy variants again "
-        f"with seeds {', '.join(str(s) for s in grid['spread_seeds'][1:])}, at the paper's two settings only (the "
-        "seed spread below compares update counts there; no λ sweep)."
+        f"({grid['coarse_points']} in continuous time); noise seed 0. The closest noisy variants again with seeds "
+        f"{', '.join(str(s) for s in grid['spread_seeds'][1:])}, at the paper's two settings only (the seed spread "
+        "below compares update counts there; no λ sweep)."
     )
 
 

@@ -39,9 +39,7 @@ _SETTINGS = {"rhomboid": RHOMBOID, "ellipse": ELLIPSE}
 
 
 def _grids(variant: Variant) -> dict[str, str]:
-    """The lambda grids of a variant: the coarse ones in continuous time and on MuJoCo (the costly runs)."""
-    coarse = variant.discretisation != "sampled" or variant.fields.get("plant") == "mujoco"
-    return COARSE_GRIDS if coarse else LAMBDA_GRIDS
+    return LAMBDA_GRIDS if variant.discretisation == "sampled" else COARSE_GRIDS
 
 
 def _specs(ctx: Context, variant: Variant, sweeps: bool = True) -> list[RunConfig]:

@@ -50,7 +50,7 @@ CONTINUOUS = {
 CROSS_MODELS = ("paper model", "consistent model")
 #: The literal implementation: the paper's model, exact measurement, the sampled loop.
 LITERAL = "paper model; exact, twist ideal"
-#: The ``lambda`` grids of the sweeps (:data:`etzd.paper.GRIDS`); continuous-time and MuJoCo runs sweep the coarse ones.
+#: The ``lambda`` grids of the sweeps (:data:`etzd.paper.GRIDS`); continuous-time runs sweep the coarse ones.
 LAMBDA_GRIDS = {"rhomboid": "mechanism-rhomboid", "ellipse": "mechanism-ellipse"}
 COARSE_GRIDS = {"rhomboid": "mechanism-coarse-rhomboid", "ellipse": "mechanism-coarse-ellipse"}
 #: How many noise settings are refined in sigma, and the steps of the refinement (eighths of a decade).
