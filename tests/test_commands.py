@@ -56,6 +56,9 @@ def _all_lines() -> list[tuple[str, str]]:
 
 
 LINES = _all_lines()
+# with pytest -n: every line on one worker, in the documents' order, in one scratch folder (a line may
+# read what an earlier one wrote, as `etzd animate runs/...` reads what `etzd run --out runs/` saved)
+pytestmark = pytest.mark.xdist_group("commands")
 
 
 def _shortened(argv: list[str]) -> list[str]:
