@@ -45,6 +45,7 @@ _LAZY: dict[str, str | None] = {
         "triggers",
     ),
     **dict.fromkeys(("Actuator", "Hold", "FirstOrderHold", "FeedForwardHold", "ACTUATORS"), "actuators"),
+    **dict.fromkeys(("MeanFeedForwardHold", "DecayingFeedForwardHold"), "feedforward"),
     "Sensor": "sensors",
     **dict.fromkeys(("Estimator", "ESTIMATORS", "kalman_gains"), "estimators"),
     "perturbed_platform": "calibration",
@@ -103,6 +104,8 @@ __all__ = [
     "Hold",
     "FirstOrderHold",
     "FeedForwardHold",
+    "MeanFeedForwardHold",
+    "DecayingFeedForwardHold",
     "ACTUATORS",
     "Sensor",
     "Estimator",
@@ -184,6 +187,7 @@ if TYPE_CHECKING:  # the names as static analysers and IDEs see them
         UnreachablePoseError,
     )
     from .estimators import ESTIMATORS, Estimator, kalman_gains
+    from .feedforward import DecayingFeedForwardHold, MeanFeedForwardHold
     from .geometry import StewartPlatform
     from .kinematics import euler_rate_matrix, rotation_matrix
     from .plants import PLANTS, Plant

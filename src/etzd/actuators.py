@@ -259,6 +259,7 @@ ACTUATORS.add(
 )
 ACTUATORS.add("foh", FirstOrderHold, FirstOrderHold.description)
 ACTUATORS.add("feedforward", FeedForwardHold, FeedForwardHold.description)
+from . import feedforward  # noqa: E402, F401  (registers the period-mean feed-forward holds, built on those above)
 
 
 def get_actuator(actuator: str | Actuator | None, **channel) -> Actuator:

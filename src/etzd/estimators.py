@@ -122,6 +122,7 @@ class Estimator:
             The path's ``l_dot_d = A(r_d) r_d_dot``.
         feedforward : bool
             Whether the hold adds the path's leg rates to the held correction (the feed-forward hold).
+            A hold with ``reports_rate`` (:mod:`etzd.feedforward`) reports what it applies instead.
 
         Returns
         -------
@@ -130,7 +131,7 @@ class Estimator:
         p = np.zeros(L.EST_SIZE)
         p[L.EST_GAIN], p[L.EST_BIAS_GAIN] = self.gain, self.bias_gain
         p[L.EST_MAX_SPEED] = platform.max_leg_speed if getattr(actuator, "limits", True) else np.inf
-        p[L.EST_HAS_FF] = feedforward
+        p[L.EST_HAS_FF] = L.EST_FF_REPORTED if getattr(actuator, "reports_rate", False) else feedforward
         p[L.EST_REFRESH], p[L.EST_KIND], p[L.EST_TAU] = self.refresh, jacobian, tau
         p[L.EST_TWIST] = twist != "ideal"
         return np.concatenate([p, leg_rates])

@@ -12,9 +12,10 @@ constant bias rate, the sag or the servo's lag as the controller's model sees it
 
 ``v`` is the leg velocity the controller believes the hold applied over the last period, from what
 it sent: the held command ``u``, plus for the feed-forward hold ``l_dot_d(t_(k-1)) - l_dot_d(t_j)``
-(``j`` the last update), clipped at the leg speed limit.  The controller does not see the channel:
-a delayed or lost update is predicted as if it had arrived, and the bias state absorbs what
-persists.
+(``j`` the last update), clipped at the leg speed limit; a hold that reports the sender's belief of
+what it applies (``sig[SIG_BELIEVED]``: the period-mean feed-forward holds of :mod:`etzd.feedforward`)
+gives ``v`` itself.  The controller does not see the channel: a delayed or lost update is predicted
+as if it had arrived, and the bias state absorbs what persists.
 
 ``A^-1(r_hat) v`` is computed exactly at every sample when ``refresh = 0``.  With ``refresh > 0``
 it is linearised about the path, ``r_d_dot(t_(k-1)) + A^-1(r_f) (v - l_dot_d(t_(k-1)))`` with
@@ -42,12 +43,15 @@ def _believed_rate(params, state, k, model, sig, work):
     """``A^-1(r_hat) v`` into ``work[4, 3]``: ``v`` the leg velocities the sender believes applied."""
     v = work[4, 1]
     vmax = params[L.EST_MAX_SPEED]
-    has_ff = params[L.EST_HAS_FF] != 0.0
+    source = int(params[L.EST_HAS_FF])
     last = k - int(sig[L.SIG_SINCE])  # the sample of the last update
     for i in range(6):
-        rate = sig[L.SIG_U_HELD + i]
-        if has_ff:
-            rate += params[L.EST_FF + 6 * (k - 1) + i] - params[L.EST_FF + 6 * last + i]
+        if source == L.EST_FF_REPORTED:
+            rate = sig[L.SIG_BELIEVED + i]
+        else:
+            rate = sig[L.SIG_U_HELD + i]
+            if source == L.EST_FF_PATH:
+                rate += params[L.EST_FF + 6 * (k - 1) + i] - params[L.EST_FF + 6 * last + i]
         v[i] = min(vmax, max(-vmax, rate))
     pose = state[L.ESS_POSE : L.ESS_POSE + 6]
     factored = state[L.ESS_FACTORED : L.ESS_FACTORED + 6]

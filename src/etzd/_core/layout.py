@@ -58,7 +58,10 @@ SIG_T = 54  # t_k, s
 SIG_TAU = 55  # control period, s
 SIG_SINCE = 56  # samples since the last update (k before the first)
 SIG_INTEGRAL = 57  # the law's integral of the error, z_k = z_(k-1) + tau e_k (6; zero without integral action)
-SIG_SIZE = 63
+SIG_BELIEVED = 63  # leg velocities the sender believes the hold applies over [t_k, t_k + tau), written by a hold
+#                    that reports them (the period-mean feed-forward; zero otherwise), read at k + 1 (6)
+SIG_LAMBDA = 69  # the law's lambda, 1/s
+SIG_SIZE = 70
 
 # ``out``: a plant's output at the state it has just reached.
 OUT_POSE = 0  # true pose (6)
@@ -127,6 +130,26 @@ AST_PACKET = 21
 AST_LINE = 33
 AST_SLOT = 13
 
+# Parameters of the period-mean feed-forward holds (``etzd.feedforward``, kernel ``_core/feedforward.py``):
+# the built-in holds' ACT_*, whether the correction's proportional part decays, the controller's platform
+# model, then MFF_ROW floats per sample: the path's leg rates l_dot_d(t_k), the period's mean leg rate
+# (l_d(t_(k+1)) - l_d(t_k)) / tau and the leg lengths l_d(t_k), all of the controller's geometry.
+MFF_DECAY = ACT_SIZE
+MFF_MODEL = ACT_SIZE + 1
+MFF_ROWS = MFF_MODEL + MODEL_SIZE
+MFF_ROW = 18
+MFF_TANGENT, MFF_MEAN, MFF_LEGS = 0, 6, 12
+# Their state: the built-in holds' AST_* and delay line (packets of 12: the held part, the decaying
+# part), then from AST_LINE + delay * AST_SLOT: the decay factor of the part received and of the part
+# last sent, and scratch for the inverse kinematics (R 9, leg vectors 18, lengths 6, Jacobian 36).
+MST_RX_DECAY = 0
+MST_TX_DECAY = 1
+MST_R = 2
+MST_LV = 11
+MST_LENS = 29
+MST_A = 35
+MST_SIZE = 71
+
 # Parameters of the built-in "kalman" estimator: the gain on the pose, the gain on the bias (per
 # sample, on tau d), the leg speed limit, whether the hold adds the feed-forward, the pose change
 # that refactors A (0: the exact A(r_hat) at every sample), the Jacobian kind, the control period,
@@ -141,6 +164,9 @@ EST_KIND = 5
 EST_TAU = 6
 EST_TWIST = 7
 EST_SIZE = 8
+# EST_HAS_FF: 0 the held command only, 1 plus the feed-forward hold's l_dot_d change since the last
+# update, 2 the velocities the hold reports in sig[SIG_BELIEVED] at the previous sample.
+EST_FF_NONE, EST_FF_PATH, EST_FF_REPORTED = 0, 1, 2
 EST_FF = EST_SIZE
 # State of the "kalman" estimator: the estimate r_hat, the bias d_hat (pose units per s), the pose
 # A's factors belong to, the path's twist of the last sample, then scratch (6, 6, 6) as the plants'

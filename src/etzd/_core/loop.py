@@ -189,6 +189,7 @@ def run_loop(trigger, actuator, plant, estimator, tp, ts, ap, ast, pp, pst, ep, 
     out = out0.copy()
     sig = np.zeros(L.SIG_SIZE)
     sig[L.SIG_TAU] = tau
+    sig[L.SIG_LAMBDA] = law[L.LAW_LAMBDA]
     work = np.zeros((6, 6, 6))
     command = np.zeros(6)
     applied = np.zeros(6)

@@ -1,0 +1,72 @@
+"""Kernel of the period-mean feed-forward holds (signature ``etzd._core.jit.ACTUATOR_SIG``).
+
+Parameters ``layout.ACT_*`` then ``layout.MFF_*``; state ``layout.AST_*`` then ``layout.MST_*``
+(zeroed before every run).  Over ``[t_k, t_k + tau)`` the legs apply::
+
+    applied = m(t_k) + c + f p,      c + p = u - l_dot_d(t_k)  (sent on an update)
+
+``m(t_k) = (l_d(t_(k+1)) - l_d(t_k)) / tau`` is the period's mean leg rate of the path: legs that
+integrate their rates then meet ``l_d`` at every sample, where ``l_dot_d(t_k)`` held over the
+period falls behind by ``tau / 2`` of its change.  The law's command ``u`` feeds back around the
+path's rate ``l_dot_d``, so an update applies ``u + m - l_dot_d``.
+
+Without decay ``p = 0``: the whole correction is held.  With decay the correction's proportional
+part ``p = lambda e_l``, ``e_l = l_d(t_k) - l(r_hat)`` the leg-space error of the controller's
+estimate (``A e`` to first order), decays as the zeroing dynamics ``e_dot = -lambda e`` (eq. 1)
+make the error decay in the sampled loop, ``f = (1 - tau lambda)^n`` ``n`` samples after it
+arrived: a legs-integrating plant then removes ``e_l`` and stops, where the held ``lambda e_l``
+drives the error on through zero.  ``c`` (the integral's part and the rest) is held.
+
+The sender's belief of what the legs apply (from what it last sent, clipped at the speed limit)
+goes into ``sig[SIG_BELIEVED]`` for the estimator; it is what they apply unless the channel lost or
+delayed an update or a leg stopped at its stroke.
+"""
+
+from __future__ import annotations
+
+from . import kinematics as K
+from . import layout as L
+from .actuators import _channel, _limits_into
+from .jit import ACTUATOR_SIG, njit
+
+
+@njit(nrt=False)  # not inlined: it runs only on an update, and its array views then cost no reference counting
+def _proportional_into(params, state, base, k, sig, packet):
+    """``p = lambda (l_d(t_k) - l(r_hat))`` of the controller's geometry into ``packet[6:12]`` (m/s)."""
+    model = params[L.MFF_MODEL : L.MFF_MODEL + L.MODEL_SIZE]
+    R = state[base + L.MST_R : base + L.MST_R + 9].reshape((3, 3))
+    lv = state[base + L.MST_LV : base + L.MST_LV + 18].reshape((6, 3))
+    lens = state[base + L.MST_LENS : base + L.MST_LENS + 6]
+    A = state[base + L.MST_A : base + L.MST_A + 36].reshape((6, 6))
+    K.legs_into(model, sig[L.SIG_POSE : L.SIG_POSE + 6], R, lv, lens, A, -1)
+    row = L.MFF_ROWS + L.MFF_ROW * k + L.MFF_LEGS
+    lam = sig[L.SIG_LAMBDA]
+    for i in range(6):
+        packet[6 + i] = lam * (params[row + i] - lens[i])
+
+
+@njit(ACTUATOR_SIG, lazy=True, nrt=False)
+def mean_feedforward(params, state, k, sig, command, fresh, applied):
+    """The period-mean feed-forward plus the held (and, with decay, the decaying) correction; FLAG_* bits."""
+    row = L.MFF_ROWS + L.MFF_ROW * k
+    base = L.AST_LINE + int(params[L.ACT_DELAY]) * L.AST_SLOT
+    packet = state[L.AST_PACKET : L.AST_PACKET + 12]
+    if fresh:
+        if params[L.MFF_DECAY] != 0.0:
+            _proportional_into(params, state, base, k, sig, packet)
+        for i in range(6):
+            packet[i] = command[i] - params[row + L.MFF_TANGENT + i] - packet[6 + i]
+        state[base + L.MST_TX_DECAY] = 1.0
+    if _channel(params, state, k, fresh, 12):
+        state[base + L.MST_RX_DECAY] = 1.0
+    f_rx = state[base + L.MST_RX_DECAY]
+    f_tx = state[base + L.MST_TX_DECAY]
+    vmax = params[L.ACT_MAX_SPEED]
+    for i in range(6):
+        mean = params[row + L.MFF_MEAN + i]
+        applied[i] = mean + state[L.AST_RX + i] + f_rx * state[L.AST_RX + 6 + i]
+        sig[L.SIG_BELIEVED + i] = min(vmax, max(-vmax, mean + packet[i] + f_tx * packet[6 + i]))
+    ratio = 1.0 - sig[L.SIG_TAU] * sig[L.SIG_LAMBDA]
+    state[base + L.MST_RX_DECAY] = f_rx * ratio
+    state[base + L.MST_TX_DECAY] = f_tx * ratio
+    return _limits_into(params, sig, applied)
