@@ -1,4 +1,5 @@
-"""The holds (zoh, foh, feedforward), their limits and channel (delay, loss), and leg-length sensor noise."""
+"""The holds (zoh, foh, feedforward and the period-mean ones), their limits and channel (delay, loss), and
+leg-length sensor noise."""
 
 from __future__ import annotations
 
@@ -12,7 +13,13 @@ from etzd._core.actuators import loss_uniform
 
 PLATFORM = etzd.StewartPlatform.default()
 OFFSET = np.array([0.01, -0.008, 0.006, 0.02, -0.015, 0.025])
-HOLDS = {"zoh": Hold, "foh": FirstOrderHold, "feedforward": FeedForwardHold}
+HOLDS = {
+    "zoh": Hold,
+    "foh": FirstOrderHold,
+    "feedforward": FeedForwardHold,
+    "feedforward-mean": etzd.MeanFeedForwardHold,
+    "feedforward-decay": etzd.DecayingFeedForwardHold,
+}
 TAU = 5e-4
 
 

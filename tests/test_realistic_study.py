@@ -35,7 +35,11 @@ def test_grids_and_conditions():
     all_at_once = study_configs("rhomboid", "all", FULL_GRIDS["all"])[1][0]
     assert (all_at_once.plant, all_at_once.delay, all_at_once.loss) == ("mujoco", 2, 0.1)
     assert all_at_once.calibration_error == 5e-4 and all_at_once.sensor.position_std == 1e-6
-    assert 2 * sum(g.runs for g in FULL_GRIDS.values()) == 822
+    assert 2 * sum(g.runs for g in FULL_GRIDS.values()) == 1398
+    # ZD runs through its own holds (the decaying hold would apply what the mean one does), the trigger every hold
+    zd, triggered = study_configs("rhomboid", "noisy", FULL_GRIDS["noisy"])
+    assert {c.actuator for c in zd} == {"feedforward", "feedforward-mean"}
+    assert {c.actuator for c in triggered} == {"feedforward", "feedforward-mean", "feedforward-decay"}
     with pytest.raises(Exception, match="condition: expected one of"):
         study_configs("rhomboid", "windy", SMALL)
 

@@ -10,12 +10,15 @@ integrate their rates then meet ``l_d`` at every sample, where ``l_dot_d(t_k)`` 
 period falls behind by ``tau / 2`` of its change.  The law's command ``u`` feeds back around the
 path's rate ``l_dot_d``, so an update applies ``u + m - l_dot_d``.
 
-Without decay ``p = 0``: the whole correction is held.  With decay the correction's proportional
-part ``p = lambda e_l``, ``e_l = l_d(t_k) - l(r_hat)`` the leg-space error of the controller's
-estimate (``A e`` to first order), decays as the zeroing dynamics ``e_dot = -lambda e`` (eq. 1)
-make the error decay in the sampled loop, ``f = (1 - tau lambda)^n`` ``n`` samples after it
-arrived: a legs-integrating plant then removes ``e_l`` and stops, where the held ``lambda e_l``
-drives the error on through zero.  ``c`` (the integral's part and the rest) is held.
+Without decay ``p = 0``: the whole correction is held.  With decay the part the error makes,
+``p = lambda e_l + A(r_hat) r_d_dot - l_dot_d`` (``e_l = l_d(t_k) - l(r_hat)`` the leg-space error
+of the controller's estimate, ``A e`` to first order; the second term the path's leg rates at the
+estimate instead of on the path), decays as the zeroing dynamics ``e_dot = -lambda e`` (eq. 1) make
+the error decay in the sampled loop, ``f = (1 - tau lambda)^n`` ``n`` samples after it arrived: a
+legs-integrating plant then removes ``e_l`` and stops, where the held ``lambda e_l`` drives the
+error on through zero.  ``c`` is held: the integral's part ``A lambda_I z``, and what the law's
+command differs from ``A(r_hat) (r_d_dot + lambda e)`` by (``lambda (A e - e_l)``, second order in
+``e``; the paper's Jacobian where the law uses it).
 
 The sender's belief of what the legs apply (from what it last sent, clipped at the speed limit)
 goes into ``sig[SIG_BELIEVED]`` for the estimator; it is what they apply unless the channel lost or
@@ -32,17 +35,21 @@ from .jit import ACTUATOR_SIG, njit
 
 @njit(nrt=False)  # not inlined: it runs only on an update, and its array views then cost no reference counting
 def _proportional_into(params, state, base, k, sig, packet):
-    """``p = lambda (l_d(t_k) - l(r_hat))`` of the controller's geometry into ``packet[6:12]`` (m/s)."""
+    """The correction's part that the error makes into ``packet[6:12]`` (m/s), of the controller's geometry:
+    ``p = lambda (l_d(t_k) - l(r_hat)) + A(r_hat) r_d_dot(t_k) - l_dot_d(t_k)`` (``A`` the exact Jacobian)."""
     model = params[L.MFF_MODEL : L.MFF_MODEL + L.MODEL_SIZE]
     R = state[base + L.MST_R : base + L.MST_R + 9].reshape((3, 3))
     lv = state[base + L.MST_LV : base + L.MST_LV + 18].reshape((6, 3))
     lens = state[base + L.MST_LENS : base + L.MST_LENS + 6]
     A = state[base + L.MST_A : base + L.MST_A + 36].reshape((6, 6))
-    K.legs_into(model, sig[L.SIG_POSE : L.SIG_POSE + 6], R, lv, lens, A, -1)
-    row = L.MFF_ROWS + L.MFF_ROW * k + L.MFF_LEGS
+    K.legs_into(model, sig[L.SIG_POSE : L.SIG_POSE + 6], R, lv, lens, A, L.KIND_EXACT)
+    row = L.MFF_ROWS + L.MFF_ROW * k
     lam = sig[L.SIG_LAMBDA]
     for i in range(6):
-        packet[6 + i] = lam * (params[row + i] - lens[i])
+        rate = 0.0
+        for j in range(6):
+            rate += A[i, j] * sig[L.SIG_TWIST_D + j]
+        packet[6 + i] = lam * (params[row + L.MFF_LEGS + i] - lens[i]) + rate - params[row + L.MFF_TANGENT + i]
 
 
 @njit(ACTUATOR_SIG, lazy=True, nrt=False)

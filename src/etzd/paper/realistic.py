@@ -20,8 +20,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .._io import atomic_write_text
 from ..batch.runner import Runner
 from ..batch.table import rows_to_csv
@@ -80,9 +78,9 @@ _KALMAN_BIAS = {**_KALMAN, "estimator_bias_gain": 5e-4}
 @dataclass(frozen=True)
 class Grid:
     """The grid of one condition: the threshold trigger's epsilons (m / rad) x holds x estimators
-    (RunConfig fields) x integral gains (1/s^2); ZD over the same holds x its own estimators x
-    integral gains (with an update at every sample the feed-forward hold applies ZD's command, but
-    plays the path on time under a delay)."""
+    (RunConfig fields) x integral gains (1/s^2); ZD over its own holds (None: the same) x estimators x
+    integral gains (with an update at every sample the feed-forward holds apply ZD's command, the
+    period-mean ones plus ``m - l_dot_d``, and they play the path on time under a delay)."""
 
     epsilons: tuple[float, ...]
     holds: tuple[str, ...]
@@ -91,11 +89,16 @@ class Grid:
     zd_estimators: tuple[dict, ...]
     zd_integral_gains: tuple[float, ...]
     duration: float | None = None
+    zd_holds: tuple[str, ...] | None = None
+
+    @property
+    def reference_holds(self) -> tuple[str, ...]:
+        return self.holds if self.zd_holds is None else self.zd_holds
 
     @property
     def runs(self) -> int:
         triggered = len(self.epsilons) * len(self.holds) * len(self.estimators) * len(self.integral_gains)
-        return triggered + len(self.holds) * len(self.zd_estimators) * len(self.zd_integral_gains)
+        return triggered + len(self.reference_holds) * len(self.zd_estimators) * len(self.zd_integral_gains)
 
     def describe(self) -> str:
         def est(fields: dict) -> str:
@@ -103,52 +106,89 @@ class Grid:
                 return "none"
             return f"kalman g={fields['estimator_gain']:g}, g_d={fields.get('estimator_bias_gain', 0.0):g}"
 
+        def gains(values) -> str:
+            return ", ".join(f"{g:g}" for g in values)
+
         time = "" if self.duration is None else f", {self.duration:g} s"
         return (
             f"ε ∈ {{{', '.join(f'{e:g}' for e in self.epsilons)}}} x {{{', '.join(self.holds)}}} x estimator "
-            f"{{{'; '.join(map(est, self.estimators))}}} x λ_I ∈ {{{', '.join(f'{g:g}' for g in self.integral_gains)}}}"
-            f"; ZD: the same holds x estimator {{{'; '.join(map(est, self.zd_estimators))}}} x λ_I ∈ "
-            f"{{{', '.join(f'{g:g}' for g in self.zd_integral_gains)}}}{time} ({self.runs} runs per task)"
+            f"{{{'; '.join(map(est, self.estimators))}}} x λ_I ∈ {{{gains(self.integral_gains)}}}; "
+            f"ZD: {{{', '.join(self.reference_holds)}}} x estimator {{{'; '.join(map(est, self.zd_estimators))}}} "
+            f"x λ_I ∈ {{{gains(self.zd_integral_gains)}}}{time} ({self.runs} runs per task)"
         )
 
 
-def _eps(low: float, high: float, points: int) -> tuple[float, ...]:
-    return tuple(float(f"{v:.2g}") for v in np.geomspace(low, high, points))
-
-
-_GAINS = (0.0, 500.0, 2000.0)
-#: The grid of ``etzd pareto --condition`` (both tasks, all five conditions: 822 runs).
+_GAINS = (0.0, 500.0, 2000.0, 5000.0)
+_HOLDS = ("feedforward", "feedforward-mean", "feedforward-decay")
+_ZD_HOLDS = ("feedforward", "feedforward-mean")
+_EPSILONS = (2e-7, 3e-7, 5e-7, 7e-7, 1e-6, 1.5e-6, 2.5e-6, 5e-6)
+_ESTIMATORS = (_NONE, _KALMAN, _KALMAN_BIAS)
+#: The grid of ``etzd pareto --condition`` (both tasks, all five conditions: 1398 runs).
 FULL_GRIDS = {
-    "noisy": Grid(
-        _eps(5e-7, 1.5e-5, 9),
-        ("zoh", "feedforward"),
-        (_NONE, _KALMAN, _KALMAN_BIAS),
-        _GAINS,
-        (_NONE, _KALMAN, _KALMAN_BIAS),
-        _GAINS,
-    ),
-    "mujoco": Grid(_eps(3e-6, 3e-5, 5), ("zoh", "feedforward"), (_NONE,), (500.0, 2000.0), (_NONE,), _GAINS),
-    "calibration": Grid(_eps(5e-7, 1.5e-5, 9), ("zoh", "feedforward"), (_NONE,), _GAINS, (_NONE,), _GAINS),
+    "noisy": Grid(_EPSILONS, _HOLDS, _ESTIMATORS, _GAINS, _ESTIMATORS, _GAINS, zd_holds=_ZD_HOLDS),
+    "mujoco": Grid((4e-6, 6e-6, 9e-6), _HOLDS, (_NONE,), (500.0, 2000.0, 5000.0), (_NONE,), _GAINS, zd_holds=_ZD_HOLDS),
+    "calibration": Grid(_EPSILONS, _HOLDS, (_NONE,), _GAINS, (_NONE,), _GAINS, zd_holds=_ZD_HOLDS),
     "channel": Grid(
-        _eps(5e-7, 1.5e-5, 9), ("zoh", "feedforward"), (_NONE, _KALMAN_BIAS), _GAINS, (_NONE, _KALMAN_BIAS), _GAINS
+        _EPSILONS, _HOLDS, (_NONE, _KALMAN_BIAS), _GAINS, (_NONE, _KALMAN_BIAS), _GAINS, zd_holds=_ZD_HOLDS
     ),
     "all": Grid(
-        _eps(5e-6, 3e-5, 4),
-        ("feedforward",),
-        (_KALMAN, _KALMAN_BIAS),
-        (500.0, 2000.0),
-        (_NONE, _KALMAN, _KALMAN_BIAS),
+        (5e-6, 7e-6, 1e-5, 1.5e-5),
+        ("feedforward", "feedforward-decay"),
+        (_KALMAN_BIAS,),
+        (500.0, 2000.0, 5000.0),
+        (_NONE, _KALMAN_BIAS),
         _GAINS,
+        zd_holds=_ZD_HOLDS,
     ),
 }
-#: The reduced grid of the registered experiment (``etzd reproduce``): about 8 s of CPU time.
+#: The reduced grid of the registered experiment (``etzd reproduce``): about 5 s of CPU time.
 REPRODUCE_GRIDS = {
-    "noisy": Grid((2.5e-6, 5e-6), ("feedforward",), (_KALMAN,), (0.0, 500.0), (_NONE, _KALMAN), (0.0, 500.0)),
-    "mujoco": Grid((1e-5,), ("feedforward",), (_NONE,), (500.0, 2000.0), (_NONE,), (500.0, 2000.0), duration=2.0),
-    "calibration": Grid((5e-6, 1e-5), ("feedforward",), (_NONE,), (500.0, 2000.0), (_NONE,), (500.0, 2000.0)),
-    "channel": Grid((2.5e-6, 5e-6), ("feedforward",), (_KALMAN_BIAS,), (0.0, 500.0), (_NONE,), (0.0, 500.0)),
+    "noisy": Grid(
+        (5e-7, 7e-7),
+        ("feedforward-decay",),
+        (_KALMAN_BIAS,),
+        (0.0,),
+        (_KALMAN_BIAS,),
+        (0.0, 2000.0),
+        zd_holds=("feedforward-mean",),
+    ),
+    "mujoco": Grid(
+        (6e-6,),
+        ("feedforward-decay",),
+        (_NONE,),
+        (500.0,),
+        (_NONE,),
+        (500.0, 2000.0),
+        duration=2.0,
+        zd_holds=("feedforward-mean",),
+    ),
+    "calibration": Grid(
+        (7e-7, 1e-6),
+        ("feedforward-decay",),
+        (_NONE,),
+        (5000.0,),
+        (_NONE,),
+        (2000.0, 5000.0),
+        zd_holds=("feedforward-mean",),
+    ),
+    "channel": Grid(
+        (5e-7, 1e-6),
+        ("feedforward-decay",),
+        (_KALMAN_BIAS,),
+        (0.0,),
+        (_NONE,),
+        (0.0, 2000.0),
+        zd_holds=("feedforward-mean",),
+    ),
     "all": Grid(
-        (1e-5,), ("feedforward",), (_KALMAN_BIAS,), (500.0, 2000.0), (_KALMAN_BIAS,), (500.0, 2000.0), duration=2.0
+        (1e-5,),
+        ("feedforward-decay",),
+        (_KALMAN_BIAS,),
+        (500.0,),
+        (_KALMAN_BIAS,),
+        (500.0, 2000.0),
+        duration=2.0,
+        zd_holds=("feedforward-mean",),
     ),
 }
 
@@ -208,7 +248,7 @@ def study_configs(task: str, condition: str, grid: Grid, tau: float = 5e-4, dura
         raise EtzdError(f"condition: expected one of {', '.join(CONDITIONS)}, got {condition!r}")
     zd = [
         _config(task, condition, "zd", None, hold, est, gain, grid, tau, duration)
-        for hold in grid.holds
+        for hold in grid.reference_holds
         for est in grid.zd_estimators
         for gain in grid.zd_integral_gains
     ]

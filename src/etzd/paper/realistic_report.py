@@ -27,7 +27,13 @@ def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats
     fig = _new_figure((3.2 * len(conditions) + 0.6, 3.6))
     axes = np.atleast_1d(fig.subplots(1, len(conditions), squeeze=False)[0])
     markers = {"rhomboid": "o", "ellipse": "s"}
-    colors = {"zoh": "tab:blue", "feedforward": "tab:orange", "foh": "tab:green"}
+    colors = {
+        "zoh": "tab:blue",
+        "feedforward": "tab:orange",
+        "foh": "tab:green",
+        "feedforward-mean": "tab:purple",
+        "feedforward-decay": "tab:red",
+    }
     for ax, condition in zip(axes, conditions, strict=True):
         share, bound = TARGETS[condition]
         for study in (s for s in studies if s["condition"] == condition):
