@@ -9,6 +9,7 @@ import pytest
 import etzd
 from etzd import DecayingFeedForwardHold, MeanFeedForwardHold, RunConfig, simulate, tasks
 from etzd._core import layout as L
+from etzd._core.actuators import loss_uniform
 from etzd.paper.models import NOISE_SENSOR
 
 PLATFORM = etzd.StewartPlatform.default()
@@ -114,3 +115,28 @@ def test_lambda_reaches_the_hold():
     Spy.kernel = staticmethod(kernel)
     simulate(PLATFORM, "ellipse", etzd.ZD(37.0), actuator=Spy(limits=False), duration=3 * TAU, compiled=False)
     assert seen == [37.0, 37.0, 37.0]
+
+
+@pytest.mark.parametrize("delay", [0, 3])
+def test_the_sender_believes_what_arrives_after_the_delay_but_not_the_losses(delay):
+    n = 60
+    hold = DecayingFeedForwardHold(limits=False, delay=delay, loss=0.3, seed=2)
+    pose_d, twist_d, _, params = _rows(hold, "ellipse", n)
+    state = hold.new_state()
+    applied = np.zeros(6)
+    believed, actual = [], []
+    for k in range(n):
+        fresh = k % 4 == 0
+        sig = etzd.signals(t=k * TAU, tau=TAU, pose=pose_d[k] + 1e-5, twist_desired=twist_d[k])
+        sig[L.SIG_LAMBDA] = 50.0
+        command = np.full(6, 0.01 * (k + 1)) if fresh else np.full(6, np.nan)  # only a fresh command is read
+        hold.kernel_function(params, state, k, sig, command, fresh, applied)
+        believed.append(sig[L.SIG_BELIEVED : L.SIG_BELIEVED + 6].copy())
+        actual.append(applied.copy())
+    believed, actual = np.array(believed), np.array(actual)
+    agree = np.all(np.abs(believed - actual) < 1e-15, axis=1)
+    lost = [k for k in range(0, n, 4) if loss_uniform(2, k) < 0.3]
+    assert lost and not agree.all()  # a lost update: the legs keep the last one, the sender does not know
+    first_lost = lost[0] + delay
+    assert agree[:first_lost].all() and not agree[first_lost]
+    assert np.abs(actual[delay:] - actual[delay]).max() > 0  # the corrections arrive and change what is applied

@@ -12,8 +12,8 @@ Both are of the controller's (nominal) geometry: on a plant whose geometry or dy
 held correction and the law's integral still carry what differs.  With an update at every sample the
 hold applies the law's command plus ``m - l_dot_d``: ZD through it is ZD with the period-mean
 feed-forward.  The hold reports to the estimator what the sender believes it applies (the mean plus
-the last correction sent, kernel :mod:`etzd._core.feedforward`), which the ``kalman`` estimator
-predicts with.
+the correction it sent ``delay`` samples ago or before: it knows the channel's nominal delay, not its
+losses; kernel :mod:`etzd._core.feedforward`), which the ``kalman`` estimator predicts with.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ class MeanFeedForwardHold(FeedForwardHold):
 
     @property
     def state_size(self) -> int:  # type: ignore[override]
-        return L.AST_LINE + self.delay * L.AST_SLOT + L.MST_SIZE
+        return L.AST_LINE + L.MST_TX_LINE + 2 * self.delay * L.AST_SLOT
 
     def params(self, platform, tau: float, pose_desired=None, twist_desired=None) -> np.ndarray:
         """``ACT_*``, the decay flag, the controller's model, then per sample ``[l_dot_d, m, l_d]`` (layout ``MFF_*``).

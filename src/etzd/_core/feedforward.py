@@ -20,9 +20,10 @@ error on through zero.  ``c`` is held: the integral's part ``A lambda_I z``, and
 command differs from ``A(r_hat) (r_d_dot + lambda e)`` by (``lambda (A e - e_l)``, second order in
 ``e``; the paper's Jacobian where the law uses it).
 
-The sender's belief of what the legs apply (from what it last sent, clipped at the speed limit)
-goes into ``sig[SIG_BELIEVED]`` for the estimator; it is what they apply unless the channel lost or
-delayed an update or a leg stopped at its stroke.
+The sender's belief of what the legs apply goes into ``sig[SIG_BELIEVED]`` for the estimator: the
+same sum with the packet the sender believes arrived, that is every packet it sent, ``delay``
+samples later (the channel's nominal delay is known to it, its losses are not), clipped at the speed
+limit.  It is what the legs apply unless the channel lost an update or a leg stopped at its stroke.
 """
 
 from __future__ import annotations
@@ -52,6 +53,29 @@ def _proportional_into(params, state, base, k, sig, packet):
         packet[6 + i] = lam * (params[row + L.MFF_LEGS + i] - lens[i]) + rate - params[row + L.MFF_TANGENT + i]
 
 
+@njit(inline=True)
+def _believed_arrival(params, state, base, k, fresh):
+    """Whether a packet reaches the legs now as the sender sees the channel: after its ``delay``, never
+    lost; it is copied to ``state[base + MST_TX_HELD]``."""
+    held = base + L.MST_TX_HELD
+    delay = int(params[L.ACT_DELAY])
+    if delay == 0:
+        if fresh:
+            for i in range(12):
+                state[held + i] = state[L.AST_PACKET + i]
+        return fresh
+    slot = base + L.MST_TX_LINE + (k % delay) * L.AST_SLOT
+    arrived = state[slot] != 0.0
+    if arrived:
+        for i in range(12):
+            state[held + i] = state[slot + 1 + i]
+    state[slot] = 1.0 if fresh else 0.0
+    if fresh:
+        for i in range(12):
+            state[slot + 1 + i] = state[L.AST_PACKET + i]
+    return arrived
+
+
 @njit(ACTUATOR_SIG, lazy=True, nrt=False)
 def mean_feedforward(params, state, k, sig, command, fresh, applied):
     """The period-mean feed-forward plus the held (and, with decay, the decaying) correction; FLAG_* bits."""
@@ -63,16 +87,19 @@ def mean_feedforward(params, state, k, sig, command, fresh, applied):
             _proportional_into(params, state, base, k, sig, packet)
         for i in range(6):
             packet[i] = command[i] - params[row + L.MFF_TANGENT + i] - packet[6 + i]
+    if _believed_arrival(params, state, base, k, fresh):
         state[base + L.MST_TX_DECAY] = 1.0
     if _channel(params, state, k, fresh, 12):
         state[base + L.MST_RX_DECAY] = 1.0
     f_rx = state[base + L.MST_RX_DECAY]
     f_tx = state[base + L.MST_TX_DECAY]
+    believed = base + L.MST_TX_HELD
     vmax = params[L.ACT_MAX_SPEED]
     for i in range(6):
         mean = params[row + L.MFF_MEAN + i]
         applied[i] = mean + state[L.AST_RX + i] + f_rx * state[L.AST_RX + 6 + i]
-        sig[L.SIG_BELIEVED + i] = min(vmax, max(-vmax, mean + packet[i] + f_tx * packet[6 + i]))
+        rate = mean + state[believed + i] + f_tx * state[believed + 6 + i]
+        sig[L.SIG_BELIEVED + i] = min(vmax, max(-vmax, rate))
     ratio = 1.0 - sig[L.SIG_TAU] * sig[L.SIG_LAMBDA]
     state[base + L.MST_RX_DECAY] = f_rx * ratio
     state[base + L.MST_TX_DECAY] = f_tx * ratio

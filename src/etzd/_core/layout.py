@@ -141,14 +141,17 @@ MFF_ROW = 18
 MFF_TANGENT, MFF_MEAN, MFF_LEGS = 0, 6, 12
 # Their state: the built-in holds' AST_* and delay line (packets of 12: the held part, the decaying
 # part), then from AST_LINE + delay * AST_SLOT: the decay factor of the part received and of the part
-# last sent, and scratch for the inverse kinematics (R 9, leg vectors 18, lengths 6, Jacobian 36).
+# the sender believes received, scratch for the inverse kinematics (R 9, leg vectors 18, lengths 6,
+# Jacobian 36), the packet the sender believes the legs hold (12), and the sender's own delay line of
+# every packet it sent (``delay`` slots of AST_SLOT: the channel's without the loss).
 MST_RX_DECAY = 0
 MST_TX_DECAY = 1
 MST_R = 2
 MST_LV = 11
 MST_LENS = 29
 MST_A = 35
-MST_SIZE = 71
+MST_TX_HELD = 71
+MST_TX_LINE = 83
 
 # Parameters of the built-in "kalman" estimator: the gain on the pose, the gain on the bias (per
 # sample, on tau d), the leg speed limit, whether the hold adds the feed-forward, the pose change

@@ -144,7 +144,7 @@ FULL_GRIDS = {
 #: The reduced grid of the registered experiment (``etzd reproduce``): about 5 s of CPU time.
 REPRODUCE_GRIDS = {
     "noisy": Grid(
-        (5e-7, 7e-7),
+        (7e-7, 1e-6),
         ("feedforward-decay",),
         (_KALMAN_BIAS,),
         (0.0,),
@@ -156,23 +156,23 @@ REPRODUCE_GRIDS = {
         (6e-6,),
         ("feedforward-decay",),
         (_NONE,),
-        (500.0,),
-        (_NONE,),
         (500.0, 2000.0),
-        duration=2.0,
-        zd_holds=("feedforward-mean",),
-    ),
-    "calibration": Grid(
-        (7e-7, 1e-6),
-        ("feedforward-decay",),
-        (_NONE,),
-        (5000.0,),
         (_NONE,),
         (2000.0, 5000.0),
-        zd_holds=("feedforward-mean",),
+        duration=2.0,
+        zd_holds=_ZD_HOLDS,
+    ),
+    "calibration": Grid(
+        (7e-7, 1.5e-6),
+        ("feedforward-decay",),
+        (_NONE,),
+        (2000.0, 5000.0),
+        (_NONE,),
+        (2000.0, 5000.0),
+        zd_holds=_ZD_HOLDS,
     ),
     "channel": Grid(
-        (5e-7, 1e-6),
+        (2e-7, 1e-6),
         ("feedforward-decay",),
         (_KALMAN_BIAS,),
         (0.0,),
@@ -181,12 +181,12 @@ REPRODUCE_GRIDS = {
         zd_holds=("feedforward-mean",),
     ),
     "all": Grid(
-        (1e-5,),
+        (1e-5, 1.5e-5),
         ("feedforward-decay",),
         (_KALMAN_BIAS,),
         (500.0,),
-        (_KALMAN_BIAS,),
-        (500.0, 2000.0),
+        (_NONE, _KALMAN_BIAS),
+        (2000.0, 5000.0),
         duration=2.0,
         zd_holds=("feedforward-mean",),
     ),
@@ -330,7 +330,8 @@ def realistic_study(
     Returns the JSON's content: the condition, the grid, the target, the reference (the best ZD over
     the grid's estimators and integral gains) and the best configuration against it (fewest updates
     within the MAPE bound; None if none is); the same against the best ZD of the plain law
-    (``lambda_I = 0``: ``reference_plain``, ``best_plain``); each with its ``config``
+    (``lambda_I = 0``: ``reference_plain``, ``best_plain``) and with every integral gain at most each of
+    ZD's (``by_max_integral_gain``: gain -> reference, best); each with its ``config``
     (:meth:`RunConfig.to_dict`), ``update_count``, ``MAPE`` and ratios; and every row.
     """
     grid = FULL_GRIDS[condition] if grid is None else grid
@@ -351,6 +352,15 @@ def realistic_study(
     plain = [i for i in good_zd if zd[i].integral_gain == 0.0]
     ref_plain = min(plain, key=lambda i: rows[i]["MAPE"]) if plain else None
     best_plain = None if ref_plain is None else _best(rows[len(zd) :], triggered, rows[ref_plain], share, bound)
+    by_gain = {}  # the same with every integral gain (ZD's and the trigger's) at most each of ZD's grid
+    for gain in sorted(set(grid.zd_integral_gains)):
+        ref_g = min((i for i in good_zd if zd[i].integral_gain <= gain), key=lambda i: rows[i]["MAPE"], default=None)
+        if ref_g is None:
+            by_gain[f"{gain:g}"] = {"reference": None, "best": None}
+            continue
+        pick = [j for j, c in enumerate(triggered) if c.integral_gain <= gain]
+        best_g = _best([rows[len(zd) + j] for j in pick], [triggered[j] for j in pick], rows[ref_g], share, bound)
+        by_gain[f"{gain:g}"] = {"reference": _entry(zd[ref_g], rows[ref_g]), "best": best_g}
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     stem = f"realistic-{condition}-{task}"
@@ -369,6 +379,7 @@ def realistic_study(
         "best": best,
         "reference_plain": None if ref_plain is None else _entry(zd[ref_plain], rows[ref_plain]),
         "best_plain": best_plain,
+        "by_max_integral_gain": by_gain,
         "files": [f"{stem}.csv", f"{stem}.json"],
     }
     atomic_write_text(out / f"{stem}.json", json.dumps(summary, indent=1, allow_nan=False) + "\n")
