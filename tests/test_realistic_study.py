@@ -64,7 +64,8 @@ def test_study_picks_the_fewest_updates_within_the_bound_and_its_json_reruns(tmp
     assert list(by_gain) == ["0", "500"]  # ZD's gains in SMALL
     assert by_gain["500"]["reference"] == study["reference"] and by_gain["500"]["best"] == study["best"]
     assert by_gain["0"]["reference"] == study["reference_plain"]
-    assert by_gain["0"]["best"] is None or by_gain["0"]["best"]["config"]["integral_gain"] == 0.0
+    zero = by_gain["0"]["best"]
+    assert zero is None or RunConfig.from_dict(zero["config"]).integral_gain == 0.0
     written = json.loads((tmp_path / "realistic-calibration-rhomboid.json").read_text())
     assert written["reference"] == json.loads(json.dumps(study["reference"]))
     # every named configuration re-runs to the same figures
