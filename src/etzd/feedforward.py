@@ -1,4 +1,4 @@
-"""The period-mean feed-forward hold: the path's leg motion over each period, plus a held correction.
+"""The period-mean feed-forward holds: the path's leg motion over each period, plus the correction.
 
 ``"feedforward-mean"`` (:class:`MeanFeedForwardHold`, registered in :data:`etzd.ACTUATORS`) is the
 feed-forward hold (:class:`etzd.FeedForwardHold`: the path uploaded once, 48 B per update, the same
@@ -7,6 +7,8 @@ play ``m(t_k) = (l_d(t_(k+1)) - l_d(t_k)) / tau``, so that legs which integrate 
 path's leg lengths ``l_d`` at every sample.  ``l_dot_d(t_k)`` held over the period (the feed-forward
 hold) falls behind by ``tau / 2`` of the rate's change: up to ``tau |l_dot_d|`` (25 µm at 0.1 m/s)
 and a jump at each corner of a path, which the feedback then has to correct with updates.
+``"feedforward-decay"`` (:class:`DecayingFeedForwardHold`) also lets the correction's part that the
+error makes decay as ZD's error does (96 B per update).
 
 Both are of the controller's (nominal) geometry: on a plant whose geometry or dynamics differ, the
 held correction and the law's integral still carry what differs.  With an update at every sample the
@@ -53,7 +55,7 @@ class MeanFeedForwardHold(FeedForwardHold):
     kernel = kernels.mean_feedforward
     #: The hold writes the sender's belief of what it applies into ``sig[SIG_BELIEVED]`` (the estimator reads it).
     reports_rate = True
-
+    #: Whether the correction's error-proportional part decays (:class:`DecayingFeedForwardHold`).
     decays = False
 
     @property
