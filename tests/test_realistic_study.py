@@ -35,7 +35,11 @@ def test_grids_and_conditions():
     all_at_once = study_configs("rhomboid", "all", FULL_GRIDS["all"])[1][0]
     assert (all_at_once.plant, all_at_once.delay, all_at_once.loss) == ("mujoco", 2, 0.1)
     assert all_at_once.calibration_error == 5e-4 and all_at_once.sensor.position_std == 1e-6
-    assert 2 * sum(g.runs for g in FULL_GRIDS.values()) == 822
+    assert 2 * sum(g.runs for g in FULL_GRIDS.values()) == 1398
+    # ZD runs through its own holds (the decaying hold would apply what the mean one does), the trigger every hold
+    zd, triggered = study_configs("rhomboid", "noisy", FULL_GRIDS["noisy"])
+    assert {c.actuator for c in zd} == {"feedforward", "feedforward-mean"}
+    assert {c.actuator for c in triggered} == {"feedforward", "feedforward-mean", "feedforward-decay"}
     with pytest.raises(Exception, match="condition: expected one of"):
         study_configs("rhomboid", "windy", SMALL)
 
@@ -56,6 +60,12 @@ def test_study_picks_the_fewest_updates_within_the_bound_and_its_json_reruns(tmp
         assert best is None
     plain = [r for r in zd_rows if r["integral_gain"] == 0.0]
     assert study["reference_plain"]["MAPE"] == min(r["MAPE"] for r in plain)
+    by_gain = study["by_max_integral_gain"]
+    assert list(by_gain) == ["0", "500"]  # ZD's gains in SMALL
+    assert by_gain["500"]["reference"] == study["reference"] and by_gain["500"]["best"] == study["best"]
+    assert by_gain["0"]["reference"] == study["reference_plain"]
+    zero = by_gain["0"]["best"]
+    assert zero is None or RunConfig.from_dict(zero["config"]).integral_gain == 0.0
     written = json.loads((tmp_path / "realistic-calibration-rhomboid.json").read_text())
     assert written["reference"] == json.loads(json.dumps(study["reference"]))
     # every named configuration re-runs to the same figures

@@ -202,6 +202,7 @@ def run_loop(trigger, actuator, plant, estimator, stage, path, setup, record):
     out = out0.copy()
     sig = np.zeros(L.SIG_SIZE)
     sig[L.SIG_TAU] = tau
+    sig[L.SIG_LAMBDA] = law[L.LAW_LAMBDA]
     work = np.zeros((6, 6, 6))
     command = np.zeros(6)
     applied = np.zeros(6)
