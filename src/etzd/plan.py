@@ -162,27 +162,40 @@ def check_samples(task, tau, duration) -> tuple[float, float, int]:
 class RunPlan:
     """A run resolved and validated (:func:`plan_run`): everything the loop needs, by name.
 
-    Attributes
+    Build one with :func:`plan_run` (or :meth:`etzd.RunConfig.plan`), which checks every field;
+    :func:`etzd.run_plan` runs it.
+
+    Parameters
     ----------
     platform, plant_platform : StewartPlatform
         The controller's geometry and the one the plant moves (the same object without a
         calibration error).
     task : Task
+        The desired path.
     controller : Controller
+        The law and its trigger.
     plant : Plant
+        What advances the platform.
     actuator : Actuator
+        The hold.
     estimator : Estimator
+        What the law and the trigger see of the pose.
     sensor : Sensor or None
+        The measurement model; None: ideal.
     tau, duration : float
         Control period and simulated time, s.
     samples : int
-        ``N``.
+        ``N = round(duration / tau)``.
     jacobian : str
-        The law's Jacobian kind; ``kind`` its code.
+        The law's Jacobian kind.
+    kind : int
+        Its code (``etzd._core.layout.KIND_*``).
     trigger_input : {"held", "new"}
+        Which input the trigger's ``e_dot`` belongs to.
     integral_gain : float
         ``lambda_I``, 1/s^2.
     initial_pose : ndarray, shape (6,)
+        The true pose at ``t = 0``.
     pose_desired, twist_desired : ndarray, shape (N, 6)
         The path at ``t_k`` (read-only).
     noise : ndarray, shape (N, NOISE_SIZE)
