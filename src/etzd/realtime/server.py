@@ -12,12 +12,10 @@ One session at a time, in three states:
    through the hold (speed and stroke limits enforced here), steps the plant and sends a TELEMETRY
    packet.  Between steps it sleeps, then spins taking datagrams as they arrive.
 
-Every datagram is checked: during a session one from another address than the controller's is
-dropped as it is read (reason ``sender``; no tag check), the rest by
-:class:`etzd.realtime.codec.Receiver`; a bad one is counted by its reason and dropped.  A step reads
-at most :data:`MAX_PER_PERIOD` datagrams, the spin before it the rest, so a flood delays no step
-by more than that.  The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities
-are ramped linearly to zero over the other half -- they stand still at most ``watchdog`` after the
+Every datagram is checked (the socket, :class:`etzd.realtime._port.DrivePort`, drops one from
+another address than the controller's unread) and a bad one is counted by its reason and dropped.
+The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities are
+ramped linearly to zero over the other half -- they stand still at most ``watchdog`` after the
 last valid packet -- and the session ends (it is not resumed).  The session ends after STOP too,
 with a STATS packet (the drive's counts) to the controller.
 """
@@ -26,12 +24,12 @@ from __future__ import annotations
 
 import json
 import secrets
-import socket
 import time
 
 import numpy as np
 
 from .._core import layout as L
+from ._port import MAX_PER_PERIOD, DrivePort
 from .clock import WallClock, collector_paused
 from .codec import (
     ACK,
@@ -49,7 +47,6 @@ from .codec import (
     HEARTBEAT,
     HELLO,
     HOLD_CODES,
-    MAX_DATAGRAM,
     START,
     STATS,
     STOP,
@@ -64,27 +61,11 @@ from .drive import Drive
 
 __all__ = ["DriveServer", "MAX_PER_PERIOD"]
 
-MAX_PER_PERIOD = 512  # datagrams read at a step, and kept from the controller between two
 MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
 MAX_PENDING = 64  # updates kept for later steps; steps behind past which the newest applies at once
 OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
 SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
 _HOLDS = {code: name for name, code in HOLD_CODES.items()}
-
-
-def _socket(bind: tuple[str, int]) -> socket.socket:
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    for option in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
-        if option is None:
-            continue
-        try:
-            sock.setsockopt(socket.SOL_SOCKET, option, 8 << 20)
-            break
-        except OSError:
-            continue
-    sock.bind(bind)
-    sock.setblocking(False)
-    return sock
 
 
 class _Session:
@@ -137,11 +118,10 @@ class DriveServer:
         self.clock = WallClock() if clock is None else clock
         self.log = log
         self.digest = platform_digest(platform)
-        self.sock = _socket(bind)
-        self.address = self.sock.getsockname()
-        self.session: _Session | None = None
+        self.port = DrivePort(bind, self.codec, self.receiver, self.clock)
+        self.address = self.port.address
+        self._session: _Session | None = None
         self.summaries: list[dict] = []
-        self._inbox: list = []
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -153,60 +133,22 @@ class DriveServer:
             drive.stop_step()
 
     def close(self) -> None:
-        self.sock.close()
+        self.port.close()
+
+    @property
+    def session(self) -> _Session | None:
+        """The current session (None: idle); its controller's address is the only one the socket reads."""
+        return self._session
+
+    @session.setter
+    def session(self, session: _Session | None) -> None:
+        self._session = session
+        self.port.peer = None if session is None else session.peer
 
     # ------------------------------------------------------------------ packets
 
     def _send(self, kind: int, *fields) -> None:
-        session = self.session
-        session.seq += 1
-        data = self.codec.encode(kind, session.number, session.seq, time.perf_counter_ns() * 1e-9, *fields)
-        try:
-            self.sock.sendto(data, session.peer)
-        except OSError:  # the controller's port is gone: the watchdog ends the session
-            pass
-
-    def _poll(self, limit: int = MAX_PER_PERIOD) -> None:
-        """Read up to ``limit`` waiting datagrams: during a session one from another address is
-        dropped at once (cheap: a flood costs no tag check), the rest go to the inbox stamped with
-        the time they were read (ns; never before they arrived, as the clocks' offset needs)."""
-        inbox = self._inbox
-        now = self.clock.now
-        peer = None if self.session is None else self.session.peer
-        for _ in range(limit):
-            try:
-                data, sender = self.sock.recvfrom(MAX_DATAGRAM)
-            except (BlockingIOError, InterruptedError):
-                return
-            except OSError:  # an ICMP error of an earlier send
-                continue
-            if peer is not None and sender != peer:
-                self.receiver.reject("sender")
-            elif len(inbox) < MAX_PER_PERIOD:
-                inbox.append((data, sender, now()))
-            else:
-                self.receiver.reject("state")  # more than a period can take from the controller itself
-
-    def _packets(self, limit: int):
-        """The accepted packets of the inbox and of up to ``limit`` more datagrams, with their
-        senders and arrival times."""
-        self._poll(limit)
-        inbox, self._inbox = self._inbox, []
-        for data, sender, arrival in inbox:
-            packet = self.receiver.accept(data)
-            if packet is not None:
-                yield packet, sender, arrival
-
-    def _wait_polling(self, due: int) -> int:
-        """Sleep, then spin until ``due`` (ns) taking datagrams as they arrive; the time woken."""
-        remaining = due - self.clock.now()
-        if remaining > self.clock.spin_ns:
-            time.sleep((remaining - self.clock.spin_ns) * 1e-9)
-        while True:
-            now = self.clock.now()
-            if now >= due:
-                return now
-            self._poll()
+        self.port.send(self.session, kind, *fields)
 
     def _hello(self, packet, sender) -> None:
         tau, samples, hold_code, digest = packet.fields
@@ -262,9 +204,9 @@ class DriveServer:
         import select
 
         while True:
-            select.select([self.sock], [], [], 0.2)
+            select.select([self.port.sock], [], [], 0.2)
             now = time.monotonic()
-            for packet, sender, arrival in self._packets(MAX_PER_PERIOD):
+            for packet, sender, arrival in self.port.packets():
                 if packet.kind == HELLO:
                     self._hello(packet, sender)
                     continue
@@ -308,7 +250,7 @@ class DriveServer:
         while stop_at is None or drive.step_index < stop_at:
             due = max(session.t0 + session.stamp_offset + j * tau_ns + tau_ns // 2, previous + tau_ns // 2)
             previous = due
-            woke = self._wait_polling(due)
+            woke = self.port.wait_polling(due)
             jitter.append(woke - due)
             if j == 0:  # the watchdog counts from t'_0
                 session.last_valid = time.monotonic()
@@ -335,7 +277,7 @@ class DriveServer:
     def _take(self, session: _Session, state: int, j: int):
         """This period's packets: the newest update, STOP, the watchdog; the drive's state and command."""
         pending = session.pending
-        for packet, _, arrival in self._packets(MAX_PER_PERIOD):
+        for packet, _, arrival in self.port.packets():
             session.last_valid = time.monotonic()
             session.stamp_offset = min(session.stamp_offset, arrival - round(packet.stamp * 1e9))
             if packet.kind == UPDATE and state == DRIVE_RUNNING:
