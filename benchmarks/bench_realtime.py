@@ -48,7 +48,8 @@ def rt_args(priority: int) -> list[str]:
     return ["--rt-priority", str(priority)] if priority else []
 
 
-def over_udp(key_file, priority, controller, actuator, duration, hardware_class=UdpHexapod, flood_seconds=0.0):
+def over_udp(key_file, priority, controller, actuator, duration, hardware_class=UdpHexapod, flood_seconds=0.0,
+             flood_rate=1e5, flood_processes=1):  # fmt: skip
     """One run against a child ``etzd serve``; (result, the drive's summary, flood count, cpu)."""
     cpu0 = cpu_seconds()
     flooded = (0, 1.0)
@@ -57,8 +58,9 @@ def over_udp(key_file, priority, controller, actuator, duration, hardware_class=
         kwargs = {}
         if flood_seconds:
             flood = subprocess.Popen(
-                [sys.executable, "-c", f"from etzd.realtime._fuzz import flood_main; flood_main('127.0.0.1', "
-                 f"{port}, 1e5, {int(1e5 * flood_seconds)}, {flood_seconds})"],
+                [sys.executable, "-c", f"from etzd.realtime._flood import flood_main; flood_main('127.0.0.1', "
+                 f"{port}, {flood_rate}, {int(flood_rate * flood_seconds)}, {flood_seconds}, {flood_processes}, "
+                 f"{max(priority - 1, 1) if priority else 0})"],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
             )  # fmt: skip
             read_line(flood, 60, "ready")
@@ -181,52 +183,80 @@ def kill_server(key_file, priority, tmp: Path) -> None:
     print(f"  {lines[0] if lines else '(none)'}")
 
 
+def case_zd(args, key_file, tmp, figures) -> None:
+    result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", args.duration)
+    report_run("ZD (lambda 50), zoh", result, summary, (etzd.ZD(50), "zoh"), cpu)
+    figures["zd_packets"] = result.timing.counts["packets_sent"] if result is not None else 0
+
+
+def case_threshold(args, key_file, tmp, figures) -> None:
+    threshold = etzd.ThresholdZD(50, epsilon=5e-6)
+    zd_offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=args.duration)
+    offline = etzd.simulate(PLATFORM, "rhomboid", threshold, duration=args.duration, actuator="feedforward")
+    result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, threshold, "feedforward", args.duration)
+    report_run("threshold (epsilon 5e-6) + feedforward", result, summary, (threshold, "feedforward"), cpu)
+    packets = result.timing.counts["packets_sent"] if result is not None else 0
+    zd_packets = figures.get("zd_packets", zd_offline.update_count)
+    print(
+        f"  packets against ZD's: {packets} / {zd_packets} = {100 * packets / max(zd_packets, 1):.2f}% "
+        f"(offline {100 * offline.update_count / zd_offline.update_count:.2f}%)"
+    )
+
+
+def case_fuzz(args, key_file, tmp, figures) -> None:
+    result, summary, flooded, cpu, hardware = over_udp(
+        key_file, args.rt_priority, etzd.ZD(50), "zoh", args.duration, FuzzingHexapod, flood_seconds=2.0,
+        flood_rate=args.flood_rate, flood_processes=args.flood_processes,
+    )  # fmt: skip
+    report_run("ZD with the fuzzing client and a flood", result, summary, (etzd.ZD(50), "zoh"), cpu)
+    counted = sum(summary["rejected"].values())
+    nonzero = {k: v for k, v in summary["rejected"].items() if v}
+    expected = hardware.bad_sent + flooded[0]
+    print(
+        f"  bad packets: {hardware.bad_sent} of {len(BAD_KINDS)} kinds ({len(hardware.expected)} reasons) from the "
+        f"controller's socket, {flooded[0]} flooded in {flooded[1]:.2f} s ({flooded[0] / flooded[1]:.0f}/s from "
+        f"{args.flood_processes} process(es)); the drive counted {counted} of {expected}; per reason as expected: "
+        f"{nonzero == {**hardware.expected, 'sender': flooded[0]}}"
+    )
+    print(
+        f"  the flood at the drive: {summary['sender_read']} read and dropped by their sender "
+        f"({summary['sender_read'] / flooded[1]:.0f}/s), {summary['rejected']['sender'] - summary['sender_read']} "
+        f"dropped by the kernel (the listening socket's queue full), none applied"
+    )
+
+
+CASES = {
+    "zd": case_zd,
+    "threshold": case_threshold,
+    "fuzz": case_fuzz,
+    "kill-control": lambda args, key_file, tmp, figures: kill_controller(key_file, args.rt_priority, tmp),
+    "kill-serve": lambda args, key_file, tmp, figures: kill_server(key_file, args.rt_priority, tmp),
+}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=8.0, help="s per run (default 8)")
     parser.add_argument("--rt-priority", type=int, default=0, help="SCHED_FIFO priority of both sides (0: none)")
+    parser.add_argument("--flood-rate", type=float, default=1e5, help="bad packets per second (default 1e5)")
+    parser.add_argument("--flood-processes", type=int, default=1, help="processes sending the flood (default 1)")
+    parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, of {', '.join(CASES)} (all)")
     args = parser.parse_args()
+    cases = args.cases.split(",")
+    unknown = sorted(set(cases) - set(CASES))
+    if unknown:
+        parser.error(f"--cases: unknown {', '.join(unknown)}; expected some of {', '.join(CASES)}")
     if args.rt_priority:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
     print(
         f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores; "
         f"SCHED_FIFO priority {args.rt_priority or 'none'}"
     )
+    figures: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        key_file = new_key(tmp / "drive.key")
-        duration = args.duration
-        zd_offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration)
-        result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", duration)
-        report_run("ZD (lambda 50), zoh", result, summary, (etzd.ZD(50), "zoh"), cpu)
-        zd_packets = result.timing.counts["packets_sent"] if result is not None else 0
-
-        threshold = etzd.ThresholdZD(50, epsilon=5e-6)
-        offline = etzd.simulate(PLATFORM, "rhomboid", threshold, duration=duration, actuator="feedforward")
-        result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, threshold, "feedforward", duration)
-        report_run("threshold (epsilon 5e-6) + feedforward", result, summary, (threshold, "feedforward"), cpu)
-        packets = result.timing.counts["packets_sent"] if result is not None else 0
-        print(
-            f"  packets against ZD's: {packets} / {zd_packets} = {100 * packets / max(zd_packets, 1):.2f}% "
-            f"(offline {100 * offline.update_count / zd_offline.update_count:.2f}%)"
-        )
-
-        result, summary, flooded, cpu, hardware = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", duration,
-                                                           FuzzingHexapod, flood_seconds=2.0)  # fmt: skip
-        report_run("ZD with the fuzzing client and a flood", result, summary, (etzd.ZD(50), "zoh"), cpu)
-        counted = sum(summary["rejected"].values())
-        nonzero = {k: v for k, v in summary["rejected"].items() if v}
-        expected = hardware.bad_sent + flooded[0]
-        print(
-            f"  bad packets: {hardware.bad_sent} of {len(BAD_KINDS)} kinds ({len(hardware.expected)} reasons) from the "
-            f"controller's socket, "
-            f"{flooded[0]} flooded in {flooded[1]:.2f} s ({flooded[0] / flooded[1]:.0f}/s); the drive counted "
-            f"{counted} of {expected}; per reason as expected: "
-            f"{nonzero == {**hardware.expected, 'sender': flooded[0]}}"
-        )
-
-        kill_controller(key_file, args.rt_priority, tmp)
-        kill_server(key_file, args.rt_priority, tmp)
+        key_file = new_key(Path(tmp) / "drive.key")
+        for name in cases:
+            CASES[name](args, key_file, Path(tmp), figures)
 
 
 if __name__ == "__main__":

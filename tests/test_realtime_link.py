@@ -137,7 +137,7 @@ def test_a_drive_with_another_platform_or_key_is_refused(key_file, tmp_path):
 def test_fuzz_and_flood_none_applied_every_one_counted(key_file):
     with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
         flood = subprocess.Popen(
-            [sys.executable, "-c", f"from etzd.realtime._fuzz import flood_main; flood_main('127.0.0.1', {port}, "
+            [sys.executable, "-c", f"from etzd.realtime._flood import flood_main; flood_main('127.0.0.1', {port}, "
              "1e5, 100_000, 1.0)"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
         )  # fmt: skip

@@ -3,15 +3,13 @@
 :class:`FuzzingHexapod` is a :class:`UdpHexapod` that, besides its own packets, sends one bad
 packet every period through its own socket (so that replays and reordered packets come from
 the session's address), cycling through :data:`BAD_KINDS`, and counts by the reason the drive
-must give.  :func:`flood` sends packets signed with another key from another socket at a given
-rate, bounded in count and time.
+must give.  The flood from other sockets is :mod:`etzd.realtime._flood`'s.
 """
 
 from __future__ import annotations
 
 import math
 import os
-import socket
 import struct
 import time
 from collections import Counter
@@ -19,7 +17,7 @@ from collections import Counter
 from . import codec as C
 from .client import UdpHexapod
 
-__all__ = ["FuzzingHexapod", "BAD_KINDS", "flood", "flood_packet"]
+__all__ = ["FuzzingHexapod", "BAD_KINDS"]
 
 #: The kinds of bad packet, each with the reason the drive counts it under.
 BAD_KINDS = (
@@ -140,45 +138,3 @@ class FuzzingHexapod(UdpHexapod):
     def idle(self, k: int) -> None:
         super().idle(k)
         self._inject(k)
-
-
-def flood_main(host: str, port: int, rate: float, count: int, seconds: float) -> None:
-    """Print ``ready``, wait for a line on stdin, flood, print the count sent and the seconds taken."""
-    import sys
-
-    if hasattr(os, "sched_setscheduler"):  # a child of a SCHED_FIFO process inherits it: flood as others do
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    print("ready", flush=True)
-    sys.stdin.readline()
-    sent, taken = flood((host, port), rate, count, seconds)
-    print(sent, taken, flush=True)
-
-
-def flood_packet() -> bytes:
-    """A well-formed UPDATE signed with a key nobody has: the drive must check its tag to drop it."""
-    return C.Codec(_OTHER_KEY).encode(C.UPDATE, 1, 1, 0.0, 0, *([0.5] * 6))
-
-
-def flood(address: tuple[str, int], rate: float, count: int, seconds: float) -> tuple[int, float]:
-    """Send :func:`flood_packet` to ``address`` at ``rate`` per second, ``count`` at most, for
-    ``seconds`` at most; return (packets sent, seconds taken)."""
-    data = flood_packet()
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sent = 0
-    start = time.perf_counter()
-    end = start + seconds
-    try:
-        while sent < count:
-            now = time.perf_counter()
-            if now >= end:
-                break
-            due = min(int((now - start) * rate) + 1, sent + 1000)  # a burst after a stall stays short
-            while sent < min(due, count):
-                try:
-                    sock.sendto(data, address)
-                    sent += 1
-                except BlockingIOError:  # the socket's buffer is full: try again in the next round
-                    break
-    finally:
-        sock.close()
-    return sent, time.perf_counter() - start

@@ -143,7 +143,10 @@ class DriveServer:
     @session.setter
     def session(self, session: _Session | None) -> None:
         self._session = session
-        self.port.peer = None if session is None else session.peer
+        if session is None:
+            self.port.close_session()
+        else:
+            self.port.open_session(session.peer)
 
     # ------------------------------------------------------------------ packets
 
@@ -204,7 +207,8 @@ class DriveServer:
         import select
 
         while True:
-            select.select([self.port.sock], [], [], 0.2)
+            select.select(self.port.readable(), [], [], 0.2)
+            self.port.drain()
             now = time.monotonic()
             for packet, sender, arrival in self.port.packets():
                 if packet.kind == HELLO:
@@ -316,6 +320,8 @@ class DriveServer:
 
     def _finish(self, drive: Drive, state: int, jitter: np.ndarray, misses: int) -> None:
         session = self.session
+        self.port.drain()
+        self.port.count_drops()
         p99 = float(np.percentile(jitter, 99)) if jitter.size else 0.0
         peak = float(jitter.max()) if jitter.size else 0.0
         self._send(STATS, drive.step_index, session.updates, misses, session.late, p99, peak, *self.receiver.counts)
@@ -337,6 +343,7 @@ class DriveServer:
                 np.all(lengths >= self.platform.min_leg_length) and np.all(lengths <= self.platform.max_leg_length)
             ),  # fmt: skip
             "rejected": self.receiver.rejection_counts(),
+            "sender_read": self.port.drained,  # of the "sender" rejections, those read (the rest the kernel dropped)
         }
         self.summaries.append(summary)
         self.log("session summary " + json.dumps(summary))
