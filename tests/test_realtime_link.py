@@ -8,13 +8,14 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
 import pytest
 
 import etzd
-from etzd.realtime import read_key, run_realtime
+from etzd.realtime import RealtimeError, UdpHexapod, read_key, run_realtime
 from etzd.realtime._fuzz import BAD_KINDS, FuzzingHexapod
 from etzd.realtime._procs import drive_process, read_line, session_summary
 from etzd.realtime.keys import new_key
@@ -119,6 +120,45 @@ def test_kill_9_of_the_server_ends_the_controller_with_one_line(key_file, tmp_pa
     assert "not running" in lines[0] or "stopped answering" in lines[0]
     rows = np.genfromtxt(out / "rhomboid_zd.csv", delimiter=",", names=True)
     assert 0 < rows.size < 16000
+
+
+@pytest.mark.parametrize(
+    ("number", "code", "word"), [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")]
+)
+def test_a_signal_mid_session_ramps_the_legs_to_rest_then_exits(key_file, number, code, word):
+    with drive_process(key_file, "--watchdog", WATCHDOG) as (server, port):
+
+        class Signalling(UdpHexapod):
+            def start(self, t0):
+                super().start(t0)
+                threading.Timer(0.3, server.send_signal, (number,)).start()
+
+        hardware = Signalling(("127.0.0.1", port), read_key(key_file))
+        try:
+            with pytest.raises(RealtimeError, match="it was shut down .* ramped the legs to rest") as info:
+                run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), hardware, duration=8.0)
+        finally:
+            hardware.close()
+        ramping = read_line(server, 30, "ramping the legs to rest")
+        summary = session_summary(server, 30)
+        server.wait(timeout=30)  # it serves on (no --sessions) but for the signal
+        rest = server.stdout.read()
+    assert server.returncode == code and rest.strip().splitlines() == [f"etzd serve: {word}"]
+    assert f": {word} at step " in ramping
+    assert summary["end"] == word and summary["legs_still"] and summary["within_stroke"]
+    # the ramp of the watchdog: half its time, 250 ms = 500 periods, from the velocities held then
+    assert summary["still_steps_after_stopping"] == 500
+    assert 0 < len(info.value.result) < 16000
+    # every update sent was applied until the signal, or refused as out of turn while ramping
+    assert summary["updates_received"] + summary["rejected"]["state"] == hardware.packets_sent
+
+
+def test_a_signal_while_idle_exits_at_once(key_file):
+    with drive_process(key_file, "--watchdog", WATCHDOG) as (server, port):
+        server.send_signal(signal.SIGTERM)
+        server.wait(timeout=30)
+        rest = server.stdout.read()
+    assert server.returncode == 143 and rest.strip().splitlines() == ["etzd serve: terminated"]
 
 
 def test_a_drive_with_another_platform_or_key_is_refused(key_file, tmp_path):

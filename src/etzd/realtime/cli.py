@@ -7,9 +7,12 @@ package only when they run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 __all__ = ["add_parsers"]
@@ -112,10 +115,31 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     host, port = server.address
     print(f"etzd serve: listening on {host}:{port} (plant {args.plant}, watchdog {args.watchdog:g} ms)", flush=True)
     try:
-        server.serve(args.sessions)
+        with _shut_down_on_signals(server):
+            server.serve(args.sessions)
     finally:
         server.close()
+    if server.shutdown is not None:
+        print(f"etzd serve: {server.shutdown}", file=sys.stderr)
+        return 143 if server.shutdown == _SIGNALS[signal.SIGTERM] else 130
     return 0
+
+
+_SIGNALS = {signal.SIGTERM: "terminated", signal.SIGINT: "interrupted"}
+
+
+@contextlib.contextmanager
+def _shut_down_on_signals(server):
+    """SIGTERM and SIGINT end the server once its legs are at rest (not at once, mid-session)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {number: signal.signal(number, lambda n, frame: server.shut_down(_SIGNALS[n])) for number in _SIGNALS}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 def _cmd_control(args: argparse.Namespace) -> int:

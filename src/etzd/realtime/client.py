@@ -22,6 +22,7 @@ from .codec import (
     ACK_MESSAGES,
     ACK_OK,
     DRIVE_FAULT,
+    DRIVE_SHUTDOWN,
     DRIVE_WATCHDOG,
     FF_CHUNK,
     FF_ROWS,
@@ -47,6 +48,11 @@ __all__ = ["UdpHexapod", "parse_address"]
 HELLO_TRIES = 3
 HELLO_TIMEOUT = 1.0  # s per try
 UPLOAD_BURST = 32  # FF chunks sent between two pauses of a millisecond
+_ENDS = {  # drive states that end a session, as the controller's error says them
+    DRIVE_WATCHDOG: "its watchdog stopped the legs",
+    DRIVE_FAULT: "its plant failed",
+    DRIVE_SHUTDOWN: "it was shut down (SIGTERM or SIGINT) and ramped the legs to rest",
+}
 
 
 def parse_address(text: str, what: str = "address") -> tuple[str, int]:
@@ -201,8 +207,8 @@ class UdpHexapod(HardwareInterface):
         if self._latest is None:
             raise HardwareError(f"{self._where()} sent no telemetry after START")
         step, state, flags, updates, rejected, out, applied = self._latest
-        if state in (DRIVE_WATCHDOG, DRIVE_FAULT):
-            what = "its watchdog stopped the legs" if state == DRIVE_WATCHDOG else "its plant failed"
+        if state in _ENDS:
+            what = _ENDS[state]
             raise HardwareError(f"{self._where()} ended the session at its step {step}: {what}")
         if time.monotonic() - self.last_heard > self.silence:
             raise HardwareError(f"{self._where()} stopped answering: no telemetry for {self.silence * 1e3:g} ms")

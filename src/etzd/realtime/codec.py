@@ -119,7 +119,7 @@ ACK_MESSAGES = {
     ACK_TAU: "the drive refuses that control period or sample count",
     ACK_UPLOAD: "the drive did not receive the whole feed-forward upload",
 }
-DRIVE_READY, DRIVE_RUNNING, DRIVE_FINISHED, DRIVE_WATCHDOG, DRIVE_FAULT = 0, 1, 2, 3, 4
+DRIVE_READY, DRIVE_RUNNING, DRIVE_FINISHED, DRIVE_WATCHDOG, DRIVE_FAULT, DRIVE_SHUTDOWN = 0, 1, 2, 3, 4, 5
 
 
 def platform_digest(platform) -> bytes:

@@ -132,6 +132,11 @@ class Drive:
         return self._stop_from is not None
 
     @property
+    def stop_began(self) -> int | None:
+        """The step at which stopping began (None: not stopping)."""
+        return None if self._stop_from is None else self._stop_from[0]
+
+    @property
     def stopped(self) -> bool:
         """The legs stand still: the last applied velocities are all zero."""
         return not np.any(self.applied)

@@ -17,7 +17,10 @@ another address than the controller's unread) and a bad one is counted by its re
 The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities are
 ramped linearly to zero over the other half -- they stand still at most ``watchdog`` after the
 last valid packet -- and the session ends (it is not resumed).  The session ends after STOP too,
-with a STATS packet (the drive's counts) to the controller.
+with a STATS packet (the drive's counts) to the controller.  :meth:`DriveServer.shut_down` (``etzd
+serve`` calls it on SIGTERM and SIGINT) ends the server: a running session's legs are ramped to
+rest as by the watchdog, its STATS sent and its summary logged, then :meth:`DriveServer.serve`
+returns.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ from .codec import (
     DRIVE_FAULT,
     DRIVE_FINISHED,
     DRIVE_RUNNING,
+    DRIVE_SHUTDOWN,
     DRIVE_WATCHDOG,
     FF_CHUNK,
     FF_ROWS,
@@ -83,6 +87,7 @@ class _Session:
         self.t0 = 0  # the controller's t_0 on the controller's clock, ns
         self.pending: list[tuple] = []  # updates received for later steps (sample k, u...)
         self.still_at = None  # when the legs stood still after stopping began (time.monotonic)
+        self.still_after = None  # steps from the start of stopping to legs standing still
         self.drive: Drive | None = None
         self.last_valid = time.monotonic()
 
@@ -122,6 +127,7 @@ class DriveServer:
         self.address = self.port.address
         self._session: _Session | None = None
         self.summaries: list[dict] = []
+        self.shutdown: str | None = None  # why the server is ending (a signal's name), once it is
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -134,6 +140,11 @@ class DriveServer:
 
     def close(self) -> None:
         self.port.close()
+
+    def shut_down(self, reason: str = "shut down") -> None:
+        """End the server: the running session's legs ramped to rest first (safe in a signal handler)."""
+        if self.shutdown is None:
+            self.shutdown = reason
 
     @property
     def session(self) -> _Session | None:
@@ -193,9 +204,9 @@ class DriveServer:
     # ------------------------------------------------------------------ states
 
     def serve(self, sessions: int = 0) -> None:
-        """Serve sessions until ``sessions`` have run (0: until interrupted)."""
+        """Serve sessions until ``sessions`` have run (0: until interrupted) or :meth:`shut_down`."""
         done = 0
-        while sessions <= 0 or done < sessions:
+        while (sessions <= 0 or done < sessions) and self.shutdown is None:
             with collector_paused():  # collected before a session, not in one
                 start = self._wait_for_start()
                 if start is not None:
@@ -206,7 +217,7 @@ class DriveServer:
         """Idle and set-up: the controller's t_0 on this clock (ns) from START, or None when the set-up lapsed."""
         import select
 
-        while True:
+        while self.shutdown is None:
             select.select(self.port.readable(), [], [], 0.2)
             self.port.drain()
             now = time.monotonic()
@@ -232,6 +243,10 @@ class DriveServer:
             if self.session is not None and now - self.session.last_valid > SETUP_TIMEOUT:
                 self.log(f"session {self.session.number:08x}: no START; back to idle")
                 self.session = None
+        if self.session is not None:  # shut down in set-up: the legs never moved
+            self.log(f"session {self.session.number:08x}: {self.shutdown} before START")
+            self.session = None
+        return None
 
     def _run(self, start: float) -> None:
         session = self.session
@@ -259,6 +274,9 @@ class DriveServer:
             if j == 0:  # the watchdog counts from t'_0
                 session.last_valid = time.monotonic()
             state, command = self._take(session, state, j)
+            if state == DRIVE_RUNNING and self.shutdown is not None:
+                state = DRIVE_SHUTDOWN
+                self.log(f"session {session.number:08x}: {self.shutdown} at step {j}; ramping the legs to rest")
             session.stamp_offset += OFFSET_LEAK
             if state != DRIVE_RUNNING or drive.stopping:
                 stop_at = drive.step_index + half if stop_at is None else stop_at
@@ -271,6 +289,7 @@ class DriveServer:
             self._telemetry(drive, state)
             if drive.stopping and session.still_at is None and not np.any(drive.applied):
                 session.still_at = time.monotonic()
+                session.still_after = drive.step_index - drive.stop_began
             if self.clock.now() > due + tau_ns:
                 misses += 1
             j += 1
@@ -328,7 +347,7 @@ class DriveServer:
         lengths = drive.out[L.OUT_LENGTHS : L.OUT_LENGTHS + 6]
         summary = {
             "session": f"{session.number:08x}",
-            "end": "watchdog" if state == DRIVE_WATCHDOG else "stop",
+            "end": {DRIVE_WATCHDOG: "watchdog", DRIVE_SHUTDOWN: self.shutdown, DRIVE_FAULT: "fault"}.get(state, "stop"),
             "steps": drive.step_index,
             "updates_received": session.updates,
             "late_updates": session.late,
@@ -336,6 +355,7 @@ class DriveServer:
             "jitter_p99_us": p99 * 1e6,
             "jitter_max_us": peak * 1e6,
             "legs_still": bool(not np.any(drive.applied)),
+            "still_steps_after_stopping": session.still_after,
             "still_ms_after_last_valid": None
             if session.still_at is None
             else max(session.still_at - session.last_valid, 0.0) * 1e3,
