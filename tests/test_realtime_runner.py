@@ -117,3 +117,49 @@ def test_ideal_clock_equals_simulate_with_the_estimator_and_integral_action(esti
     assert got.metrics == ref.metrics
     plain = etzd.simulate(PLATFORM, "rhomboid", controller, plant="legs", duration=0.4, actuator="feedforward")
     assert not np.array_equal(plain.u, ref.u)  # the stage did act: the equality above is not the plain run's
+
+
+def test_a_stalled_clock_wakes_late_once_and_the_runner_catches_up():
+    clock = SimulatedClock(stalls={0.05: 4e-3})
+    result = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), SimulatedHexapod(clock), duration=0.1, clock=clock)
+    timing = result.timing.summary()
+    assert timing["clock"] == "simulated, with stalls" and len(result) == 200
+    assert timing["jitter_max_us"] == pytest.approx(4000.0)  # the stalled wake-up, 4 ms late
+    assert 0 < timing["deadline_misses"] <= 8  # the samples run back to back after it
+    with pytest.raises(EtzdError, match="stalls"):
+        SimulatedClock(stalls={0.05: -1e-3})
+
+
+@pytest.mark.parametrize("task", ["rhomboid", "ellipse"])
+def test_the_feedforward_hold_rides_out_a_stall_that_the_zero_order_hold_does_not(task):
+    """A 9 ms stall of the controller: with the zero-order hold the legs keep their last velocity for
+    it, with the feed-forward hold the drive plays the path on (and the held correction), so ZD's
+    tracking stays its offline tracking -- which is the zero-order hold's, updating every period."""
+    ratios, offline_poses = {}, {}
+    for hold in ("zoh", "feedforward"):
+        offline = etzd.simulate(PLATFORM, task, etzd.ZD(50), duration=1.0, actuator=hold, plant="legs")
+        clock = SimulatedClock(stalls={0.37: 9e-3})
+        got = run_realtime(PLATFORM, task, etzd.ZD(50), SimulatedHexapod(clock), duration=1.0, actuator=hold,
+                           clock=clock)  # fmt: skip
+        assert got.timing.summary()["deadline_misses"] > 0 and got.update_count == 2000
+        ratios[hold] = got.metrics["MAPE"] / offline.metrics["MAPE"]
+        offline_poses[hold] = offline.pose_actual
+    np.testing.assert_allclose(offline_poses["zoh"], offline_poses["feedforward"], rtol=0, atol=1e-15)
+    assert ratios["zoh"] > 3.0
+    assert ratios["feedforward"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_a_late_feedforward_update_keeps_the_correction_it_meant():
+    """An update of sample k applied at step j > k: ``l_dot_d(t_j) + (u - l_dot_d(t_k))``, not ``u``."""
+    from etzd.realtime.drive import Drive
+
+    rates = np.outer(np.arange(1, 5), [1e-3, -2e-3, 3e-3, 1e-3, -1e-3, 2e-3])  # l_dot_d(t_k) for k = 0..3
+    u = np.full(6, 4e-3)
+    on_time, late = (Drive(PLATFORM, "legs", "feedforward", 5e-4, 4, rates) for _ in range(2))
+    for drive in (on_time, late):
+        drive.step(u)
+        drive.step()
+    on_time.step(u)  # its own step: u as sent
+    late.step(u, sample=0)  # sample 0's update at step 2
+    np.testing.assert_allclose(on_time.applied, u, rtol=1e-12)
+    np.testing.assert_allclose(late.applied, rates[2] + u - rates[0], rtol=1e-12)

@@ -4,7 +4,8 @@ Both count integer nanoseconds.  :meth:`WallClock.wait_until` sleeps until ``spi
 deadline and spins on :func:`time.perf_counter_ns` (``CLOCK_MONOTONIC`` on Linux) for the rest:
 a sleep alone wakes tens of microseconds late on a loaded machine.  :class:`SimulatedClock`
 returns at every deadline exactly, so a run on it has no jitter and no misses (the clock of the
-tests that compare a real-time run with :func:`etzd.simulate`).
+tests that compare a real-time run with :func:`etzd.simulate`), unless it is given stalls: then
+it wakes that much late at the chosen times, as a loaded machine does, deterministically.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import ctypes
 import gc
 import sys
 import time
+
+from ..errors import EtzdError
 
 __all__ = ["WallClock", "SimulatedClock", "DEFAULT_SPIN_NS", "collector_paused"]
 
@@ -41,6 +44,7 @@ class WallClock:
     """
 
     ideal = False
+    name = "wall"
 
     def __init__(self, spin_ns: int = DEFAULT_SPIN_NS) -> None:
         self.spin_ns = int(spin_ns)
@@ -62,18 +66,36 @@ class WallClock:
 
 
 class SimulatedClock:
-    """An ideal clock: :meth:`wait_until` advances it to the deadline at once."""
+    """An ideal clock: :meth:`wait_until` advances it to the deadline at once.
 
-    ideal = True
+    Parameters
+    ----------
+    start : int
+        The time it starts at, ns.
+    stalls : dict of float to float, optional
+        ``{at: length}``, s: the first wait for a deadline ``at`` or more after the first deadline
+        waited for wakes ``length`` late (the runner then runs its late samples back to back, and
+        an in-process drive steps on with what it holds).  None: no stall.
+    """
 
-    def __init__(self, start: int = 0) -> None:
+    def __init__(self, start: int = 0, stalls: dict | None = None) -> None:
         self._now = int(start)
+        self._first: int | None = None
+        self._stalls = sorted((round(at * 1e9), round(length * 1e9)) for at, length in (stalls or {}).items())
+        if any(at < 0 or length < 0 for at, length in self._stalls):
+            raise EtzdError(f"stalls: expected times and lengths >= 0 s, got {stalls}")
+        self.ideal = not self._stalls
+        self.name = "ideal" if self.ideal else "simulated, with stalls"
 
     def now(self) -> int:
         return self._now
 
     def wait_until(self, deadline: int) -> int:
         self._now = max(self._now, int(deadline))
+        if self._first is None:
+            self._first = int(deadline)
+        while self._stalls and deadline - self._first >= self._stalls[0][0]:
+            self._now += self._stalls.pop(0)[1]
         return self._now
 
 

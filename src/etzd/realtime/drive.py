@@ -96,10 +96,14 @@ class Drive:
         self.step_index += 1
         return int(status)
 
-    def step(self, command=None) -> int:
+    def step(self, command=None, sample: int | None = None) -> int:
         """One period with the hold: ``command`` (6,) is a new update (None: hold the last); a status.
 
-        Past the session's samples, or once :meth:`stop_step` ran, the drive stops instead.
+        ``sample`` is the sample ``k`` the update was computed for (this step by default).  The
+        feed-forward hold keeps the correction the update meant, ``c = u_k - l_dot_d(t_k)``, also
+        when it arrives at a later step ``j`` (as the simulator's delayed channel does), and plays
+        ``l_dot_d(t_j) + c``.  Past the session's samples, or once :meth:`stop_step` ran, the drive
+        stops instead.
         """
         if self.step_index >= self.samples or self._stop_from is not None:
             return self.stop_step()
@@ -107,6 +111,11 @@ class Drive:
         fresh = command is not None
         if fresh:
             self.command[:] = command
+            late = sample is not None and 0 <= sample < self.step_index
+            if late and self.actuator.name == "feedforward":  # the kernel subtracts l_dot_d(t_j)
+                ff = L.ACT_FF
+                self.command += self.params[ff + 6 * self.step_index : ff + 6 * self.step_index + 6]
+                self.command -= self.params[ff + 6 * sample : ff + 6 * sample + 6]
         flags = int(self.kernel(self.params, self.state, self.step_index, self.sig, self.command, fresh, self.applied))
         if flags < 0:
             return L.STATUS_ACTUATOR

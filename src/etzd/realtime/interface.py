@@ -168,6 +168,7 @@ class SimulatedHexapod(HardwareInterface):
         self.initial_pose = initial_pose
         self.drive: Drive | None = None
         self._pending: np.ndarray | None = None
+        self._pending_sample = 0
         self._command = np.zeros(6)
         self.updates_received = 0
 
@@ -185,7 +186,7 @@ class SimulatedHexapod(HardwareInterface):
         drive = self.drive
         due = (self.clock.now() - self.t0) // self._tau_ns
         while drive.step_index < due:
-            status = drive.step(self._pending)
+            status = drive.step(self._pending, self._pending_sample)
             self._pending = None
             if status != L.STATUS_OK:
                 raise HardwareError(f"the drive's plant stopped at step {drive.step_index}: "
@@ -201,6 +202,7 @@ class SimulatedHexapod(HardwareInterface):
     def write(self, k: int, command: np.ndarray) -> None:
         self._command[:] = command
         self._pending = self._command
+        self._pending_sample = k
         self.packets_sent += 1
         self.updates_received += 1
 

@@ -281,8 +281,10 @@ class DriveServer:
             if state != DRIVE_RUNNING or drive.stopping:
                 stop_at = drive.step_index + half if stop_at is None else stop_at
                 status = drive.stop_step()
+            elif command is None:
+                status = drive.step()
             else:
-                status = drive.step(None if command is None else np.asarray(command))
+                status = drive.step(np.asarray(command[1:]), sample=command[0])
             if status != L.STATUS_OK:
                 self.log(f"session {session.number:08x}: plant stopped at step {j}: {L.STATUS_MESSAGES[status]}")
                 state, stop_at = DRIVE_FAULT, drive.step_index
@@ -298,7 +300,8 @@ class DriveServer:
         self._finish(drive, state, np.asarray(jitter) * 1e-9, misses)
 
     def _take(self, session: _Session, state: int, j: int):
-        """This period's packets: the newest update, STOP, the watchdog; the drive's state and command."""
+        """This period's packets: the newest update, STOP, the watchdog; the drive's state and the update
+        to apply, ``(k, u...)`` (None: none)."""
         pending = session.pending
         for packet, _, arrival in self.port.packets():
             session.last_valid = time.monotonic()
@@ -320,10 +323,10 @@ class DriveServer:
         if pending:
             due = [fields for fields in pending if fields[0] <= j]
             if due:
-                command = max(due, key=lambda fields: fields[0])[1:]
+                command = max(due, key=lambda fields: fields[0])
                 pending[:] = [fields for fields in pending if fields[0] > j]
             elif pending[0][0] > j + MAX_PENDING:
-                command = pending[-1][1:]
+                command = pending[-1]
                 pending.clear()
         silent = time.monotonic() - session.last_valid
         if state == DRIVE_RUNNING and silent > self.watchdog / 2:

@@ -45,7 +45,7 @@ class RealtimeTiming:
         ``packets_sent`` (update packets), ``other_packets``, ``bytes_sent`` (every byte sent),
         ``drive_rows_unseen`` and ``applied_unknown`` (rows whose true pose, or applied velocities,
         the drive never reported: the controller's reading, or its command, stands in), the
-        clock (``"wall"`` or ``"ideal"``) and the drive's own counts (``drive``).
+        clock (``"wall"``, ``"ideal"`` or ``"simulated, with stalls"``) and the drive's own counts (``drive``).
     """
 
     jitter: np.ndarray
@@ -60,7 +60,7 @@ class RealtimeTiming:
         wake = log.wake[:rows]
         done = log.done[:rows]
         counts = {
-            "clock": "ideal" if getattr(clock, "ideal", False) else "wall",
+            "clock": getattr(clock, "name", "ideal" if getattr(clock, "ideal", False) else "wall"),
             "packets_sent": int(hardware.packets_sent),
             "other_packets": int(hardware.other_packets),
             "bytes_sent": int(hardware.bytes_sent),
