@@ -28,8 +28,19 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
+
 import etzd
-from etzd.realtime import HardwareError, RealtimeError, UdpHexapod, WallClock, read_key, run_realtime
+from etzd.realtime import (
+    HardwareError,
+    RealtimeError,
+    SimulatedClock,
+    SimulatedHexapod,
+    UdpHexapod,
+    WallClock,
+    read_key,
+    run_realtime,
+)
 from etzd.realtime._fuzz import BAD_KINDS, FuzzingHexapod
 from etzd.realtime._procs import drive_process, read_line, session_summary
 from etzd.realtime.keys import new_key
@@ -225,12 +236,52 @@ def case_fuzz(args, key_file, tmp, figures) -> None:
     )
 
 
+class StallingUdp(UdpHexapod):
+    """A :class:`UdpHexapod` whose controller stalls ``STALL`` s at 0.37 s and every second after."""
+
+    STALL = 9e-3
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.reads = 0
+
+    def read(self, measurement) -> None:
+        self.reads += 1
+        if self.reads % 2000 == 740:  # t = 0.37 s + n s at tau = 0.5 ms
+            time.sleep(self.STALL)
+        super().read(measurement)
+
+
+def case_stalls(args, key_file, tmp, figures) -> None:
+    """ZD under the controller's stalls: the zero-order hold holds the last velocity, the first-order hold
+    extrapolates it, the feed-forward hold plays the path on (same updates; offline, the zoh's result)."""
+    duration = args.duration
+    stalls = {at: 0.0 for at in np.arange(0.37, duration, 1.0)}
+    print(f"\nZD (lambda 50) under stalls of the controller at t = 0.37 s + n s ({len(stalls)} in {duration:g} s):")
+    for hold in ("zoh", "foh", "feedforward"):
+        offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration, actuator=hold)
+        o = offline.metrics
+        cells = []
+        for length in (1e-3, 3e-3, 9e-3):
+            clock = SimulatedClock(stalls=dict.fromkeys(stalls, length))
+            run = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), SimulatedHexapod(clock), duration=duration,
+                               actuator=hold, clock=clock)  # fmt: skip
+            m = run.metrics
+            cells.append(f"{length * 1e3:g} ms: MAPE x{m['MAPE'] / o['MAPE']:.3f} MAOE x{m['MAOE'] / o['MAOE']:.3f}")
+        print(f"  in process, simulated clock, {hold:11s} (offline MAPE {o['MAPE']:.3e} m): " + "; ".join(cells))
+    for hold in ("zoh", "feedforward"):
+        result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), hold, duration, StallingUdp)
+        report_run(f"ZD over UDP, {hold}, the controller sleeping {StallingUdp.STALL * 1e3:g} ms every second",
+                   result, summary, (etzd.ZD(50), hold), cpu)  # fmt: skip
+
+
 CASES = {
     "zd": case_zd,
     "threshold": case_threshold,
     "fuzz": case_fuzz,
     "kill-control": lambda args, key_file, tmp, figures: kill_controller(key_file, args.rt_priority, tmp),
     "kill-serve": lambda args, key_file, tmp, figures: kill_server(key_file, args.rt_priority, tmp),
+    "stalls": case_stalls,
 }
 
 
