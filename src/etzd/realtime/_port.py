@@ -190,12 +190,15 @@ class DrivePort:
             if packet is not None:
                 yield packet, sender, arrival
 
-    def wait_polling(self, due: int) -> int:
+    def wait_polling(self, due: int, window: int = 0) -> int:
         """Sleep, then spin until ``due`` (ns) taking datagrams as they arrive (and draining the
-        listening socket, :data:`DRAIN_PER_POLL` at a time); the time woken."""
+        listening socket, :data:`DRAIN_PER_POLL` at a time); the time woken.  It spins the clock's
+        spin or ``window`` ns, whichever is longer: a datagram read while spinning is stamped when
+        it arrived, one that arrives during the sleep only when the sleep ends."""
         remaining = due - self.clock.now()
-        if remaining > self.clock.spin_ns:
-            time.sleep((remaining - self.clock.spin_ns) * 1e-9)
+        spin = max(self.clock.spin_ns, window)
+        if remaining > spin:
+            time.sleep((remaining - spin) * 1e-9)
         while True:
             now = self.clock.now()
             if now >= due:

@@ -29,7 +29,11 @@ def _rt_options(parser: argparse.ArgumentParser) -> None:
         help="run under SCHED_FIFO at priority N (1-99; needs the privilege; default: 0, normal scheduling)",
     )
     parser.add_argument(
-        "--spin", type=float, default=200.0, metavar="US", help="spin this long before each period, us (default: 200)"
+        "--spin",
+        type=float,
+        default=None,
+        metavar="US",
+        help="spin this long before each period, us (default: 50 under --rt-priority, else 0: sleep only)",
     )
 
 
@@ -85,6 +89,8 @@ def _scheduling(args: argparse.Namespace):
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
         except (OSError, AttributeError) as exc:
             raise EtzdError(f"--rt-priority {args.rt_priority}: SCHED_FIFO refused ({exc})") from None
+    if args.spin is None:
+        return WallClock()
     if not 0.0 <= args.spin <= 1e6:
         raise EtzdError(f"--spin: expected 0 to 1e6 us, got {args.spin:g}")
     return WallClock(round(args.spin * 1e3))

@@ -2,10 +2,13 @@
 
 Both count integer nanoseconds.  :meth:`WallClock.wait_until` sleeps until ``spin`` before the
 deadline and spins on :func:`time.perf_counter_ns` (``CLOCK_MONOTONIC`` on Linux) for the rest:
-a sleep alone wakes tens of microseconds late on a loaded machine.  :class:`SimulatedClock`
-returns at every deadline exactly, so a run on it has no jitter and no misses (the clock of the
-tests that compare a real-time run with :func:`etzd.simulate`), unless it is given stalls: then
-it wakes that much late at the chosen times, as a loaded machine does, deterministically.
+under a real-time policy (SCHED_FIFO, SCHED_RR) a sleep alone wakes tens of microseconds late,
+and spinning costs nobody else.  Under the normal scheduler spinning costs the process its
+share of the CPU, so that a loaded machine preempts it for milliseconds: there the default is
+to sleep only (:func:`default_spin_ns`).  :class:`SimulatedClock` returns at every deadline
+exactly, so a run on it has no jitter and no misses (the clock of the tests that compare a
+real-time run with :func:`etzd.simulate`), unless it is given stalls: then it wakes that much
+late at the chosen times, as a loaded machine does, deterministically.
 """
 
 from __future__ import annotations
@@ -13,14 +16,15 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import gc
+import os
 import sys
 import time
 
 from ..errors import EtzdError
 
-__all__ = ["WallClock", "SimulatedClock", "DEFAULT_SPIN_NS", "collector_paused"]
+__all__ = ["WallClock", "SimulatedClock", "DEFAULT_SPIN_NS", "default_spin_ns", "collector_paused"]
 
-DEFAULT_SPIN_NS = 200_000
+DEFAULT_SPIN_NS = 50_000  # under a real-time policy
 _PR_SET_TIMERSLACK = 29
 
 
@@ -34,20 +38,31 @@ def _tighten_timer_slack() -> None:
         pass
 
 
+def default_spin_ns() -> int:
+    """The spin for this process's scheduling policy, ns: :data:`DEFAULT_SPIN_NS` under SCHED_FIFO or
+    SCHED_RR, 0 (sleep only) otherwise."""
+    try:
+        policy = os.sched_getscheduler(0)
+    except (AttributeError, OSError):  # pragma: no cover - no POSIX scheduling here
+        return 0
+    return DEFAULT_SPIN_NS if policy in (os.SCHED_FIFO, os.SCHED_RR) else 0
+
+
 class WallClock:
     """The monotonic wall clock, in ns.
 
     Parameters
     ----------
-    spin_ns : int
-        How long before a deadline :meth:`wait_until` stops sleeping and spins, ns.
+    spin_ns : int, optional
+        How long before a deadline :meth:`wait_until` stops sleeping and spins, ns
+        (:func:`default_spin_ns` by default: the policy's, when the clock is made).
     """
 
     ideal = False
     name = "wall"
 
-    def __init__(self, spin_ns: int = DEFAULT_SPIN_NS) -> None:
-        self.spin_ns = int(spin_ns)
+    def __init__(self, spin_ns: int | None = None) -> None:
+        self.spin_ns = default_spin_ns() if spin_ns is None else int(spin_ns)
         _tighten_timer_slack()
 
     @staticmethod

@@ -259,6 +259,7 @@ class DriveServer:
         # time) is the least of (arrival - stamp) over the session's packets, let rise by OFFSET_LEAK
         # per period so that it follows a clock running at another rate
         session.t0 = round(start) - session.stamp_offset
+        listen = tau_ns * 2 // 5  # the drive listens from t_j + tau / 10 on, when the controller's update arrives
         self._telemetry(drive, DRIVE_RUNNING)
         jitter = []
         misses = 0
@@ -269,7 +270,7 @@ class DriveServer:
         while stop_at is None or drive.step_index < stop_at:
             due = max(session.t0 + session.stamp_offset + j * tau_ns + tau_ns // 2, previous + tau_ns // 2)
             previous = due
-            woke = self.port.wait_polling(due)
+            woke = self.port.wait_polling(due, listen)
             jitter.append(woke - due)
             if j == 0:  # the watchdog counts from t'_0
                 session.last_valid = time.monotonic()
