@@ -12,7 +12,12 @@ depend on the machine's load, printed first.  The cases (tau = 0.5 ms, the rhomb
    another socket for 2 s, during a ZD run: both loops' misses and jitter, bad packets counted;
 4. ``kill -9`` of ``etzd control`` mid-run: the time from the last valid packet to legs at rest
    (watchdog 50 ms), the legs within their stroke;
-5. ``kill -9`` of ``etzd serve`` mid-run: the controller's exit, its one line, the samples kept.
+5. ``kill -9`` of ``etzd serve`` mid-run: the controller's exit, its one line, the samples kept;
+6. ZD under the controller's stalls (1, 3, 9 ms, every second), with the zero-order, first-order and
+   feed-forward holds: in process on a stalled ``SimulatedClock``, and over UDP;
+7. SIGTERM to ``etzd serve`` mid-run: the legs' ramp to rest, the server's exit.
+
+``--cases`` picks some; ``--flood-rate`` and ``--flood-processes`` set the flood.
 """
 
 from __future__ import annotations
@@ -236,6 +241,39 @@ def case_fuzz(args, key_file, tmp, figures) -> None:
     )
 
 
+def case_sigterm(args, key_file, tmp, figures) -> None:
+    """SIGTERM to ``etzd serve`` 2 s into a ZD run: the ramp, the controller's end, the server's exit."""
+    with drive_process(key_file, "--watchdog", "50", *rt_args(args.rt_priority)) as (server, port):
+        sent = {}
+
+        class Signalling(UdpHexapod):
+            def start(self, t0):
+                super().start(t0)
+
+                def send():
+                    sent["at"] = time.monotonic()
+                    server.send_signal(signal.SIGTERM)
+
+                threading.Timer(2.0, send).start()
+
+        hardware = Signalling(("127.0.0.1", port), read_key(key_file))
+        try:
+            result = realtime_run(PLATFORM, "rhomboid", etzd.ZD(50), hardware, duration=args.duration,
+                                  clock=WallClock())  # fmt: skip
+        finally:
+            hardware.close()
+        summary = session_summary(server, 30)
+        server.wait(timeout=30)
+        exited = time.monotonic() - sent["at"]
+    print(
+        f"\nSIGTERM to etzd serve 2 s into a ZD run (watchdog 50 ms): session end {summary['end']!r} after "
+        f"{summary['steps']} steps, legs still {summary['legs_still']} {summary['still_steps_after_stopping']} "
+        f"steps after the ramp began ({summary['still_steps_after_stopping'] * 0.5:g} ms), within stroke "
+        f"{summary['within_stroke']}; the controller kept {len(result)} samples; etzd serve exited "
+        f"{server.returncode} {exited * 1e3:.0f} ms after the signal"
+    )
+
+
 class StallingUdp(UdpHexapod):
     """A :class:`UdpHexapod` whose controller stalls ``STALL`` s at 0.37 s and every second after."""
 
@@ -282,6 +320,7 @@ CASES = {
     "kill-control": lambda args, key_file, tmp, figures: kill_controller(key_file, args.rt_priority, tmp),
     "kill-serve": lambda args, key_file, tmp, figures: kill_server(key_file, args.rt_priority, tmp),
     "stalls": case_stalls,
+    "sigterm": case_sigterm,
 }
 
 
