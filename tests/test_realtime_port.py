@@ -87,3 +87,9 @@ def test_outside_a_session_the_listening_socket_takes_everyone(port):
         assert _counts(port) == {"tag": 1}  # no session: no sender to screen by, so the tag decides
     finally:
         stranger.close()
+
+
+def test_a_second_server_on_the_port_is_refused(port):
+    codec = C.Codec(KEY)
+    with pytest.raises(OSError):
+        DrivePort(port.address, codec, C.Receiver(codec, C.TO_DRIVE), WallClock())

@@ -29,9 +29,10 @@ RECEIVE_BUFFER = 8 << 20  # bytes of the socket's receive queue (SO_RCVBUFFORCE 
 _SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33 if sys.platform.startswith("linux") else None)
 
 
-def _socket(bind: tuple[str, int]) -> socket.socket:
+def _socket(bind: tuple[str, int], share: bool) -> socket.socket:
+    """A non-blocking UDP socket bound to ``bind``: the listening one binds alone (a second server on
+    its port is refused), then lets a session's socket (``share``) bind beside it."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # the session's socket shares the address
     for option in (_SO_RCVBUFFORCE, socket.SO_RCVBUF):
         if option is None:
             continue
@@ -40,7 +41,14 @@ def _socket(bind: tuple[str, int]) -> socket.socket:
             break
         except OSError:
             continue
-    sock.bind(bind)
+    try:
+        if share:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(bind)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    except OSError:
+        sock.close()
+        raise
     sock.setblocking(False)
     return sock
 
@@ -76,7 +84,7 @@ class DrivePort:
 
     def __init__(self, bind, codec, receiver, clock) -> None:
         self.codec, self.receiver, self.clock = codec, receiver, clock
-        self.sock = _socket(bind)
+        self.sock = _socket(bind, share=False)
         self.address = self.sock.getsockname()
         self.peer = None  # the session's controller
         self.session_sock: socket.socket | None = None  # bound to ``address``, connected to ``peer``
@@ -95,7 +103,10 @@ class DrivePort:
         self.drained = 0
         self._drops = kernel_drops(self.sock)
         try:
-            sock = _socket(self.address)
+            sock = _socket(self.address, share=True)
+        except OSError:
+            return
+        try:
             sock.connect(peer)
         except OSError:
             sock.close()
