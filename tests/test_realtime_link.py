@@ -39,8 +39,8 @@ def test_serve_and_control_end_to_end(key_file, tmp_path):
     out = tmp_path / "run"
     with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
         done = subprocess.run(
-            _control(port, key_file, "--task", "rhomboid", "--controller", "zd", "--duration", "0.5",
-                     "--out", str(out), "--json"),  # fmt: skip
+            _control(port, key_file, "--task", "rhomboid", "--controller", "zd", "--actuator", "feedforward",
+                     "--duration", "0.5", "--out", str(out), "--json"),  # fmt: skip
             capture_output=True, text=True, timeout=CONTROL_TIMEOUT,
         )  # fmt: skip
         assert done.returncode == 0, done.stderr
@@ -51,9 +51,10 @@ def test_serve_and_control_end_to_end(key_file, tmp_path):
     assert report["update_count"] == 1000 == timing["packets_sent"] == timing["drive"]["updates_received"]
     assert summary["updates_received"] == 1000 and summary["end"] == "stop" and summary["legs_still"]
     assert sum(summary["rejected"].values()) == 0
-    # a loaded machine's stalls cost millimetres (the legs hold their velocity meanwhile); a wrong sign
-    # or a lost loop diverges at 50/s and leaves the 0.16 m path entirely
-    assert report["MAPE"] < 0.03
+    # the feed-forward hold plays the path on through a loaded machine's stalls (the zero-order hold's legs
+    # would keep their velocity: millimetres to centimetres at a load of 16); ZD with it is ZD offline,
+    # a few micrometres; a wrong sign or a lost loop diverges at 50/s and leaves the 0.16 m path
+    assert report["MAPE"] < 1e-3
     for name in ("rhomboid_zd.csv", "rhomboid_zd.json", "rhomboid_zd_pose.png", "rhomboid_zd_errors.png",
                  "rhomboid_zd_timing.png", "rhomboid_zd_timing.csv"):  # fmt: skip
         assert (out / name).stat().st_size > 0, name
