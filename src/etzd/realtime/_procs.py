@@ -20,17 +20,25 @@ __all__ = ["drive_process", "read_line", "session_summary"]
 def read_line(proc: subprocess.Popen, timeout: float, contains: str = "") -> str:
     """The next line of ``proc``'s output that contains ``contains``, waiting ``timeout`` s at most."""
     deadline = time.monotonic() + timeout
+    skipped: list[str] = []  # the lines passed over, the last of which a failure names
     with selectors.DefaultSelector() as selector:
         selector.register(proc.stdout, selectors.EVENT_READ)
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0 or not selector.select(remaining):
-                raise TimeoutError(f"no line with {contains!r} from the drive process within {timeout:g} s")
+                raise TimeoutError(f"no line with {contains!r} from the drive process within {timeout:g} s"
+                                   f"{_last(skipped)}")  # fmt: skip
             line = proc.stdout.readline()
             if not line:
-                raise EOFError(f"the drive process ended (exit {proc.poll()}) before a line with {contains!r}")
+                raise EOFError(f"the drive process ended (exit {proc.poll()}) before a line with {contains!r}"
+                               f"{_last(skipped)}")  # fmt: skip
             if contains in line:
                 return line
+            skipped.append(line.strip())
+
+
+def _last(lines: list[str]) -> str:
+    return f"; its last lines: {' | '.join(lines[-3:])}" if lines else ""
 
 
 def session_summary(proc: subprocess.Popen, timeout: float) -> dict:
