@@ -12,7 +12,12 @@ depend on the machine's load, printed first.  The cases (tau = 0.5 ms, the rhomb
    another socket for 2 s, during a ZD run: both loops' misses and jitter, bad packets counted;
 4. ``kill -9`` of ``etzd control`` mid-run: the time from the last valid packet to legs at rest
    (watchdog 50 ms), the legs within their stroke;
-5. ``kill -9`` of ``etzd serve`` mid-run: the controller's exit, its one line, the samples kept.
+5. ``kill -9`` of ``etzd serve`` mid-run: the controller's exit, its one line, the samples kept;
+6. ZD under the controller's stalls (1, 3, 9 ms, every second), with the zero-order, first-order and
+   feed-forward holds: in process on a stalled ``SimulatedClock``, and over UDP;
+7. SIGTERM to ``etzd serve`` mid-run: the legs' ramp to rest, the server's exit.
+
+``--cases`` picks some; ``--flood-rate`` and ``--flood-processes`` set the flood.
 """
 
 from __future__ import annotations
@@ -28,8 +33,19 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
+
 import etzd
-from etzd.realtime import HardwareError, RealtimeError, UdpHexapod, WallClock, read_key, run_realtime
+from etzd.realtime import (
+    HardwareError,
+    RealtimeError,
+    SimulatedClock,
+    SimulatedHexapod,
+    UdpHexapod,
+    WallClock,
+    read_key,
+    run_realtime,
+)
 from etzd.realtime._fuzz import BAD_KINDS, FuzzingHexapod
 from etzd.realtime._procs import drive_process, read_line, session_summary
 from etzd.realtime.keys import new_key
@@ -48,7 +64,8 @@ def rt_args(priority: int) -> list[str]:
     return ["--rt-priority", str(priority)] if priority else []
 
 
-def over_udp(key_file, priority, controller, actuator, duration, hardware_class=UdpHexapod, flood_seconds=0.0):
+def over_udp(key_file, priority, controller, actuator, duration, hardware_class=UdpHexapod, flood_seconds=0.0,
+             flood_rate=1e5, flood_processes=1):  # fmt: skip
     """One run against a child ``etzd serve``; (result, the drive's summary, flood count, cpu)."""
     cpu0 = cpu_seconds()
     flooded = (0, 1.0)
@@ -57,8 +74,9 @@ def over_udp(key_file, priority, controller, actuator, duration, hardware_class=
         kwargs = {}
         if flood_seconds:
             flood = subprocess.Popen(
-                [sys.executable, "-c", f"from etzd.realtime._fuzz import flood_main; flood_main('127.0.0.1', "
-                 f"{port}, 1e5, {int(1e5 * flood_seconds)}, {flood_seconds})"],
+                [sys.executable, "-c", f"from etzd.realtime._flood import flood_main; flood_main('127.0.0.1', "
+                 f"{port}, {flood_rate}, {int(flood_rate * flood_seconds)}, {flood_seconds}, {flood_processes}, "
+                 f"{max(priority - 1, 1) if priority else 0})"],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
             )  # fmt: skip
             read_line(flood, 60, "ready")
@@ -181,52 +199,154 @@ def kill_server(key_file, priority, tmp: Path) -> None:
     print(f"  {lines[0] if lines else '(none)'}")
 
 
+def case_zd(args, key_file, tmp, figures) -> None:
+    result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", args.duration)
+    report_run("ZD (lambda 50), zoh", result, summary, (etzd.ZD(50), "zoh"), cpu)
+    figures["zd_packets"] = result.timing.counts["packets_sent"] if result is not None else 0
+
+
+def case_threshold(args, key_file, tmp, figures) -> None:
+    threshold = etzd.ThresholdZD(50, epsilon=5e-6)
+    zd_offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=args.duration)
+    offline = etzd.simulate(PLATFORM, "rhomboid", threshold, duration=args.duration, actuator="feedforward")
+    result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, threshold, "feedforward", args.duration)
+    report_run("threshold (epsilon 5e-6) + feedforward", result, summary, (threshold, "feedforward"), cpu)
+    packets = result.timing.counts["packets_sent"] if result is not None else 0
+    zd_packets = figures.get("zd_packets", zd_offline.update_count)
+    print(
+        f"  packets against ZD's: {packets} / {zd_packets} = {100 * packets / max(zd_packets, 1):.2f}% "
+        f"(offline {100 * offline.update_count / zd_offline.update_count:.2f}%)"
+    )
+
+
+def case_fuzz(args, key_file, tmp, figures) -> None:
+    result, summary, flooded, cpu, hardware = over_udp(
+        key_file, args.rt_priority, etzd.ZD(50), "zoh", args.duration, FuzzingHexapod, flood_seconds=2.0,
+        flood_rate=args.flood_rate, flood_processes=args.flood_processes,
+    )  # fmt: skip
+    report_run("ZD with the fuzzing client and a flood", result, summary, (etzd.ZD(50), "zoh"), cpu)
+    counted = sum(summary["rejected"].values())
+    nonzero = {k: v for k, v in summary["rejected"].items() if v}
+    expected = hardware.bad_sent + flooded[0]
+    print(
+        f"  bad packets: {hardware.bad_sent} of {len(BAD_KINDS)} kinds ({len(hardware.expected)} reasons) from the "
+        f"controller's socket, {flooded[0]} flooded in {flooded[1]:.2f} s ({flooded[0] / flooded[1]:.0f}/s from "
+        f"{args.flood_processes} process(es)); the drive counted {counted} of {expected}; per reason as expected: "
+        f"{nonzero == {**hardware.expected, 'sender': flooded[0]}}"
+    )
+    print(
+        f"  the flood at the drive: {summary['sender_read']} read and dropped by their sender "
+        f"({summary['sender_read'] / flooded[1]:.0f}/s), {summary['rejected']['sender'] - summary['sender_read']} "
+        f"dropped by the kernel (the listening socket's queue full), none applied"
+    )
+
+
+def case_sigterm(args, key_file, tmp, figures) -> None:
+    """SIGTERM to ``etzd serve`` 2 s into a ZD run: the ramp, the controller's end, the server's exit."""
+    with drive_process(key_file, "--watchdog", "50", *rt_args(args.rt_priority)) as (server, port):
+        sent = {}
+
+        class Signalling(UdpHexapod):
+            def start(self, t0):
+                super().start(t0)
+
+                def send():
+                    sent["at"] = time.monotonic()
+                    server.send_signal(signal.SIGTERM)
+
+                threading.Timer(2.0, send).start()
+
+        hardware = Signalling(("127.0.0.1", port), read_key(key_file))
+        try:
+            result = realtime_run(PLATFORM, "rhomboid", etzd.ZD(50), hardware, duration=args.duration,
+                                  clock=WallClock())  # fmt: skip
+        finally:
+            hardware.close()
+        summary = session_summary(server, 30)
+        server.wait(timeout=30)
+        exited = time.monotonic() - sent["at"]
+    print(
+        f"\nSIGTERM to etzd serve 2 s into a ZD run (watchdog 50 ms): session end {summary['end']!r} after "
+        f"{summary['steps']} steps, legs still {summary['legs_still']} {summary['still_steps_after_stopping']} "
+        f"steps after the ramp began ({summary['still_steps_after_stopping'] * 0.5:g} ms), within stroke "
+        f"{summary['within_stroke']}; the controller kept {len(result)} samples; etzd serve exited "
+        f"{server.returncode} {exited * 1e3:.0f} ms after the signal"
+    )
+
+
+class StallingUdp(UdpHexapod):
+    """A :class:`UdpHexapod` whose controller stalls ``STALL`` s at 0.37 s and every second after."""
+
+    STALL = 9e-3
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.reads = 0
+
+    def read(self, measurement) -> None:
+        self.reads += 1
+        if self.reads % 2000 == 740:  # t = 0.37 s + n s at tau = 0.5 ms
+            time.sleep(self.STALL)
+        super().read(measurement)
+
+
+def case_stalls(args, key_file, tmp, figures) -> None:
+    """ZD under the controller's stalls: the zero-order hold holds the last velocity, the first-order hold
+    extrapolates it, the feed-forward hold plays the path on (same updates; offline, the zoh's result)."""
+    duration = args.duration
+    stalls = {at: 0.0 for at in np.arange(0.37, duration, 1.0)}
+    print(f"\nZD (lambda 50) under stalls of the controller at t = 0.37 s + n s ({len(stalls)} in {duration:g} s):")
+    for hold in ("zoh", "foh", "feedforward"):
+        offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration, actuator=hold)
+        o = offline.metrics
+        cells = []
+        for length in (1e-3, 3e-3, 9e-3):
+            clock = SimulatedClock(stalls=dict.fromkeys(stalls, length))
+            run = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), SimulatedHexapod(clock), duration=duration,
+                               actuator=hold, clock=clock)  # fmt: skip
+            m = run.metrics
+            cells.append(f"{length * 1e3:g} ms: MAPE x{m['MAPE'] / o['MAPE']:.3f} MAOE x{m['MAOE'] / o['MAOE']:.3f}")
+        print(f"  in process, simulated clock, {hold:11s} (offline MAPE {o['MAPE']:.3e} m): " + "; ".join(cells))
+    for hold in ("zoh", "feedforward"):
+        result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), hold, duration, StallingUdp)
+        report_run(f"ZD over UDP, {hold}, the controller sleeping {StallingUdp.STALL * 1e3:g} ms every second",
+                   result, summary, (etzd.ZD(50), hold), cpu)  # fmt: skip
+
+
+CASES = {
+    "zd": case_zd,
+    "threshold": case_threshold,
+    "fuzz": case_fuzz,
+    "kill-control": lambda args, key_file, tmp, figures: kill_controller(key_file, args.rt_priority, tmp),
+    "kill-serve": lambda args, key_file, tmp, figures: kill_server(key_file, args.rt_priority, tmp),
+    "stalls": case_stalls,
+    "sigterm": case_sigterm,
+}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=8.0, help="s per run (default 8)")
     parser.add_argument("--rt-priority", type=int, default=0, help="SCHED_FIFO priority of both sides (0: none)")
+    parser.add_argument("--flood-rate", type=float, default=1e5, help="bad packets per second (default 1e5)")
+    parser.add_argument("--flood-processes", type=int, default=1, help="processes sending the flood (default 1)")
+    parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, of {', '.join(CASES)} (all)")
     args = parser.parse_args()
+    cases = args.cases.split(",")
+    unknown = sorted(set(cases) - set(CASES))
+    if unknown:
+        parser.error(f"--cases: unknown {', '.join(unknown)}; expected some of {', '.join(CASES)}")
     if args.rt_priority:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
     print(
         f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores; "
         f"SCHED_FIFO priority {args.rt_priority or 'none'}"
     )
+    figures: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        key_file = new_key(tmp / "drive.key")
-        duration = args.duration
-        zd_offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration)
-        result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", duration)
-        report_run("ZD (lambda 50), zoh", result, summary, (etzd.ZD(50), "zoh"), cpu)
-        zd_packets = result.timing.counts["packets_sent"] if result is not None else 0
-
-        threshold = etzd.ThresholdZD(50, epsilon=5e-6)
-        offline = etzd.simulate(PLATFORM, "rhomboid", threshold, duration=duration, actuator="feedforward")
-        result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, threshold, "feedforward", duration)
-        report_run("threshold (epsilon 5e-6) + feedforward", result, summary, (threshold, "feedforward"), cpu)
-        packets = result.timing.counts["packets_sent"] if result is not None else 0
-        print(
-            f"  packets against ZD's: {packets} / {zd_packets} = {100 * packets / max(zd_packets, 1):.2f}% "
-            f"(offline {100 * offline.update_count / zd_offline.update_count:.2f}%)"
-        )
-
-        result, summary, flooded, cpu, hardware = over_udp(key_file, args.rt_priority, etzd.ZD(50), "zoh", duration,
-                                                           FuzzingHexapod, flood_seconds=2.0)  # fmt: skip
-        report_run("ZD with the fuzzing client and a flood", result, summary, (etzd.ZD(50), "zoh"), cpu)
-        counted = sum(summary["rejected"].values())
-        nonzero = {k: v for k, v in summary["rejected"].items() if v}
-        expected = hardware.bad_sent + flooded[0]
-        print(
-            f"  bad packets: {hardware.bad_sent} of {len(BAD_KINDS)} kinds ({len(hardware.expected)} reasons) from the "
-            f"controller's socket, "
-            f"{flooded[0]} flooded in {flooded[1]:.2f} s ({flooded[0] / flooded[1]:.0f}/s); the drive counted "
-            f"{counted} of {expected}; per reason as expected: "
-            f"{nonzero == {**hardware.expected, 'sender': flooded[0]}}"
-        )
-
-        kill_controller(key_file, args.rt_priority, tmp)
-        kill_server(key_file, args.rt_priority, tmp)
+        key_file = new_key(Path(tmp) / "drive.key")
+        for name in cases:
+            CASES[name](args, key_file, Path(tmp), figures)
 
 
 if __name__ == "__main__":

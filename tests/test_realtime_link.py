@@ -8,13 +8,14 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
 import pytest
 
 import etzd
-from etzd.realtime import read_key, run_realtime
+from etzd.realtime import RealtimeError, UdpHexapod, read_key, run_realtime
 from etzd.realtime._fuzz import BAD_KINDS, FuzzingHexapod
 from etzd.realtime._procs import drive_process, read_line, session_summary
 from etzd.realtime.keys import new_key
@@ -38,8 +39,8 @@ def test_serve_and_control_end_to_end(key_file, tmp_path):
     out = tmp_path / "run"
     with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
         done = subprocess.run(
-            _control(port, key_file, "--task", "rhomboid", "--controller", "zd", "--duration", "0.5",
-                     "--out", str(out), "--json"),  # fmt: skip
+            _control(port, key_file, "--task", "rhomboid", "--controller", "zd", "--actuator", "feedforward",
+                     "--duration", "0.5", "--out", str(out), "--json"),  # fmt: skip
             capture_output=True, text=True, timeout=CONTROL_TIMEOUT,
         )  # fmt: skip
         assert done.returncode == 0, done.stderr
@@ -50,9 +51,10 @@ def test_serve_and_control_end_to_end(key_file, tmp_path):
     assert report["update_count"] == 1000 == timing["packets_sent"] == timing["drive"]["updates_received"]
     assert summary["updates_received"] == 1000 and summary["end"] == "stop" and summary["legs_still"]
     assert sum(summary["rejected"].values()) == 0
-    # a loaded machine's stalls cost millimetres (the legs hold their velocity meanwhile); a wrong sign
-    # or a lost loop diverges at 50/s and leaves the 0.16 m path entirely
-    assert report["MAPE"] < 0.03
+    # the feed-forward hold plays the path on through a loaded machine's stalls (the zero-order hold's legs
+    # would keep their velocity: millimetres to centimetres at a load of 16); ZD with it is ZD offline,
+    # a few micrometres; a wrong sign or a lost loop diverges at 50/s and leaves the 0.16 m path
+    assert report["MAPE"] < 1e-3
     for name in ("rhomboid_zd.csv", "rhomboid_zd.json", "rhomboid_zd_pose.png", "rhomboid_zd_errors.png",
                  "rhomboid_zd_timing.png", "rhomboid_zd_timing.csv"):  # fmt: skip
         assert (out / name).stat().st_size > 0, name
@@ -121,6 +123,45 @@ def test_kill_9_of_the_server_ends_the_controller_with_one_line(key_file, tmp_pa
     assert 0 < rows.size < 16000
 
 
+@pytest.mark.parametrize(
+    ("number", "code", "word"), [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")]
+)
+def test_a_signal_mid_session_ramps_the_legs_to_rest_then_exits(key_file, number, code, word):
+    with drive_process(key_file, "--watchdog", WATCHDOG) as (server, port):
+
+        class Signalling(UdpHexapod):
+            def start(self, t0):
+                super().start(t0)
+                threading.Timer(0.3, server.send_signal, (number,)).start()
+
+        hardware = Signalling(("127.0.0.1", port), read_key(key_file))
+        try:
+            with pytest.raises(RealtimeError, match="it was shut down .* ramped the legs to rest") as info:
+                run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), hardware, duration=8.0)
+        finally:
+            hardware.close()
+        ramping = read_line(server, 30, "ramping the legs to rest")
+        summary = session_summary(server, 30)
+        server.wait(timeout=30)  # it serves on (no --sessions) but for the signal
+        rest = server.stdout.read()
+    assert server.returncode == code and rest.strip().splitlines() == [f"etzd serve: {word}"]
+    assert f": {word} at step " in ramping
+    assert summary["end"] == word and summary["legs_still"] and summary["within_stroke"]
+    # the ramp of the watchdog: half its time, 250 ms = 500 periods, from the velocities held then
+    assert summary["still_steps_after_stopping"] == 500
+    assert 0 < len(info.value.result) < 16000
+    # every update sent was applied until the signal, or refused as out of turn while ramping
+    assert summary["updates_received"] + summary["rejected"]["state"] == hardware.packets_sent
+
+
+def test_a_signal_while_idle_exits_at_once(key_file):
+    with drive_process(key_file, "--watchdog", WATCHDOG) as (server, port):
+        server.send_signal(signal.SIGTERM)
+        server.wait(timeout=30)
+        rest = server.stdout.read()
+    assert server.returncode == 143 and rest.strip().splitlines() == ["etzd serve: terminated"]
+
+
 def test_a_drive_with_another_platform_or_key_is_refused(key_file, tmp_path):
     other = new_key(tmp_path / "other.key")
     with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
@@ -137,7 +178,7 @@ def test_a_drive_with_another_platform_or_key_is_refused(key_file, tmp_path):
 def test_fuzz_and_flood_none_applied_every_one_counted(key_file):
     with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
         flood = subprocess.Popen(
-            [sys.executable, "-c", f"from etzd.realtime._fuzz import flood_main; flood_main('127.0.0.1', {port}, "
+            [sys.executable, "-c", f"from etzd.realtime._flood import flood_main; flood_main('127.0.0.1', {port}, "
              "1e5, 100_000, 1.0)"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
         )  # fmt: skip

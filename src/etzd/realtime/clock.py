@@ -2,9 +2,13 @@
 
 Both count integer nanoseconds.  :meth:`WallClock.wait_until` sleeps until ``spin`` before the
 deadline and spins on :func:`time.perf_counter_ns` (``CLOCK_MONOTONIC`` on Linux) for the rest:
-a sleep alone wakes tens of microseconds late on a loaded machine.  :class:`SimulatedClock`
-returns at every deadline exactly, so a run on it has no jitter and no misses (the clock of the
-tests that compare a real-time run with :func:`etzd.simulate`).
+under a real-time policy (SCHED_FIFO, SCHED_RR) a sleep alone wakes tens of microseconds late,
+and spinning costs nobody else.  Under the normal scheduler spinning costs the process its
+share of the CPU, so that a loaded machine preempts it for milliseconds: there the default is
+to sleep only (:func:`default_spin_ns`).  :class:`SimulatedClock` returns at every deadline
+exactly, so a run on it has no jitter and no misses (the clock of the tests that compare a
+real-time run with :func:`etzd.simulate`), unless it is given stalls: then it wakes that much
+late at the chosen times, as a loaded machine does, deterministically.
 """
 
 from __future__ import annotations
@@ -12,12 +16,15 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import gc
+import os
 import sys
 import time
 
-__all__ = ["WallClock", "SimulatedClock", "DEFAULT_SPIN_NS", "collector_paused"]
+from ..errors import EtzdError
 
-DEFAULT_SPIN_NS = 200_000
+__all__ = ["WallClock", "SimulatedClock", "DEFAULT_SPIN_NS", "default_spin_ns", "collector_paused"]
+
+DEFAULT_SPIN_NS = 50_000  # under a real-time policy
 _PR_SET_TIMERSLACK = 29
 
 
@@ -31,19 +38,31 @@ def _tighten_timer_slack() -> None:
         pass
 
 
+def default_spin_ns() -> int:
+    """The spin for this process's scheduling policy, ns: :data:`DEFAULT_SPIN_NS` under SCHED_FIFO or
+    SCHED_RR, 0 (sleep only) otherwise."""
+    try:
+        policy = os.sched_getscheduler(0)
+    except (AttributeError, OSError):  # pragma: no cover - no POSIX scheduling here
+        return 0
+    return DEFAULT_SPIN_NS if policy in (os.SCHED_FIFO, os.SCHED_RR) else 0
+
+
 class WallClock:
     """The monotonic wall clock, in ns.
 
     Parameters
     ----------
-    spin_ns : int
-        How long before a deadline :meth:`wait_until` stops sleeping and spins, ns.
+    spin_ns : int, optional
+        How long before a deadline :meth:`wait_until` stops sleeping and spins, ns
+        (:func:`default_spin_ns` by default: the policy's, when the clock is made).
     """
 
     ideal = False
+    name = "wall"
 
-    def __init__(self, spin_ns: int = DEFAULT_SPIN_NS) -> None:
-        self.spin_ns = int(spin_ns)
+    def __init__(self, spin_ns: int | None = None) -> None:
+        self.spin_ns = default_spin_ns() if spin_ns is None else int(spin_ns)
         _tighten_timer_slack()
 
     @staticmethod
@@ -62,18 +81,36 @@ class WallClock:
 
 
 class SimulatedClock:
-    """An ideal clock: :meth:`wait_until` advances it to the deadline at once."""
+    """An ideal clock: :meth:`wait_until` advances it to the deadline at once.
 
-    ideal = True
+    Parameters
+    ----------
+    start : int
+        The time it starts at, ns.
+    stalls : dict of float to float, optional
+        ``{at: length}``, s: the first wait for a deadline ``at`` or more after the first deadline
+        waited for wakes ``length`` late (the runner then runs its late samples back to back, and
+        an in-process drive steps on with what it holds).  None: no stall.
+    """
 
-    def __init__(self, start: int = 0) -> None:
+    def __init__(self, start: int = 0, stalls: dict | None = None) -> None:
         self._now = int(start)
+        self._first: int | None = None
+        self._stalls = sorted((round(at * 1e9), round(length * 1e9)) for at, length in (stalls or {}).items())
+        if any(at < 0 or length < 0 for at, length in self._stalls):
+            raise EtzdError(f"stalls: expected times and lengths >= 0 s, got {stalls}")
+        self.ideal = not self._stalls
+        self.name = "ideal" if self.ideal else "simulated, with stalls"
 
     def now(self) -> int:
         return self._now
 
     def wait_until(self, deadline: int) -> int:
         self._now = max(self._now, int(deadline))
+        if self._first is None:
+            self._first = int(deadline)
+        while self._stalls and deadline - self._first >= self._stalls[0][0]:
+            self._now += self._stalls.pop(0)[1]
         return self._now
 
 

@@ -12,26 +12,27 @@ One session at a time, in three states:
    through the hold (speed and stroke limits enforced here), steps the plant and sends a TELEMETRY
    packet.  Between steps it sleeps, then spins taking datagrams as they arrive.
 
-Every datagram is checked: during a session one from another address than the controller's is
-dropped as it is read (reason ``sender``; no tag check), the rest by
-:class:`etzd.realtime.codec.Receiver`; a bad one is counted by its reason and dropped.  A step reads
-at most :data:`MAX_PER_PERIOD` datagrams, the spin before it the rest, so a flood delays no step
-by more than that.  The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities
-are ramped linearly to zero over the other half -- they stand still at most ``watchdog`` after the
+Every datagram is checked (the socket, :class:`etzd.realtime._port.DrivePort`, drops one from
+another address than the controller's unread) and a bad one is counted by its reason and dropped.
+The watchdog: when nothing valid has arrived for half the watchdog time the legs' velocities are
+ramped linearly to zero over the other half -- they stand still at most ``watchdog`` after the
 last valid packet -- and the session ends (it is not resumed).  The session ends after STOP too,
-with a STATS packet (the drive's counts) to the controller.
+with a STATS packet (the drive's counts) to the controller.  :meth:`DriveServer.shut_down` (``etzd
+serve`` calls it on SIGTERM and SIGINT) ends the server: a running session's legs are ramped to
+rest as by the watchdog, its STATS sent and its summary logged, then :meth:`DriveServer.serve`
+returns.
 """
 
 from __future__ import annotations
 
 import json
 import secrets
-import socket
 import time
 
 import numpy as np
 
 from .._core import layout as L
+from ._port import MAX_PER_PERIOD, DrivePort
 from .clock import WallClock, collector_paused
 from .codec import (
     ACK,
@@ -43,13 +44,13 @@ from .codec import (
     DRIVE_FAULT,
     DRIVE_FINISHED,
     DRIVE_RUNNING,
+    DRIVE_SHUTDOWN,
     DRIVE_WATCHDOG,
     FF_CHUNK,
     FF_ROWS,
     HEARTBEAT,
     HELLO,
     HOLD_CODES,
-    MAX_DATAGRAM,
     START,
     STATS,
     STOP,
@@ -64,27 +65,11 @@ from .drive import Drive
 
 __all__ = ["DriveServer", "MAX_PER_PERIOD"]
 
-MAX_PER_PERIOD = 512  # datagrams read at a step, and kept from the controller between two
 MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
 MAX_PENDING = 64  # updates kept for later steps; steps behind past which the newest applies at once
 OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
 SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
 _HOLDS = {code: name for name, code in HOLD_CODES.items()}
-
-
-def _socket(bind: tuple[str, int]) -> socket.socket:
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    for option in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
-        if option is None:
-            continue
-        try:
-            sock.setsockopt(socket.SOL_SOCKET, option, 8 << 20)
-            break
-        except OSError:
-            continue
-    sock.bind(bind)
-    sock.setblocking(False)
-    return sock
 
 
 class _Session:
@@ -102,6 +87,7 @@ class _Session:
         self.t0 = 0  # the controller's t_0 on the controller's clock, ns
         self.pending: list[tuple] = []  # updates received for later steps (sample k, u...)
         self.still_at = None  # when the legs stood still after stopping began (time.monotonic)
+        self.still_after = None  # steps from the start of stopping to legs standing still
         self.drive: Drive | None = None
         self.last_valid = time.monotonic()
 
@@ -137,11 +123,11 @@ class DriveServer:
         self.clock = WallClock() if clock is None else clock
         self.log = log
         self.digest = platform_digest(platform)
-        self.sock = _socket(bind)
-        self.address = self.sock.getsockname()
-        self.session: _Session | None = None
+        self.port = DrivePort(bind, self.codec, self.receiver, self.clock)
+        self.address = self.port.address
+        self._session: _Session | None = None
         self.summaries: list[dict] = []
-        self._inbox: list = []
+        self.shutdown: str | None = None  # why the server is ending (a signal's name), once it is
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -153,60 +139,30 @@ class DriveServer:
             drive.stop_step()
 
     def close(self) -> None:
-        self.sock.close()
+        self.port.close()
+
+    def shut_down(self, reason: str = "shut down") -> None:
+        """End the server: the running session's legs ramped to rest first (safe in a signal handler)."""
+        if self.shutdown is None:
+            self.shutdown = reason
+
+    @property
+    def session(self) -> _Session | None:
+        """The current session (None: idle); its controller's address is the only one the socket reads."""
+        return self._session
+
+    @session.setter
+    def session(self, session: _Session | None) -> None:
+        self._session = session
+        if session is None:
+            self.port.close_session()
+        else:
+            self.port.open_session(session.peer)
 
     # ------------------------------------------------------------------ packets
 
     def _send(self, kind: int, *fields) -> None:
-        session = self.session
-        session.seq += 1
-        data = self.codec.encode(kind, session.number, session.seq, time.perf_counter_ns() * 1e-9, *fields)
-        try:
-            self.sock.sendto(data, session.peer)
-        except OSError:  # the controller's port is gone: the watchdog ends the session
-            pass
-
-    def _poll(self, limit: int = MAX_PER_PERIOD) -> None:
-        """Read up to ``limit`` waiting datagrams: during a session one from another address is
-        dropped at once (cheap: a flood costs no tag check), the rest go to the inbox stamped with
-        the time they were read (ns; never before they arrived, as the clocks' offset needs)."""
-        inbox = self._inbox
-        now = self.clock.now
-        peer = None if self.session is None else self.session.peer
-        for _ in range(limit):
-            try:
-                data, sender = self.sock.recvfrom(MAX_DATAGRAM)
-            except (BlockingIOError, InterruptedError):
-                return
-            except OSError:  # an ICMP error of an earlier send
-                continue
-            if peer is not None and sender != peer:
-                self.receiver.reject("sender")
-            elif len(inbox) < MAX_PER_PERIOD:
-                inbox.append((data, sender, now()))
-            else:
-                self.receiver.reject("state")  # more than a period can take from the controller itself
-
-    def _packets(self, limit: int):
-        """The accepted packets of the inbox and of up to ``limit`` more datagrams, with their
-        senders and arrival times."""
-        self._poll(limit)
-        inbox, self._inbox = self._inbox, []
-        for data, sender, arrival in inbox:
-            packet = self.receiver.accept(data)
-            if packet is not None:
-                yield packet, sender, arrival
-
-    def _wait_polling(self, due: int) -> int:
-        """Sleep, then spin until ``due`` (ns) taking datagrams as they arrive; the time woken."""
-        remaining = due - self.clock.now()
-        if remaining > self.clock.spin_ns:
-            time.sleep((remaining - self.clock.spin_ns) * 1e-9)
-        while True:
-            now = self.clock.now()
-            if now >= due:
-                return now
-            self._poll()
+        self.port.send(self.session, kind, *fields)
 
     def _hello(self, packet, sender) -> None:
         tau, samples, hold_code, digest = packet.fields
@@ -248,9 +204,9 @@ class DriveServer:
     # ------------------------------------------------------------------ states
 
     def serve(self, sessions: int = 0) -> None:
-        """Serve sessions until ``sessions`` have run (0: until interrupted)."""
+        """Serve sessions until ``sessions`` have run (0: until interrupted) or :meth:`shut_down`."""
         done = 0
-        while sessions <= 0 or done < sessions:
+        while (sessions <= 0 or done < sessions) and self.shutdown is None:
             with collector_paused():  # collected before a session, not in one
                 start = self._wait_for_start()
                 if start is not None:
@@ -261,10 +217,11 @@ class DriveServer:
         """Idle and set-up: the controller's t_0 on this clock (ns) from START, or None when the set-up lapsed."""
         import select
 
-        while True:
-            select.select([self.sock], [], [], 0.2)
+        while self.shutdown is None:
+            select.select(self.port.readable(), [], [], 0.2)
+            self.port.drain()
             now = time.monotonic()
-            for packet, sender, arrival in self._packets(MAX_PER_PERIOD):
+            for packet, sender, arrival in self.port.packets():
                 if packet.kind == HELLO:
                     self._hello(packet, sender)
                     continue
@@ -286,6 +243,10 @@ class DriveServer:
             if self.session is not None and now - self.session.last_valid > SETUP_TIMEOUT:
                 self.log(f"session {self.session.number:08x}: no START; back to idle")
                 self.session = None
+        if self.session is not None:  # shut down in set-up: the legs never moved
+            self.log(f"session {self.session.number:08x}: {self.shutdown} before START")
+            self.session = None
+        return None
 
     def _run(self, start: float) -> None:
         session = self.session
@@ -298,6 +259,7 @@ class DriveServer:
         # time) is the least of (arrival - stamp) over the session's packets, let rise by OFFSET_LEAK
         # per period so that it follows a clock running at another rate
         session.t0 = round(start) - session.stamp_offset
+        listen = tau_ns * 2 // 5  # the drive listens from t_j + tau / 10 on, when the controller's update arrives
         self._telemetry(drive, DRIVE_RUNNING)
         jitter = []
         misses = 0
@@ -308,23 +270,29 @@ class DriveServer:
         while stop_at is None or drive.step_index < stop_at:
             due = max(session.t0 + session.stamp_offset + j * tau_ns + tau_ns // 2, previous + tau_ns // 2)
             previous = due
-            woke = self._wait_polling(due)
+            woke = self.port.wait_polling(due, listen)
             jitter.append(woke - due)
             if j == 0:  # the watchdog counts from t'_0
                 session.last_valid = time.monotonic()
             state, command = self._take(session, state, j)
+            if state == DRIVE_RUNNING and self.shutdown is not None:
+                state = DRIVE_SHUTDOWN
+                self.log(f"session {session.number:08x}: {self.shutdown} at step {j}; ramping the legs to rest")
             session.stamp_offset += OFFSET_LEAK
             if state != DRIVE_RUNNING or drive.stopping:
                 stop_at = drive.step_index + half if stop_at is None else stop_at
                 status = drive.stop_step()
+            elif command is None:
+                status = drive.step()
             else:
-                status = drive.step(None if command is None else np.asarray(command))
+                status = drive.step(np.asarray(command[1:]), sample=command[0])
             if status != L.STATUS_OK:
                 self.log(f"session {session.number:08x}: plant stopped at step {j}: {L.STATUS_MESSAGES[status]}")
                 state, stop_at = DRIVE_FAULT, drive.step_index
             self._telemetry(drive, state)
             if drive.stopping and session.still_at is None and not np.any(drive.applied):
                 session.still_at = time.monotonic()
+                session.still_after = drive.step_index - drive.stop_began
             if self.clock.now() > due + tau_ns:
                 misses += 1
             j += 1
@@ -333,9 +301,10 @@ class DriveServer:
         self._finish(drive, state, np.asarray(jitter) * 1e-9, misses)
 
     def _take(self, session: _Session, state: int, j: int):
-        """This period's packets: the newest update, STOP, the watchdog; the drive's state and command."""
+        """This period's packets: the newest update, STOP, the watchdog; the drive's state and the update
+        to apply, ``(k, u...)`` (None: none)."""
         pending = session.pending
-        for packet, _, arrival in self._packets(MAX_PER_PERIOD):
+        for packet, _, arrival in self.port.packets():
             session.last_valid = time.monotonic()
             session.stamp_offset = min(session.stamp_offset, arrival - round(packet.stamp * 1e9))
             if packet.kind == UPDATE and state == DRIVE_RUNNING:
@@ -355,10 +324,10 @@ class DriveServer:
         if pending:
             due = [fields for fields in pending if fields[0] <= j]
             if due:
-                command = max(due, key=lambda fields: fields[0])[1:]
+                command = max(due, key=lambda fields: fields[0])
                 pending[:] = [fields for fields in pending if fields[0] > j]
             elif pending[0][0] > j + MAX_PENDING:
-                command = pending[-1][1:]
+                command = pending[-1]
                 pending.clear()
         silent = time.monotonic() - session.last_valid
         if state == DRIVE_RUNNING and silent > self.watchdog / 2:
@@ -374,13 +343,15 @@ class DriveServer:
 
     def _finish(self, drive: Drive, state: int, jitter: np.ndarray, misses: int) -> None:
         session = self.session
+        self.port.drain()
+        self.port.count_drops()
         p99 = float(np.percentile(jitter, 99)) if jitter.size else 0.0
         peak = float(jitter.max()) if jitter.size else 0.0
         self._send(STATS, drive.step_index, session.updates, misses, session.late, p99, peak, *self.receiver.counts)
         lengths = drive.out[L.OUT_LENGTHS : L.OUT_LENGTHS + 6]
         summary = {
             "session": f"{session.number:08x}",
-            "end": "watchdog" if state == DRIVE_WATCHDOG else "stop",
+            "end": {DRIVE_WATCHDOG: "watchdog", DRIVE_SHUTDOWN: self.shutdown, DRIVE_FAULT: "fault"}.get(state, "stop"),
             "steps": drive.step_index,
             "updates_received": session.updates,
             "late_updates": session.late,
@@ -388,6 +359,7 @@ class DriveServer:
             "jitter_p99_us": p99 * 1e6,
             "jitter_max_us": peak * 1e6,
             "legs_still": bool(not np.any(drive.applied)),
+            "still_steps_after_stopping": session.still_after,
             "still_ms_after_last_valid": None
             if session.still_at is None
             else max(session.still_at - session.last_valid, 0.0) * 1e3,
@@ -395,6 +367,7 @@ class DriveServer:
                 np.all(lengths >= self.platform.min_leg_length) and np.all(lengths <= self.platform.max_leg_length)
             ),  # fmt: skip
             "rejected": self.receiver.rejection_counts(),
+            "sender_read": self.port.drained,  # of the "sender" rejections, those read (the rest the kernel dropped)
         }
         self.summaries.append(summary)
         self.log("session summary " + json.dumps(summary))
