@@ -85,7 +85,7 @@ class RunConfig(RunningMixin, TableMixin):
         ``lambda``, 1/s.
     gamma : float or None
         ETZD's trigger parameter, 1/s; required by a controller that takes one, refused by one that
-        takes none (:func:`takes_gamma`).
+        takes none (``etzd.config.takes_gamma``).
     options : tuple of (name, value)
         Further keyword arguments of the controller's factory (``epsilon``, ``sigma``, ...,
         ``min_interval``, ``max_interval``); each must be one of its parameters, and every parameter

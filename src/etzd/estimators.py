@@ -122,7 +122,7 @@ class Estimator:
             The path's ``l_dot_d = A(r_d) r_d_dot``.
         feedforward : bool
             Whether the hold adds the path's leg rates to the held correction (the feed-forward hold).
-            A hold with ``reports_rate`` (:mod:`etzd.feedforward`) reports what it applies instead.
+            A hold with ``reports_rate`` (``etzd.feedforward``) reports what it applies instead.
 
         Returns
         -------

@@ -276,7 +276,7 @@ class RunPlan:
         return self.estimator.params(self.platform, self.tau, self.kind, self.actuator, twist, rates, feedforward)
 
     def params(self) -> dict:
-        """The run's JSON-able parameters (``SimulationResult.params``): :func:`run_params`.
+        """The run's JSON-able parameters (``SimulationResult.params``), :class:`etzd.RunConfig`'s fields.
 
         Returns
         -------

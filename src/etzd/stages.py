@@ -3,16 +3,12 @@
 The loop (docs/design.md, "The sampled-data loop") calls four stages per sample, each a function of
 ``(params, state)`` float vectors that the stage owns:
 
-==========  ========================================================  ==============================
-stage       signature                                                 decorator
-==========  ========================================================  ==============================
-trigger     ``J = f(params, state, k, sig)``; an event when ``J > 0``   :func:`trigger_kernel`
-actuator    ``flags = f(params, state, k, sig, command, fresh,        :func:`actuator_kernel`
-            applied)``; ``applied`` (6) what the legs do
-plant       ``status = f(params, state, k, applied, tau, out)``       :func:`plant_kernel`,
-                                                                      or :class:`PythonPlant`
-estimator   ``status = f(params, state, k, model, sig)``              :func:`estimator_kernel`
-==========  ========================================================  ==============================
+* trigger: ``J = f(params, state, k, sig)``, an event when ``J > 0`` (:func:`trigger_kernel`);
+* actuator: ``flags = f(params, state, k, sig, command, fresh, applied)``, writing into ``applied``
+  (6) what the legs do (:func:`actuator_kernel`);
+* plant: ``status = f(params, state, k, applied, tau, out)`` (:func:`plant_kernel`, or a
+  :class:`PythonPlant`);
+* estimator: ``status = f(params, state, k, model, sig)`` (:func:`estimator_kernel`).
 
 A decorated kernel is compiled by numba with the loop's signature (and cached on disk when its
 module is a file), so the loop stays compiled; an undecorated Python function of the same
@@ -315,17 +311,36 @@ class PythonPlant:
         """Release what the run held (called once after the run, also when it fails)."""
 
     def advance(self, params, state, k, applied, tau, out) -> int:
-        """The loop's plant signature, calling :meth:`step`."""
+        """The loop's plant signature, calling :meth:`step`.
+
+        Parameters
+        ----------
+        params, state : ndarray
+            The loop's plant arrays (unused: the state is this object's).
+        k : int
+            The sample the period starts at.
+        applied : ndarray, shape (6,)
+            Leg velocities, m/s.
+        tau : float
+            Control period, s.
+        out : ndarray, shape (OUT_SIZE,)
+            Receives the output at ``t_(k+1)``.
+
+        Returns
+        -------
+        int
+            :meth:`step`'s status.
+        """
         return self.step(k, applied, tau, out)
 
 
-def python_plant(cls: type, name: str, description: str = "", **options) -> Plant:
-    """The :class:`etzd.Plant` of a :class:`PythonPlant` subclass: ``cls(platform, pose0, jacobian,
-    **options)`` is built for every run.
+def python_plant(plant_class: type, name: str, description: str = "", **options) -> Plant:
+    """The :class:`etzd.Plant` of a :class:`PythonPlant` subclass: ``plant_class(platform, pose0,
+    jacobian, **options)`` is built for every run.
 
     Parameters
     ----------
-    cls : type
+    plant_class : type
         A subclass of :class:`PythonPlant`.
     name, description : str
         The plant's name (the run's ``params["plant"]``) and one line.
@@ -336,9 +351,9 @@ def python_plant(cls: type, name: str, description: str = "", **options) -> Plan
     -------
     Plant
     """
-    if not (isinstance(cls, type) and issubclass(cls, PythonPlant)):
-        raise EtzdError(f"python_plant: expected a subclass of etzd.stages.PythonPlant, got {cls!r}")
-    return Plant(name, description, advance=None, start=_Start(cls, options))
+    if not (isinstance(plant_class, type) and issubclass(plant_class, PythonPlant)):
+        raise EtzdError(f"python_plant: expected a subclass of etzd.stages.PythonPlant, got {plant_class!r}")
+    return Plant(name, description, advance=None, start=_Start(plant_class, options))
 
 
 class _Start:
