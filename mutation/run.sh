@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Mutation testing of one module group: mutation/run.sh NAME, NAME a file mutation/NAME.toml.
+# Run from the repository root of a clean checkout with etzd installed from it (the ".[mutation]" extra):
+# cosmic-ray rewrites the module's source in place for each mutant and restores it afterwards.
+# The session lands in mutation/NAME.sqlite, the surviving mutants' diffs in mutation/NAME.txt; the score is printed.
+set -euo pipefail
+name=${1:?usage: mutation/run.sh NAME (one of mutation/*.toml)}
+config=mutation/$name.toml
+session=mutation/$name.sqlite
+[ -f "$config" ] || { echo "mutation/run.sh: no config $config" >&2; exit 2; }
+rm -f "$session"
+cosmic-ray init "$config" "$session"
+cr-filter-operators "$session" "$config"
+python mutation/sessions.py skip-annotations "$session"
+cosmic-ray exec "$config" "$session"
+cr-report --surviving-only --show-diff "$session" > "mutation/$name.txt"
+python mutation/sessions.py score "$session"

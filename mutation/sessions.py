@@ -1,0 +1,97 @@
+"""Helpers around cosmic-ray sessions (see docs/guide/testing.md).
+
+``python mutation/sessions.py skip-annotations SESSION``
+    Mark as skipped every pending mutant that lies inside a type annotation.  Every target module
+    starts with ``from __future__ import annotations``, so an annotation is never evaluated and
+    ``np.ndarray | None`` -> ``np.ndarray - None`` is equivalent by construction.
+``python mutation/sessions.py score SESSION [SESSION ...]``
+    Killed, survived and skipped mutants per session, and the score ``killed / (killed + survived)``
+    (a timeout counts as killed: the mutant hangs the tests).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import sys
+from collections import Counter
+from pathlib import Path
+
+from cosmic_ray.work_db import WorkDB, use_db
+from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
+
+FUTURE = "from __future__ import annotations"
+
+
+def annotation_spans(source: str) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """The ``((line, col), (end_line, end_col))`` span of every annotation in a module."""
+    spans = []
+    for node in ast.walk(ast.parse(source)):
+        notes = []
+        if isinstance(node, ast.arg | ast.AnnAssign) and node.annotation is not None:
+            notes.append(node.annotation)
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.returns is not None:
+            notes.append(node.returns)
+        spans += [((n.lineno, n.col_offset), (n.end_lineno, n.end_col_offset)) for n in notes]
+    return spans
+
+
+def skip_annotations(session: str) -> int:
+    """Mark the pending mutants inside annotations as skipped; returns how many."""
+    spans: dict[str, list] = {}
+    skipped = 0
+    with use_db(session, WorkDB.Mode.open) as db:
+        for item in list(db.pending_work_items):
+            for mutation in item.mutations:
+                path = str(mutation.module_path)
+                if path not in spans:
+                    source = Path(path).read_text()
+                    spans[path] = annotation_spans(source) if FUTURE in source else []
+                start = tuple(mutation.start_pos)
+                if any(lo <= start < hi for lo, hi in spans[path]):
+                    db.set_result(
+                        item.job_id,
+                        WorkResult(output="inside an annotation", worker_outcome=WorkerOutcome.SKIPPED),
+                    )
+                    skipped += 1
+                    break
+    return skipped
+
+
+def score(session: str) -> tuple[Counter, float]:
+    """The outcome counts of a session and its score (NaN with nothing run)."""
+    counts: Counter = Counter()
+    with use_db(session, WorkDB.Mode.open) as db:
+        for _job, result in db.results:
+            if result.worker_outcome == WorkerOutcome.SKIPPED:
+                counts["skipped"] += 1
+            elif result.test_outcome == TestOutcome.KILLED:
+                counts["timeout" if result.output == "timeout" else "killed"] += 1
+            elif result.test_outcome == TestOutcome.SURVIVED:
+                counts["survived"] += 1
+            else:
+                counts["other"] += 1
+        counts["pending"] = sum(1 for _ in db.pending_work_items)
+    killed = counts["killed"] + counts["timeout"]
+    run = killed + counts["survived"]
+    return counts, (killed / run if run else float("nan"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("skip-annotations").add_argument("session")
+    sub.add_parser("score").add_argument("sessions", nargs="+")
+    args = parser.parse_args(argv)
+    if args.command == "skip-annotations":
+        print(f"{args.session}: {skip_annotations(args.session)} mutants inside annotations skipped")
+        return 0
+    for session in args.sessions:
+        counts, value = score(session)
+        detail = ", ".join(f"{k} {counts[k]}" for k in ("killed", "timeout", "survived", "skipped", "pending", "other"))
+        print(f"{Path(session).stem}: {value:.1%} killed ({detail})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""The mutation-testing configs (``mutation/*.toml``) cover the modules they must, with runnable commands.
+
+The mutation runs themselves are too slow for the suite (docs/guide/testing.md gives the command).
+"""
+
+from __future__ import annotations
+
+import shlex
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = sorted((ROOT / "mutation").glob("*.toml"))
+#: The modules mutation testing covers: the compiled core, the metrics, the store, Monte Carlo, the triggers.
+TARGETS = {
+    *(p.relative_to(ROOT).as_posix() for p in (ROOT / "src/etzd/_core").glob("*.py") if p.name != "__init__.py"),
+    "src/etzd/metrics.py",
+    "src/etzd/batch/store.py",
+    "src/etzd/batch/montecarlo.py",
+    "src/etzd/triggers.py",
+}
+
+
+def _load(path: Path) -> dict:
+    return tomllib.loads(path.read_text())["cosmic-ray"]
+
+
+def test_every_target_module_has_one_config():
+    paths = [_load(p)["module-path"] for p in CONFIGS]
+    assert len(paths) == len(set(paths))
+    assert set(paths) == TARGETS
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
+def test_a_config_runs_existing_tests_uncompiled_on_one_worker(path):
+    config = _load(path)
+    assert (ROOT / config["module-path"]).is_file()
+    command = shlex.split(config["test-command"])
+    assert command[:4] == ["env", "NUMBA_DISABLE_JIT=1", "python", "-m"]  # the mutant is what runs
+    assert "-x" in command and "no:xdist" in command
+    tests = [a for a in command if a.startswith("tests/")]
+    assert tests and all((ROOT / t).is_file() for t in tests)
+    assert config["distributor"]["name"] == "local" and config["timeout"] > 0
+    excluded = config["filters"]["operators-filter"]["exclude-operators"]
+    assert ("core/RemoveDecorator" in excluded) == ("/_core/" in config["module-path"])
+
+
+def test_the_runner_and_the_extra():
+    script = (ROOT / "mutation/run.sh").read_text()
+    for step in ("cosmic-ray init", "cr-filter-operators", "skip-annotations", "cosmic-ray exec", "score"):
+        assert step in script
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert any(r.startswith("cosmic-ray>=") for r in project["optional-dependencies"]["mutation"])
+    assert "mutation/*.sqlite" in (ROOT / ".gitignore").read_text().split()

@@ -1,0 +1,382 @@
+"""The run store's every check, on a synthetic ten-sample run (the mutation target of batch/store.py).
+
+No simulation runs: the arrays are seeded random numbers and the metrics those arrays give, so each
+check is reached in milliseconds.  Each forgery edits one thing and recomputes the checksum, as a
+forger would; the message says which check caught it.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from etzd import RunConfig
+from etzd.batch.store import (
+    RunStore,
+    StoredRunError,
+    _check_arrays,
+    _check_metrics,
+    _checksum,
+    arrays_digest,
+    make_record,
+    record_json,
+    result_from_arrays,
+)
+from etzd.results import ARRAY_FIELDS, SimulationResult
+
+CONFIG = RunConfig("rhomboid", "zd", duration=0.005).resolved()  # 10 samples of 0.5 ms
+N = 10
+
+
+def _arrays(seed: int = 1) -> dict:
+    rng = np.random.default_rng(seed)
+    arrays = {name: rng.normal(size=(N, 6)) for name in ARRAY_FIELDS}
+    arrays["updated"] = np.array([True, False, True] + [False] * 6 + [True])
+    arrays["J"] = rng.normal(size=N)
+    arrays["flags"] = np.array([1, 2, 4, 6, 0, 0, 2, 0, 0, 1], dtype=np.int64)
+    return arrays
+
+
+def _result(arrays: dict) -> dict:
+    metrics = SimulationResult.from_arrays(arrays, CONFIG.tau).metrics
+    return {"params": {"controller": "ZD", "lambda": 50.0}, "metrics": json.loads(json.dumps(metrics)), "error": None}
+
+
+@pytest.fixture
+def stored(tmp_path):
+    """A store holding the synthetic run with its arrays."""
+    arrays = _arrays()
+    store = RunStore(tmp_path / "runs")
+    record = make_record(CONFIG, _result(arrays), arrays)
+    store.save(record, arrays)
+    return store, record, arrays
+
+
+def _forge(store: RunStore, key: str, change) -> None:
+    path = store.paths(key)[0]
+    record = json.loads(path.read_text())
+    change(record)
+    record["checksum"] = _checksum(record)
+    path.write_text(record_json(record))
+
+
+def _refused(store: RunStore, key: str, match: str, arrays: bool = False, config=CONFIG) -> None:
+    with pytest.raises(StoredRunError, match=match) as info:
+        store.load(key, arrays=arrays, config=config)
+    assert str(info.value).startswith(str(store.folder)) and "\n" not in str(info.value)
+
+
+# ----------------------------------------------------------------------------- records and digests
+
+
+def test_record_round_trips_with_its_arrays(stored):
+    store, record, arrays = stored
+    assert record["key"] == CONFIG.key() and record["config"] == json.loads(json.dumps(CONFIG.to_dict()))
+    assert record["metrics"]["update_count"] == 3 and record["metrics"]["samples"] == N
+    assert record["arrays"] == arrays_digest(arrays) and record["params"]["lambda"] == 50.0
+    got, loaded = store.load(CONFIG.key(), arrays=True, config=CONFIG)
+    assert got == record
+    for name in ARRAY_FIELDS:
+        np.testing.assert_array_equal(loaded[name], arrays[name])
+        assert loaded[name].dtype == arrays[name].dtype
+    assert store.load(CONFIG.key()) == (record, None)
+    assert store.load(CONFIG.key(), config=CONFIG) == (record, None)
+
+
+def test_a_run_kept_without_arrays_is_absent_when_they_are_asked_for(tmp_path):
+    store = RunStore(tmp_path)
+    record = make_record(CONFIG, _result(_arrays()))
+    store.save(record, None)
+    assert record["arrays"] is None and not store.paths(CONFIG.key())[1].exists()
+    assert store.load(CONFIG.key()) == (record, None)
+    assert store.load(CONFIG.key(), arrays=True) is None
+    assert RunStore(tmp_path / "none").load(CONFIG.key()) is None
+
+
+def test_a_failed_run_is_stored_with_its_error(tmp_path):
+    store = RunStore(tmp_path)
+    record = make_record(CONFIG, {"params": None, "metrics": None, "error": "boom"})
+    store.save(record, None)
+    assert store.load(CONFIG.key(), config=CONFIG) == (record, None)
+
+
+def test_record_json_is_sorted_indented_and_refuses_nan():
+    assert record_json({"b": 1, "a": [2]}) == '{\n "a": [\n  2\n ],\n "b": 1\n}\n'
+    with pytest.raises(ValueError):
+        record_json({"a": float("nan")})
+
+
+def test_checksum_covers_every_field_but_itself(stored):
+    _, record, _ = stored
+    assert record["checksum"] == _checksum({**record, "checksum": "anything"})
+    assert _checksum({**record, "error": "x"}) != record["checksum"]
+    assert len(record["checksum"]) == 64
+
+
+def test_digest_sees_bytes_dtypes_and_shapes():
+    arrays = _arrays()
+    digest = arrays_digest(arrays)
+    assert list(digest["shapes"]) == list(ARRAY_FIELDS)
+    assert digest["shapes"]["u"] == [N, 6] and digest["shapes"]["J"] == [N]
+    assert digest["dtypes"]["updated"] == "|b1" and digest["dtypes"]["flags"] == "<i8"
+    reshaped = {**arrays, "J": arrays["J"].reshape(N, 1)}  # same bytes, another shape
+    retyped = {**arrays, "flags": arrays["flags"].view(np.float64)}  # same bytes, another dtype
+    nudged = {**arrays, "u": arrays["u"] + np.eye(N, 6) * 1e-12}
+    digests = [arrays_digest(a)["sha256"] for a in (arrays, reshaped, retyped, nudged)]
+    assert len(set(digests)) == 4
+    assert arrays_digest(_arrays())["sha256"] == digests[0]
+
+
+def test_result_from_arrays_keeps_the_parameters(stored):
+    _, record, arrays = stored
+    result = result_from_arrays(CONFIG, arrays, record)
+    assert result.params == {"controller": "ZD", "lambda": 50.0} and result.config is CONFIG
+    assert result.metrics["update_count"] == 3
+    assert result_from_arrays(CONFIG, arrays, {"params": None}).params == {}
+
+
+# ----------------------------------------------------------------------------- forgeries of the record
+
+
+def _set(path: str, value):
+    def change(record):
+        *parents, last = path.split(".")
+        node = record
+        for part in parents:
+            node = node[part]
+        node[last] = value
+
+    return change
+
+
+FORGERIES = [
+    ("metrics.update_count", -5, "'update_count' is -5, expected a whole number >= 0"),
+    ("metrics.update_count", 0, r"'update_count' is 0, outside \[1, 10\]"),
+    ("metrics.update_count", 11, r"'update_count' is 11, outside \[1, 10\]"),
+    ("metrics.update_count", 3.0, "'update_count' is 3.0"),
+    ("metrics.saturated_samples", True, "'saturated_samples' is True"),
+    ("metrics.samples", 10**18, "'samples' is 1000000000000000000, its configuration gives 10"),
+    ("metrics.saturated_samples", 11, "'saturated_samples' is 11, more than the 10 samples"),
+    ("metrics.stroke_limited_samples", 11, "'stroke_limited_samples' is 11, more than the 10 samples"),
+    ("metrics.bytes_sent", 145, "'bytes_sent' is not update_count"),
+    ("metrics.upload_bytes", 1, "'bytes_sent' is not update_count"),
+    ("metrics.update_ratio", 0.4, "'update_ratio' is not update_count / samples"),
+    ("metrics.MAPE", -1.0, "'MAPE' is -1.0, expected a finite number >= 0"),
+    ("metrics.AAPE", "1", "'AAPE' is '1'"),
+    ("metrics.AAOE", False, "'AAOE' is False"),
+    ("metrics.MAPE", 99.0, "'MAPE' is not the largest of its axes' max"),
+    ("metrics.MAOE", 99.0, "'MAOE' is not the largest of its axes' max"),
+    ("metrics.MAPE", None, "'MAPE' is None"),
+    ("metrics.bonus", 1.0, "unknown metric 'bonus'"),
+    ("metrics", {}, "missing metric 'AAOE'"),
+    ("config.lam", 999.0, r"another configuration \(field 'lam' is 999.0, expected 50.0\)"),
+    ("config.extra", 1, r"field 'extra' is 1, expected <absent>"),
+    ("spec.lambda", 1.0, "its CSV columns are not its configuration's"),
+    ("error", "boom", "holds both metrics and an error, or neither"),
+    ("key", "0" * 20, "holds run '00000000000000000000', not"),
+    ("params", [], "field 'params' is a list"),
+    ("bonus", 1, "unknown field 'bonus'"),
+]
+
+
+@pytest.mark.parametrize(("path", "value", "match"), FORGERIES, ids=[f"{p}={v!r}" for p, v, _ in FORGERIES])
+def test_a_forged_record_is_refused(stored, path, value, match):
+    store, record, _ = stored
+    _forge(store, record["key"], _set(path, value))
+    _refused(store, record["key"], match)
+
+
+def test_a_missing_field_and_an_edit_without_a_new_checksum(stored):
+    store, record, _ = stored
+    _forge(store, record["key"], lambda r: r.pop("spec"))
+    _refused(store, record["key"], "missing field 'spec'")
+    store.paths(record["key"])[0].write_text(record_json({**record, "error": None, "params": {"x": 1}}))
+    _refused(store, record["key"], r"checksum mismatch \(edited or damaged\)")
+
+
+def test_the_configuration_checks_need_the_configuration(stored):
+    store, record, _ = stored
+    _forge(store, record["key"], _set("config.lam", 999.0))
+    assert store.load(record["key"])[0]["config"]["lam"] == 999.0  # no configuration given: not compared
+    _forge(store, record["key"], _set("config.duration", None))
+    _refused(store, record["key"], "its configuration has no duration and tau", config=None)
+
+
+@pytest.mark.parametrize(("name", "value"), [("update_count", 10), ("saturated_samples", 10), ("update_count", 1)])
+def test_counts_at_their_bounds_are_accepted(stored, name, value):
+    store, record, _ = stored
+
+    def change(r):
+        m = r["metrics"]
+        m[name] = value
+        m["update_ratio"] = m["update_count"] / N
+        m["bytes_sent"] = m["update_count"] * m["bytes_per_update"] + m["upload_bytes"]
+
+    _forge(store, record["key"], change)
+    assert store.load(record["key"])[0]["metrics"][name] == value
+
+
+def test_a_continuous_time_run_may_count_more_updates_than_samples(stored):
+    store, record, _ = stored
+
+    def change(r, discretisation):
+        r["config"]["discretisation"] = discretisation
+        r["metrics"].update(update_count=25, update_ratio=2.5, bytes_sent=25 * 48)
+
+    _forge(store, record["key"], lambda r: change(r, "continuous"))
+    assert store.load(record["key"])[0]["metrics"]["update_count"] == 25
+    _forge(store, record["key"], lambda r: change(r, "sampled"))
+    _refused(store, record["key"], "outside", config=None)
+
+
+def test_no_inter_event_time_is_allowed(stored):
+    store, record, _ = stored
+    _forge(store, record["key"], _set("metrics.min_inter_event_time", None))
+    assert store.load(record["key"])[0]["metrics"]["min_inter_event_time"] is None
+    with pytest.raises(ValueError, match="'max_leg_speed' is inf, expected a finite number >= 0"):
+        _check_metrics({**record["metrics"], "max_leg_speed": float("inf")}, N, False)
+
+
+# ----------------------------------------------------------------------------- damaged files
+
+
+def test_damaged_json(stored):
+    store, record, _ = stored
+    path = store.paths(record["key"])[0]
+    path.write_text('{"key": ')
+    _refused(store, record["key"], r"not valid JSON \(Expecting value at offset 8\)")
+    path.write_text("[1]")
+    _refused(store, record["key"], "not a JSON object")
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    _refused(store, record["key"], "nested too deeply to be a stored run")
+    path.write_text(" " * (2**20 + 1))
+    _refused(store, record["key"], "a stored run")
+
+
+def _rewrite(path: Path, members: dict) -> None:
+    """Write ``members`` (name -> bytes) as the archive at ``path``."""
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+
+
+def _npy(value) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, value)
+    return buffer.getvalue()
+
+
+def _members(arrays: dict) -> dict:
+    return {f"{name}.npy": _npy(arrays[name]) for name in ARRAY_FIELDS}
+
+
+def test_arrays_edited_or_damaged(stored):
+    store, record, arrays = stored
+    npz = store.paths(record["key"])[1]
+    _rewrite(npz, _members({**arrays, "u": arrays["u"] * 2}))
+    _refused(store, record["key"], r"arrays' checksum mismatch", arrays=True)
+    _rewrite(npz, {**_members(arrays), "bonus.npy": _npy(np.zeros(3))})
+    _refused(store, record["key"], r"members \['J.npy', 'bonus.npy',", arrays=True)
+    _rewrite(npz, _members({**arrays, "J": arrays["J"][:9]}))
+    _refused(store, record["key"], r"member J.npy holds \(9,\) float64, expected \(10,\) float64", arrays=True)
+    _rewrite(npz, _members({**arrays, "flags": arrays["flags"].astype(np.int32)}))
+    _refused(store, record["key"], r"member flags.npy holds \(10,\) int32", arrays=True)
+    _rewrite(npz, {**_members(arrays), "u.npy": _npy(np.zeros((N, 6))) + b"\0" * 4097})
+    _refused(store, record["key"], r"member u.npy inflates to 4705 bytes, expected 480", arrays=True)
+    npz.write_bytes(npz.read_bytes()[:100])
+    _refused(store, record["key"], r"not a complete .npz archive", arrays=True)
+
+
+def test_a_member_of_another_npy_format_is_refused(stored):
+    store, record, arrays = stored
+    members = _members(arrays)
+    members["u.npy"] = b"\x93NUMPY\x03\x00" + members["u.npy"][8:]
+    _rewrite(store.paths(record["key"])[1], members)
+    _refused(store, record["key"], r"member u.npy is .npy format 3.0, expected 1.0 or 2.0", arrays=True)
+
+
+def test_a_format_2_member_is_read(stored):
+    store, record, arrays = stored
+    members = _members(arrays)
+    buffer = io.BytesIO()
+    np.lib.format.write_array(buffer, arrays["u"], version=(2, 0))
+    members["u.npy"] = buffer.getvalue()
+    _rewrite(store.paths(record["key"])[1], members)
+    np.testing.assert_array_equal(store.load(record["key"], arrays=True, config=CONFIG)[1]["u"], arrays["u"])
+
+
+def test_arrays_whose_metrics_are_not_the_records(stored):
+    store, record, arrays = stored
+    other = {**arrays, "pose_actual": arrays["pose_actual"] + 1.0}
+    forged = make_record(CONFIG, _result(arrays), other)
+    store.save(forged, other)
+    _refused(store, record["key"], "metric 'AAOE' is not the one its arrays give", arrays=True)
+    assert store.load(record["key"], arrays=True)[1] is not None  # without the configuration: not recomputed
+
+
+@pytest.mark.parametrize(
+    ("name", "shape", "dtype", "match"),
+    [
+        ("u", [N, 7], "<f8", r"array 'u' stated as \(10, 7\) float64, expected 10 rows"),
+        ("u", [N, 6, 1], "<f8", r"array 'u' stated as \(10, 6, 1\)"),
+        ("u", [], "<f8", r"array 'u' stated as \(\)"),
+        ("J", [N + 1], "<f8", r"array 'J' stated as \(11,\)"),
+        ("J", [N], "<c16", r"array 'J' stated as \(10,\) complex128"),
+        ("J", [N], "<f16", r"array 'J' stated as \(10,\) float128"),
+        ("J", [N], "no-such-dtype", "the record states no shape and dtype for array 'J'"),
+    ],
+)
+def test_stated_shapes_are_bounded_before_reading(stored, name, shape, dtype, match):
+    store, record, _ = stored
+
+    def change(r):
+        r["arrays"]["shapes"][name] = shape
+        r["arrays"]["dtypes"][name] = dtype
+
+    _forge(store, record["key"], change)
+    _refused(store, record["key"], match, arrays=True)
+
+
+def test_stated_shapes_at_their_bounds_are_read(stored):
+    store, record, arrays = stored
+    wide = {**arrays, "J": np.zeros((N, 6), dtype=np.float32)}
+    store.save(make_record(CONFIG, _result(arrays), wide), wide)
+    assert store.load(record["key"], arrays=True)[1]["J"].shape == (N, 6)
+
+
+def test_metrics_that_are_not_an_object():
+    with pytest.raises(ValueError, match="metrics are not a JSON object"):
+        _check_metrics([], N, False)
+
+
+def test_array_names_and_kinds_are_checked(stored):
+    _, record, arrays = stored
+    with pytest.raises(ValueError, match=r"array names \['J', 'flags', 'leg_lengths', 'pose_actual'\]"):
+        _check_arrays({k: v for k, v in arrays.items() if k != "u"}, record)
+    with pytest.raises(ValueError, match=r"array 'J' of shape \(10,\) and dtype complex128, expected 10 rows"):
+        _check_arrays({**arrays, "J": arrays["J"].astype(complex)}, record)
+    with pytest.raises(ValueError, match=r"array 'u' of shape \(10, 6, 1\)"):
+        _check_arrays({**arrays, "u": arrays["u"][..., None]}, record)
+    with pytest.raises(ValueError, match=r"array 'u' of shape \(9, 6\)"):
+        _check_arrays({**arrays, "u": arrays["u"][:9]}, record)
+    with pytest.raises(ValueError, match="arrays' checksum mismatch"):
+        _check_arrays(arrays, {**record, "arrays": None})
+    _check_arrays(
+        {**arrays, "flags": arrays["flags"].astype(np.uint8)},
+        {**record, "arrays": arrays_digest({**arrays, "flags": arrays["flags"].astype(np.uint8)})},
+    )
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this system")
+def test_a_fifo_in_place_of_the_arrays_is_refused_at_once(stored):
+    store, record, _ = stored
+    npz = store.paths(record["key"])[1]
+    npz.unlink()
+    os.mkfifo(npz)
+    _refused(store, record["key"], r"not a regular file \(a pipe, device or socket\)", arrays=True)
