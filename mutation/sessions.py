@@ -4,6 +4,9 @@
     Mark as skipped every pending mutant that lies inside a type annotation.  Every target module
     starts with ``from __future__ import annotations``, so an annotation is never evaluated and
     ``np.ndarray | None`` -> ``np.ndarray - None`` is equivalent by construction.
+``python mutation/sessions.py retest SESSION``
+    Forget the results of the surviving mutants, so that ``cosmic-ray exec`` runs those again (after
+    tests were added; a killed mutant stays killed as long as no test is weakened).
 ``python mutation/sessions.py score SESSION [SESSION ...]``
     Killed, survived and skipped mutants per session, and the score ``killed / (killed + survived)``
     (a timeout counts as killed: the mutant hangs the tests).
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import sqlite3
 import sys
 from collections import Counter
 from pathlib import Path
@@ -58,6 +62,14 @@ def skip_annotations(session: str) -> int:
     return skipped
 
 
+def retest(session: str) -> int:
+    """Forget the surviving mutants' results (they are pending again); returns how many."""
+    with use_db(session, WorkDB.Mode.open):  # refuses a file that is not a session
+        pass
+    with sqlite3.connect(session) as db:  # cosmic-ray's WorkDB has no call to forget a result
+        return db.execute("DELETE FROM work_results WHERE test_outcome = ?", (TestOutcome.SURVIVED.name,)).rowcount
+
+
 def score(session: str) -> tuple[Counter, float]:
     """The outcome counts of a session and its score (NaN with nothing run)."""
     counts: Counter = Counter()
@@ -81,10 +93,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("skip-annotations").add_argument("session")
+    sub.add_parser("retest").add_argument("session")
     sub.add_parser("score").add_argument("sessions", nargs="+")
     args = parser.parse_args(argv)
     if args.command == "skip-annotations":
         print(f"{args.session}: {skip_annotations(args.session)} mutants inside annotations skipped")
+        return 0
+    if args.command == "retest":
+        print(f"{args.session}: {retest(args.session)} surviving mutants to run again")
         return 0
     for session in args.sessions:
         counts, value = score(session)

@@ -154,9 +154,9 @@ def test_interval_bounds():
     assert AlwaysTrigger(min_interval=50).max_interval == 0  # no heartbeat: any guard
     with pytest.raises(EtzdError, match="min_interval 4 is above max_interval 3"):
         AlwaysTrigger(min_interval=4, max_interval=3)
-    with pytest.raises(EtzdError, match="min_interval"):
+    with pytest.raises(EtzdError, match=r"min_interval: expected a whole number in \[1, "):
         AlwaysTrigger(min_interval=0)
-    with pytest.raises(EtzdError, match="max_interval"):
+    with pytest.raises(EtzdError, match=r"max_interval: expected a whole number in \[0, "):
         AlwaysTrigger(max_interval=-1)
     assert AlwaysTrigger(max_interval=1).max_interval == 1
 
