@@ -11,6 +11,7 @@ session=mutation/$name.sqlite
 rm -f "$session"
 cosmic-ray init "$config" "$session"
 cr-filter-operators "$session" "$config"
+if grep -q '^\[cosmic-ray.filters.line-filter\]' "$config"; then cr-filter-lines --config "$config" "$session"; fi
 python mutation/sessions.py skip-annotations "$session"
 cosmic-ray exec "$config" "$session"
 cr-report --surviving-only --show-diff "$session" > "mutation/$name.txt"

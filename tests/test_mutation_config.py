@@ -27,10 +27,22 @@ def _load(path: Path) -> dict:
     return tomllib.loads(path.read_text())["cosmic-ray"]
 
 
-def test_every_target_module_has_one_config():
-    paths = [_load(p)["module-path"] for p in CONFIGS]
+def _lines(config: dict) -> dict:
+    return config.get("filters", {}).get("line-filter", {}).get("lines", {})
+
+
+def test_every_target_module_has_one_whole_module_config():
+    paths = [c["module-path"] for c in map(_load, CONFIGS) if not _lines(c)]
     assert len(paths) == len(set(paths))
     assert set(paths) == TARGETS
+
+
+def test_the_firing_rule_config_mutates_the_firing_rule():
+    lines = _lines(_load(ROOT / "mutation/core_loop_firing.toml"))
+    assert list(lines) == ["src/etzd/_core/loop.py"]
+    (line,) = lines["src/etzd/_core/loop.py"]
+    source = (ROOT / "src/etzd/_core/loop.py").read_text().splitlines()[int(line) - 1]
+    assert source.strip().startswith("fire = k == 0 or (J > 0.0 and since >= min_interval)")
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
@@ -41,7 +53,7 @@ def test_a_config_runs_existing_tests_uncompiled_on_one_worker(path):
     assert command[:4] == ["env", "NUMBA_DISABLE_JIT=1", "python", "-m"]  # the mutant is what runs
     assert "-x" in command and "no:xdist" in command
     tests = [a for a in command if a.startswith("tests/")]
-    assert tests and all((ROOT / t).is_file() for t in tests)
+    assert tests and all((ROOT / t.partition("::")[0]).is_file() for t in tests)
     assert config["distributor"]["name"] == "local" and config["timeout"] > 0
     excluded = config["filters"]["operators-filter"]["exclude-operators"]
     assert ("core/RemoveDecorator" in excluded) == ("/_core/" in config["module-path"])
@@ -49,7 +61,15 @@ def test_a_config_runs_existing_tests_uncompiled_on_one_worker(path):
 
 def test_the_runner_and_the_extra():
     script = (ROOT / "mutation/run.sh").read_text()
-    for step in ("cosmic-ray init", "cr-filter-operators", "skip-annotations", "cosmic-ray exec", "score"):
+    steps = (
+        "cosmic-ray init",
+        "cr-filter-operators",
+        "cr-filter-lines",
+        "skip-annotations",
+        "cosmic-ray exec",
+        "score",
+    )
+    for step in (*steps, "score"):
         assert step in script
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert any(r.startswith("cosmic-ray>=") for r in project["optional-dependencies"]["mutation"])
