@@ -7,13 +7,15 @@ t_(0.975, 1) = 12.706205.
 from __future__ import annotations
 
 import math
+import warnings
 
 import pytest
 
 from etzd import RunConfig, Sensor
 from etzd.batch import montecarlo
-from etzd.batch.montecarlo import POINT_COLUMNS, mean_interval, seeded_configs, summarize
+from etzd.batch.montecarlo import POINT_COLUMNS, SUMMARY_COLUMNS, mean_interval, seeded_configs, summarize
 from etzd.batch.table import METRIC_COLUMNS
+from etzd.config import CONFIG_COLUMNS
 from etzd.errors import EtzdError
 
 STD_1234 = math.sqrt(5.0 / 3.0)  # sample standard deviation of 1, 2, 3, 4 (ddof 1)
@@ -43,7 +45,9 @@ def test_interval_of_two_values():
 
 
 def test_one_value_has_a_mean_only_and_none_has_nothing():
-    mean, *rest = mean_interval([7.5])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no spread is computed from one value, so numpy has nothing to warn of
+        mean, *rest = mean_interval([7.5])
     assert mean == 7.5 and _nan(rest)
     assert _nan(mean_interval([]))
 
@@ -127,3 +131,10 @@ def test_summarize_a_point_whose_runs_all_failed():
 def test_seed_lists_are_written_as_ranges_when_they_are(seeds, text):
     rows = [_row("p", 1.0) for _ in seeds]
     assert summarize(rows, seeds)[0]["seeds"] == text
+
+
+def test_a_point_is_named_by_every_configuration_column_and_rows_have_the_summary_columns():
+    assert set(POINT_COLUMNS) == set(CONFIG_COLUMNS) - {"seed"}
+    assert {"task", "controller", "lambda", "noise_position"} <= set(POINT_COLUMNS)
+    (point,) = summarize([_row("p", 1.0), _row("p", 2.0)], [0, 1])
+    assert tuple(point) == SUMMARY_COLUMNS
