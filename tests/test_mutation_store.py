@@ -10,6 +10,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import zipfile
 from pathlib import Path
 
@@ -171,6 +172,8 @@ FORGERIES = [
     ("metrics.AAPE", "1", "'AAPE' is '1'"),
     ("metrics.AAOE", False, "'AAOE' is False"),
     ("metrics.MAPE", 99.0, "'MAPE' is not the largest of its axes' max"),
+    ("metrics.MAPE", 1e-3, "'MAPE' is not the largest of its axes' max"),
+    ("metrics.MAOE", 1e-3, "'MAOE' is not the largest of its axes' max"),
     ("metrics.MAOE", 99.0, "'MAOE' is not the largest of its axes' max"),
     ("metrics.MAPE", None, "'MAPE' is None"),
     ("metrics.bonus", 1.0, "unknown metric 'bonus'"),
@@ -180,6 +183,8 @@ FORGERIES = [
     ("spec.lambda", 1.0, "its CSV columns are not its configuration's"),
     ("error", "boom", "holds both metrics and an error, or neither"),
     ("key", "0" * 20, "holds run '00000000000000000000', not"),
+    ("key", "0123456789" * 5, "holds run '0123456789012345678901234567890123456789', not"),
+    ("config.task", "t" * 50, r"\(field 'task' is t{40}, expected rhomboid\)"),
     ("params", [], "field 'params' is a list"),
     ("bonus", 1, "unknown field 'bonus'"),
 ]
@@ -282,7 +287,15 @@ def test_arrays_edited_or_damaged(stored):
     _rewrite(npz, _members({**arrays, "u": arrays["u"] * 2}))
     _refused(store, record["key"], r"arrays' checksum mismatch", arrays=True)
     _rewrite(npz, {**_members(arrays), "bonus.npy": _npy(np.zeros(3))})
-    _refused(store, record["key"], r"members \['J.npy', 'bonus.npy',", arrays=True)
+    _refused(
+        store,
+        record["key"],
+        re.escape(
+            "members ['J.npy', 'bonus.npy', 'flags.npy', 'leg_lengths.npy']..., "
+            "expected ['J.npy', 'flags.npy', 'leg_lengths.npy', 'pose_actual.npy']..."
+        ),
+        arrays=True,
+    )
     _rewrite(npz, _members({**arrays, "J": arrays["J"][:9]}))
     _refused(store, record["key"], r"member J.npy holds \(9,\) float64, expected \(10,\) float64", arrays=True)
     _rewrite(npz, _members({**arrays, "flags": arrays["flags"].astype(np.int32)}))
@@ -357,7 +370,10 @@ def test_metrics_that_are_not_an_object():
 
 def test_array_names_and_kinds_are_checked(stored):
     _, record, arrays = stored
-    with pytest.raises(ValueError, match=r"array names \['J', 'flags', 'leg_lengths', 'pose_actual'\]"):
+    names = "array names ['J', 'flags', 'leg_lengths', 'pose_actual']..., expected "
+    with pytest.raises(
+        ValueError, match=re.escape(names + "['pose_desired', 'twist_desired', 'pose_actual', 'pose_measured']...")
+    ):
         _check_arrays({k: v for k, v in arrays.items() if k != "u"}, record)
     with pytest.raises(ValueError, match=r"array 'J' of shape \(10,\) and dtype complex128, expected 10 rows"):
         _check_arrays({**arrays, "J": arrays["J"].astype(complex)}, record)
@@ -380,3 +396,59 @@ def test_a_fifo_in_place_of_the_arrays_is_refused_at_once(stored):
     npz.unlink()
     os.mkfifo(npz)
     _refused(store, record["key"], r"not a regular file \(a pipe, device or socket\)", arrays=True)
+
+
+def test_a_zero_metric_is_a_metric(stored):
+    store, record, _ = stored
+    _forge(store, record["key"], _set("metrics.max_leg_speed", 0.0))
+    assert store.load(record["key"])[0]["metrics"]["max_leg_speed"] == 0.0
+
+
+def test_every_metric_is_checked_after_a_missing_inter_event_time(stored):
+    store, record, _ = stored
+
+    def change(r):
+        r["metrics"].update(min_inter_event_time=None, mean_inter_event_time=None, update_ratio="0.3")
+
+    _forge(store, record["key"], change)
+    _refused(store, record["key"], "'update_ratio' is '0.3', expected a finite number >= 0")
+
+
+def test_a_record_just_under_the_size_bound_is_read(tmp_path):
+    store = RunStore(tmp_path)
+    result = {**_result(_arrays()), "params": {"note": "n" * 1_000_000}}  # about 1.0e6 of the 2**20 bytes
+    record = make_record(CONFIG, result)
+    store.save(record, None)
+    assert store.load(CONFIG.key())[0]["params"]["note"] == "n" * 1_000_000
+
+
+def test_an_oversized_record_is_named_once(stored):
+    store, record, _ = stored
+    path = store.paths(record["key"])[0]
+    path.write_text(" " * (2**20 + 1))
+    with pytest.raises(StoredRunError) as info:
+        store.load(record["key"])
+    assert str(info.value).startswith(f"{path}: ") and str(path) not in str(info.value)[len(str(path)) :]
+    assert "limit for a stored run" in str(info.value)
+
+
+def test_a_member_padded_to_its_bound_is_read_and_one_byte_more_is_not(stored):
+    store, record, arrays = stored
+    npz = store.paths(record["key"])[1]
+    data = _npy(arrays["u"])
+    assert len(data) == 128 + 480  # a (10, 6) float64 .npy: 128 header bytes
+    _rewrite(npz, {**_members(arrays), "u.npy": data + b"\0" * (4096 - 128)})
+    np.testing.assert_array_equal(store.load(record["key"], arrays=True, config=CONFIG)[1]["u"], arrays["u"])
+    _rewrite(npz, {**_members(arrays), "u.npy": data + b"\0" * (4096 - 128 + 1)})
+    _refused(store, record["key"], "member u.npy inflates to 4577 bytes, expected 480", arrays=True)
+
+
+def test_missing_arrays_and_a_corrupt_member(stored):
+    store, record, arrays = stored
+    npz = store.paths(record["key"])[1]
+    blob = npz.read_bytes()
+    at = blob.index(arrays["u"].tobytes())
+    npz.write_bytes(blob[:at] + bytes([blob[at] ^ 0xFF]) + blob[at + 1 :])
+    _refused(store, record["key"], r"not a complete .npz archive \(Bad CRC-32 for file 'u.npy'\)", arrays=True)
+    npz.unlink()
+    _refused(store, record["key"], "No such file or directory", arrays=True)
