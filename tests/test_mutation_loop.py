@@ -42,6 +42,7 @@ def _updates(min_interval: int, max_interval: int) -> list[int]:
         (4, 0, [0, 5, 9]),  # 9 is exactly 4 after 5
         (5, 0, [0, 5, 10]),  # positive at 10, 5 after 5: a guard that has long passed still lets J decide
         (1, 7, [0, 2, 5, 6, 9, 10, 11, 18]),  # the heartbeat 7 samples after 11
+        (1, 1, list(range(20))),  # a heartbeat every sample, whatever J
         # heartbeats 4 after each update (4, 8, 15, 19); J fires at 11, 3 after 8; 2, 5, 6, 9, 10 come too soon
         (3, 4, [0, 4, 8, 11, 15, 19]),
     ],
