@@ -74,3 +74,17 @@ def test_the_runner_and_the_extra():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert any(r.startswith("cosmic-ray>=") for r in project["optional-dependencies"]["mutation"])
     assert "mutation/*.sqlite" in (ROOT / ".gitignore").read_text().split()
+
+
+def test_annotation_spans_cover_annotations_only():
+    pytest.importorskip("cosmic_ray", reason="the [mutation] extra is not installed")
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("sessions", ROOT / "mutation/sessions.py")
+    sessions = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(sessions)
+    source = "def f(a: int | None = 1 | 2, *, b: list = []) -> dict | None:\n    c: str | None = 3 | 4\n"
+    spans = sessions.annotation_spans(source)
+    text = source.splitlines()
+    got = sorted(text[lo[0] - 1][lo[1] : hi[1]] for lo, hi in spans)
+    assert got == ["dict | None", "int | None", "list", "str | None"]
