@@ -7,6 +7,9 @@
 ``python mutation/sessions.py retest SESSION``
     Forget the results of the surviving mutants, so that ``cosmic-ray exec`` runs those again (after
     tests were added; a killed mutant stays killed as long as no test is weakened).
+``python mutation/sessions.py sample SESSION FRACTION [--seed N]``
+    Keep a seeded random ``FRACTION`` of the pending mutants and mark the others skipped: an unbiased
+    estimate of a module's score when the whole run would take too long.
 ``python mutation/sessions.py score SESSION [SESSION ...]``
     Killed, survived and skipped mutants per session, and the score ``killed / (killed + survived)``
     (a timeout counts as killed: the mutant hangs the tests).
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import random
 import sqlite3
 import sys
 from collections import Counter
@@ -70,6 +74,19 @@ def retest(session: str) -> int:
         return db.execute("DELETE FROM work_results WHERE test_outcome = ?", (TestOutcome.SURVIVED.name,)).rowcount
 
 
+def sample(session: str, fraction: float, seed: int = 0) -> tuple[int, int]:
+    """Skip all but a seeded random ``fraction`` of the pending mutants; returns (kept, skipped)."""
+    if not 0.0 < fraction <= 1.0:
+        raise SystemExit(f"sample: FRACTION must be in (0, 1], got {fraction}")
+    with use_db(session, WorkDB.Mode.open) as db:
+        jobs = sorted(item.job_id for item in db.pending_work_items)
+        kept = set(random.Random(seed).sample(jobs, round(fraction * len(jobs))))
+        for job in jobs:
+            if job not in kept:
+                db.set_result(job, WorkResult(output="not in the sample", worker_outcome=WorkerOutcome.SKIPPED))
+    return len(kept), len(jobs) - len(kept)
+
+
 def score(session: str) -> tuple[Counter, float]:
     """The outcome counts of a session and its score (NaN with nothing run)."""
     counts: Counter = Counter()
@@ -94,10 +111,18 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("skip-annotations").add_argument("session")
     sub.add_parser("retest").add_argument("session")
+    sampling = sub.add_parser("sample")
+    sampling.add_argument("session")
+    sampling.add_argument("fraction", type=float)
+    sampling.add_argument("--seed", type=int, default=0)
     sub.add_parser("score").add_argument("sessions", nargs="+")
     args = parser.parse_args(argv)
     if args.command == "skip-annotations":
         print(f"{args.session}: {skip_annotations(args.session)} mutants inside annotations skipped")
+        return 0
+    if args.command == "sample":
+        kept, skipped = sample(args.session, args.fraction, args.seed)
+        print(f"{args.session}: {kept} mutants kept, {skipped} left out of the sample")
         return 0
     if args.command == "retest":
         print(f"{args.session}: {retest(args.session)} surviving mutants to run again")
