@@ -356,11 +356,12 @@ def test_stated_shapes_are_bounded_before_reading(stored, name, shape, dtype, ma
     _refused(store, record["key"], match, arrays=True)
 
 
-def test_stated_shapes_at_their_bounds_are_read(stored):
+@pytest.mark.parametrize("columns", [1, 3, 6])
+def test_stated_shapes_within_their_bounds_are_read(stored, columns):
     store, record, arrays = stored
-    wide = {**arrays, "J": np.zeros((N, 6), dtype=np.float32)}
+    wide = {**arrays, "J": np.zeros((N, columns), dtype=np.float32)}  # at most 6 columns, 4-byte floats
     store.save(make_record(CONFIG, _result(arrays), wide), wide)
-    assert store.load(record["key"], arrays=True)[1]["J"].shape == (N, 6)
+    assert store.load(record["key"], arrays=True)[1]["J"].shape == (N, columns)
 
 
 def test_metrics_that_are_not_an_object():
