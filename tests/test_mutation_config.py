@@ -61,16 +61,9 @@ def test_a_config_runs_existing_tests_uncompiled_on_one_worker(path):
 
 def test_the_runner_and_the_extra():
     script = (ROOT / "mutation/run.sh").read_text()
-    steps = (
-        "cosmic-ray init",
-        "cr-filter-operators",
-        "cr-filter-lines",
-        "skip-annotations",
-        "cosmic-ray exec",
-        "score",
-    )
-    for step in (*steps, "score"):
+    for step in ("cosmic-ray init", "cr-filter-operators", "cr-filter-lines", "skip-annotations", "cosmic-ray exec"):
         assert step in script
+    assert "sessions.py score" in script
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert any(r.startswith("cosmic-ray>=") for r in project["optional-dependencies"]["mutation"])
     assert "mutation/*.sqlite" in (ROOT / ".gitignore").read_text().split()
