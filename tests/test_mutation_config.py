@@ -19,7 +19,7 @@ TARGETS = {
     "src/etzd/metrics.py",
     "src/etzd/batch/store.py",
     "src/etzd/batch/montecarlo.py",
-    "src/etzd/triggers.py",
+    "src/etzd/triggers",
 }
 
 
@@ -42,13 +42,13 @@ def test_the_firing_rule_config_mutates_the_firing_rule():
     assert list(lines) == ["src/etzd/_core/loop.py"]
     (line,) = lines["src/etzd/_core/loop.py"]
     source = (ROOT / "src/etzd/_core/loop.py").read_text().splitlines()[int(line) - 1]
-    assert source.strip().startswith("fire = k == 0 or (J > 0.0 and since >= min_interval)")
+    assert source.strip().startswith("return k == 0 or (J > 0.0 and since >= min_interval)")  # fires()
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
 def test_a_config_runs_existing_tests_uncompiled_on_one_worker(path):
     config = _load(path)
-    assert (ROOT / config["module-path"]).is_file()
+    assert (ROOT / config["module-path"]).exists()
     command = shlex.split(config["test-command"])
     assert command[:4] == ["env", "NUMBA_DISABLE_JIT=1", "python", "-m"]  # the mutant is what runs
     assert "-x" in command and "no:xdist" in command

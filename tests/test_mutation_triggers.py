@@ -126,7 +126,7 @@ def test_signals_places_every_part_and_the_scalars():
         )
     }
     sig = signals(t=1.5, tau=0.002, since=7, **parts)
-    assert sig.shape == (63,)
+    assert sig.shape == (70,)
     for i, name in enumerate(parts):
         np.testing.assert_array_equal(sig[6 * i : 6 * i + 6], parts[name], err_msg=name)
     assert (sig[54], sig[55], sig[56]) == (1.5, 0.002, 7.0)
@@ -282,4 +282,4 @@ def test_kernel_function_unbinds_a_class_attribute():
         kernel = rule
 
     assert Custom().kernel_function is rule
-    assert Custom().value(np.zeros(1), 4, np.zeros(63)) == 4.0
+    assert Custom().value(np.zeros(1), 4, np.zeros(70)) == 4.0

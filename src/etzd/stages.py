@@ -61,6 +61,8 @@ __all__ = [
     "SIG_TAU",
     "SIG_SINCE",
     "SIG_INTEGRAL",
+    "SIG_BELIEVED",
+    "SIG_LAMBDA",
     "SIG_SIZE",
     "OUT_POSE",
     "OUT_TWIST",
@@ -84,7 +86,7 @@ __all__ = [
 SIG_E, SIG_E_DOT, SIG_POSE, SIG_TWIST = L.SIG_E, L.SIG_E_DOT, L.SIG_POSE, L.SIG_TWIST
 SIG_U_HELD, SIG_U_NEW, SIG_LENGTHS = L.SIG_U_HELD, L.SIG_U_NEW, L.SIG_LENGTHS
 SIG_POSE_D, SIG_TWIST_D, SIG_T, SIG_TAU, SIG_SINCE = L.SIG_POSE_D, L.SIG_TWIST_D, L.SIG_T, L.SIG_TAU, L.SIG_SINCE
-SIG_INTEGRAL, SIG_SIZE = L.SIG_INTEGRAL, L.SIG_SIZE
+SIG_INTEGRAL, SIG_BELIEVED, SIG_LAMBDA, SIG_SIZE = L.SIG_INTEGRAL, L.SIG_BELIEVED, L.SIG_LAMBDA, L.SIG_SIZE
 OUT_POSE, OUT_TWIST, OUT_LENGTHS, OUT_SIZE = L.OUT_POSE, L.OUT_TWIST, L.OUT_LENGTHS, L.OUT_SIZE
 FLAG_UPDATED, FLAG_SPEED, FLAG_STROKE = L.FLAG_UPDATED, L.FLAG_SPEED, L.FLAG_STROKE
 STATUS_OK, STATUS_PLANT, STATUS_NONFINITE = L.STATUS_OK, L.STATUS_PLANT, L.STATUS_NONFINITE
@@ -105,6 +107,7 @@ _VIEWS = {
     "pose_desired": L.SIG_POSE_D,
     "twist_desired": L.SIG_TWIST_D,
     "integral": L.SIG_INTEGRAL,
+    "believed": L.SIG_BELIEVED,
 }
 
 
@@ -199,7 +202,8 @@ def view(sig: np.ndarray, name: str) -> np.ndarray:
     sig : ndarray, shape (SIG_SIZE,)
     name : str
         ``e``, ``e_dot``, ``pose``, ``twist``, ``u_held``, ``u_new``, ``leg_lengths``,
-        ``pose_desired``, ``twist_desired`` or ``integral``.
+        ``pose_desired``, ``twist_desired``, ``integral`` or ``believed`` (what a hold reports it
+        applies).
 
     Returns
     -------
