@@ -34,6 +34,7 @@ from .channel import Channel
 from .errors import EtzdError
 from .plants import Plant
 from .triggers import signals
+from .triggers._base import _SIGNAL_SLOTS
 
 __all__ = [
     "trigger_kernel",
@@ -96,19 +97,6 @@ MODEL_SIZE = L.MODEL_SIZE
 #: The first status code a plant may register (:func:`register_status`); lower ones are etzd's.
 STATUS_USER = 32
 
-_VIEWS = {
-    "e": L.SIG_E,
-    "e_dot": L.SIG_E_DOT,
-    "pose": L.SIG_POSE,
-    "twist": L.SIG_TWIST,
-    "u_held": L.SIG_U_HELD,
-    "u_new": L.SIG_U_NEW,
-    "leg_lengths": L.SIG_LENGTHS,
-    "pose_desired": L.SIG_POSE_D,
-    "twist_desired": L.SIG_TWIST_D,
-    "integral": L.SIG_INTEGRAL,
-    "believed": L.SIG_BELIEVED,
-}
 
 
 def _kernel(signature, what: str) -> Callable[[Callable], Callable]:
@@ -209,9 +197,9 @@ def view(sig: np.ndarray, name: str) -> np.ndarray:
     -------
     ndarray, shape (6,)
     """
-    if name not in _VIEWS:
-        raise EtzdError(f"view: unknown signal {name!r} (known: {', '.join(_VIEWS)})")
-    return sig[_VIEWS[name] : _VIEWS[name] + 6]
+    if name not in _SIGNAL_SLOTS:
+        raise EtzdError(f"view: unknown signal {name!r} (known: {', '.join(_SIGNAL_SLOTS)})")
+    return sig[_SIGNAL_SLOTS[name] : _SIGNAL_SLOTS[name] + 6]
 
 
 def register_status(code: int, message: str) -> int:

@@ -27,6 +27,8 @@ _SIGNAL_SLOTS = {
     "leg_lengths": L.SIG_LENGTHS,
     "pose_desired": L.SIG_POSE_D,
     "twist_desired": L.SIG_TWIST_D,
+    "integral": L.SIG_INTEGRAL,
+    "believed": L.SIG_BELIEVED,
 }
 
 
@@ -41,7 +43,8 @@ def signals(t: float = 0.0, tau: float = defaults.TAU, since: int = 0, **parts) 
         Samples since the last update.
     **parts : array_like, shape (6,)
         Any of ``e``, ``e_dot``, ``pose``, ``twist``, ``u_held``, ``u_new``, ``leg_lengths``,
-        ``pose_desired``, ``twist_desired``; zero when omitted.
+        ``pose_desired``, ``twist_desired``, ``integral`` (the law's integral of the error),
+        ``believed`` (what a hold reports it applies); zero when omitted.
 
     Returns
     -------
