@@ -72,6 +72,14 @@ def test_etzd_floor_from_the_command_line(capsys):
     assert flag["update_count"] == given["update_count"] == api.update_count < 1000
 
 
+def test_task_options_from_the_command_line(capsys):
+    out = _json(capsys, "run", "--task", "ellipse", "--controller", "zd", "--duration", "0.2", "--set", "task.period=2")
+    api = etzd.RunConfig("ellipse", "zd", 50.0, task_options={"period": 2.0}, duration=0.2).run()
+    assert out["config"]["task_options"] == {"period": 2.0} == out["params"]["task_options"]
+    default = etzd.RunConfig("ellipse", "zd", 50.0, duration=0.2).run()
+    assert out["MAPE"] == api.metrics["MAPE"] != default.metrics["MAPE"]
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -82,6 +90,8 @@ def test_etzd_floor_from_the_command_line(capsys):
         (["--controller", "zd", "--delay", "0.5"], "--delay: expected a whole number"),
         (["--controller", "zd", "--set", "lambda"], "--set: expected NAME=VALUE"),
         (["--controller", "zd", "--plant", "rubber"], "unknown plant 'rubber'"),
+        (["--controller", "zd", "--set", "task.foo=1"], "task 'rhomboid' takes no option 'foo'"),
+        (["--controller", "zd", "--set", "task.period=x"], "--set task.period"),
     ],
 )
 def test_bad_fields_are_one_line_naming_the_flag(capsys, argv, message):

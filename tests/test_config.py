@@ -164,13 +164,50 @@ def test_result_params_are_the_configurations_fields():
     params = config.run().params
     names = {f.name for f in dataclasses.fields(RunConfig)}
     assert set(params) - {"derived"} == names
-    for name in names - {"options", "sensor", "duration", "initial_pose"}:
+    for name in names - {"options", "sensor", "duration", "initial_pose", "task_options"}:
         assert params[name] == getattr(config, name), name
     assert params["options"]["epsilon"] == 3e-6 and params["duration"] == 0.05 and params["initial_pose"] == [0.0] * 6
-    assert params["sensor"] == config.sensor.as_dict()
+    assert params["sensor"] == config.sensor.as_dict() and params["task_options"] == {}
     assert params["derived"]["label"] == "threshold (λ=50, epsilon=3e-06)" and params["derived"]["samples"] == 100
     direct = etzd.simulate(etzd.StewartPlatform.default(), "rhomboid", etzd.ThresholdZD(50.0, 3e-6), duration=0.05)
     assert set(direct.params) == set(params) and direct.params["controller"] == "threshold"
     assert direct.params["actuator"] == "zoh" and direct.params["lam"] == 50.0
     ideal = etzd.simulate(etzd.StewartPlatform.default(), "rhomboid", etzd.ZD(50.0), duration=0.01, actuator="ideal")
     assert ideal.params["actuator"] == "ideal" and ideal.params["derived"]["limits"] is False
+
+
+def test_task_options_reach_the_task_factory_and_the_identity():
+    config = RunConfig("ellipse", "zd", 50.0, task_options={"period": 2.0, "a": 0.1}, duration=0.1)
+    assert config.task_options == (("a", 0.1), ("period", 2.0))
+    run = config.run()
+    expected = etzd.tasks.ellipse(period=2.0, a=0.1).sample(run.t)[0]
+    np.testing.assert_array_equal(run.pose_desired, expected)
+    assert not np.allclose(run.pose_desired, etzd.tasks.ellipse().sample(run.t)[0])  # not the default path
+    assert run.params["task_options"] == {"a": 0.1, "period": 2.0}
+    plain = RunConfig("ellipse", "zd", 50.0, duration=0.1)
+    assert "task_options" not in plain.to_dict() and config.key() != plain.key()
+    assert RunConfig.from_dict(config.to_dict()) == config
+    assert config.columns()["task"] == "ellipse(a=0.1, period=2.0)" and plain.columns()["task"] == "ellipse"
+    assert config.resolved().duration == 0.1
+
+
+@pytest.mark.parametrize(
+    ("task_options", "match"),
+    [
+        ({"foo": 1.0}, "task 'ellipse' takes no option 'foo' \\(it takes: period, a, b"),
+        ({"period": -1.0}, "period: expected a positive"),
+        ({"period": "x"}, "period"),
+        ("period=2", "task_options: expected a mapping"),
+    ],
+)
+def test_bad_task_options_are_refused_in_one_line(task_options, match):
+    with pytest.raises(EtzdError, match=match) as info:
+        RunConfig("ellipse", "zd", 50.0, task_options=task_options)
+    assert "\n" not in str(info.value)
+
+
+def test_a_csv_task_takes_no_options(tmp_path):
+    path = tmp_path / "line.csv"
+    path.write_text("t,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n1,0.01,0,0,0,0,0\n")
+    with pytest.raises(EtzdError, match="a task CSV file takes no options"):
+        RunConfig(str(path), "zd", 50.0, task_options={"period": 2.0})

@@ -124,13 +124,17 @@ def test_the_channels_limits_clip_a_users_hold():
     assert np.array_equal(runs[0].u_applied, runs[1].u_applied)
 
 
+STARTED: list = []  # every LegsByPython a run started
+
+
 class LegsByPython(stages.PythonPlant):
     """The legs plant in Python: l_(k+1) = l_k + tau u, the pose by the platform's forward kinematics."""
 
     def __init__(self, platform, pose0, jacobian, fail_at=-1, code=stages.STATUS_PLANT):
         super().__init__(platform, pose0, jacobian)
         self.lengths = platform.leg_lengths(self.pose)
-        self.fail_at, self.code, self.closed = fail_at, code, False
+        self.fail_at, self.code = fail_at, code
+        STARTED.append(self)
 
     def step(self, k, applied, tau, out):
         if k == self.fail_at:
@@ -143,16 +147,13 @@ class LegsByPython(stages.PythonPlant):
         out[stages.OUT_LENGTHS : stages.OUT_LENGTHS + 6] = self.lengths
         return stages.STATUS_OK
 
-    def close(self):
-        self.closed = True
-
 
 def test_a_python_plant_tracks_like_the_legs_plant():
     plant = stages.python_plant(LegsByPython, "legs-by-python", "the legs plant in Python")
     assert not plant.compiled
     mine = etzd.simulate(PLATFORM, "rhomboid", etzd.ETZD(50.0, 1.0), duration=0.3, plant=plant)
     builtin = etzd.simulate(PLATFORM, "rhomboid", etzd.ETZD(50.0, 1.0), duration=0.3, plant="legs")
-    assert mine.params["plant"] == "legs-by-python"
+    assert mine.params["plant"] == "legs-by-python" and STARTED[-1].closed  # closed after its run
     np.testing.assert_allclose(mine.pose_actual, builtin.pose_actual, rtol=0, atol=1e-10)
     assert np.array_equal(mine.updated, builtin.updated)
 
@@ -164,6 +165,7 @@ def test_a_registered_status_stops_the_run_with_its_message():
     with pytest.raises(SimulationError, match=r"step 5 .*the test rig's interlock opened") as info:
         etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50.0), duration=0.1, plant=plant)
     assert len(info.value.result) == 6 and "\n" not in str(info.value)
+    assert STARTED[-1].closed  # closed also when the run fails
     unknown = stages.python_plant(LegsByPython, "unknown-code", fail_at=2, code=91)
     with pytest.raises(SimulationError, match="status 91, which no stage registered"):
         etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50.0), duration=0.1, plant=unknown)

@@ -72,16 +72,23 @@ def load_platform(path: str | None) -> StewartPlatform:
     return _platform_cached(path, None if path is None else _file_digest(path, "a platform TOML file"))
 
 
-def load_task(name: str):
+def load_task(name: str, options=()):
     """A registered task by name, or a task CSV file (columns ``t, x, y, z, phi, theta, psi``).
 
     Parameters
     ----------
     name : str
         A name of ``etzd.tasks.TASKS`` or the path of a CSV file.
+    options : tuple of (name, value) or dict
+        Keyword arguments of a registered task's factory (a CSV file takes none).
 
     Returns
     -------
     Task
     """
-    return tasks.from_csv(name) if _is_file_task(name) else tasks.get(name)
+    options = dict(options)
+    if _is_file_task(name):
+        if options:
+            raise ConfigError(f"task_options: a task CSV file takes no options, got {', '.join(options)}")
+        return tasks.from_csv(name)
+    return tasks.get(name, **options)

@@ -23,21 +23,21 @@ def _accepts(factory, parameter: str) -> bool:
         return True
 
 
-def _options(value: Any) -> tuple:
-    """A rule's options as sorted ``(name, float)`` pairs, from a mapping or ``(name, value)`` pairs."""
+def _options(value: Any, what: str = "options", reserved: tuple = ("lam", "gamma")) -> tuple:
+    """A rule's (or a task's) options as sorted ``(name, float)`` pairs, from a mapping or pairs."""
     if isinstance(value, dict):
         pairs = list(value.items())
     elif isinstance(value, (tuple, list)) and all(isinstance(p, (tuple, list)) and len(p) == 2 for p in value):
         pairs = [tuple(p) for p in value]
     else:
         shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
-        raise EtzdError(f"options: expected a mapping or (name, value) pairs, such as {{'epsilon': 1e-6}}, got {shown}")
+        raise EtzdError(f"{what}: expected a mapping or (name, value) pairs, such as {{'epsilon': 1e-6}}, got {shown}")
     names = [str(name) for name, _ in pairs]
     if len(set(names)) != len(names):
-        raise EtzdError(f"options: {next(n for n in names if names.count(n) > 1)!r} is given twice")
+        raise EtzdError(f"{what}: {next(n for n in names if names.count(n) > 1)!r} is given twice")
     for name in names:
-        if name in ("lam", "gamma"):
-            raise EtzdError(f"options: {name!r} is a field of its own, not an option")
+        if name in reserved:
+            raise EtzdError(f"{what}: {name!r} is a field of its own, not an option")
     return tuple(sorted((name, real_number(name, v)) for name, (_, v) in zip(names, pairs, strict=True)))
 
 

@@ -35,11 +35,14 @@ _NAMED_FIELDS = (
     "plant_platform",
     "calibration_error",
     "calibration_seed",
+    "task_options",
 )
 
 
 def _json_field(value: Any) -> Any:
-    return value.as_dict() if isinstance(value, Sensor) else value
+    if isinstance(value, Sensor):
+        return value.as_dict()
+    return dict(value) if isinstance(value, tuple) else value  # task_options: (name, value) pairs
 
 
 class RunningMixin:
@@ -109,7 +112,7 @@ class RunningMixin:
             raise EtzdError(f"plan: discretisation {self.discretisation!r} runs in continuous time, not a sampled plan")
         return plan_run(
             load_platform(self.platform),
-            load_task(self.task),
+            load_task(self.task, self.task_options),
             self.build_controller(),
             tau=self.tau,
             duration=self.duration,
@@ -154,7 +157,7 @@ class RunningMixin:
         options["min_dwell"] = options.pop("min_dwell_periods", 0.0) * self.tau
         return simulate_continuous(
             load_platform(self.platform),
-            load_task(self.task),
+            load_task(self.task, self.task_options),
             self.build_controller(),
             plant=self.plant,
             jacobian=self.jacobian,

@@ -17,6 +17,9 @@ __all__ = ["TableMixin"]
 class TableMixin:
     """:class:`etzd.RunConfig`'s labels and table columns."""
 
+    def _task_arguments(self) -> str:
+        return ", ".join(f"{name}={value!r}" for name, value in self.task_options)
+
     @property
     def controller_label(self) -> str:
         """The controller's display name (``ZD``, ``ETZD``, ...)."""
@@ -48,7 +51,7 @@ class TableMixin:
         """
         sensor = self.sensor or Sensor()
         return {
-            "task": self.task,
+            "task": self.task if not self.task_options else f"{self.task}({self._task_arguments()})",
             "controller": self.controller,
             "actuator": self.actuator,
             "plant": self.plant,

@@ -104,6 +104,7 @@ def run_params(task, controller, plant, actuator, jacobian, tau, duration, n, po
         "plant_platform": None if plant_platform is None or plant_platform is platform else plant_platform.name,
         "calibration_error": 0.0 if plant_platform is None or plant_platform is platform else None,
         "calibration_seed": None,
+        "task_options": None,
         "derived": {
             "label": controller.label,
             "controller_label": controller.name,

@@ -66,6 +66,7 @@ _OMITTED_DEFAULTS = {
     "plant_platform": None,
     "calibration_error": 0.0,
     "calibration_seed": 0,
+    "task_options": {},
 }
 
 
@@ -131,6 +132,10 @@ class RunConfig(RunningMixin, TableMixin):
         nominal one.
     calibration_seed : int
         Seed of that error.
+    task_options : tuple of (name, value)
+        Keyword arguments of a registered task's factory (``{"period": 2.0, "a": 0.1}`` for the
+        ellipse; a mapping is accepted), each one of its parameters; none for a CSV task.  The
+        sweep's ``task`` column then reads ``ellipse(a=0.1, period=2.0)``.
 
     Notes
     -----
@@ -166,6 +171,7 @@ class RunConfig(RunningMixin, TableMixin):
     plant_platform: str | None = None
     calibration_error: float = 0.0
     calibration_seed: int = 0
+    task_options: tuple = ()
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -186,6 +192,9 @@ class RunConfig(RunningMixin, TableMixin):
         else:
             set_(self, "gamma", positive_number("gamma", self.gamma, maximum=MAX_GAIN, unit="1/s"))
         set_(self, "options", _options(self.options))
+        set_(self, "task_options", _options(self.task_options, "task_options", ()))
+        if self.task_options:
+            load_task(self.task, self.task_options)  # an option the task's factory takes, a value it accepts
         _check_options(self.controller, factory, dict(self.options))
         set_(self, "actuator", ACTUATORS.canonical(str(self.actuator)))
         set_(self, "plant", PLANTS.canonical(str(self.plant)))
@@ -269,6 +278,7 @@ class RunConfig(RunningMixin, TableMixin):
         data = asdict(self)
         data["sensor"] = None if self.sensor is None else self.sensor.as_dict()
         data["options"] = dict(self.options)
+        data["task_options"] = dict(self.task_options)
         data["initial_pose"] = None if self.initial_pose is None else list(self.initial_pose)
         for name, default in _OMITTED_DEFAULTS.items():
             if data[name] == default:
@@ -311,6 +321,8 @@ class RunConfig(RunningMixin, TableMixin):
         values = dict(data)
         if isinstance(values.get("options"), dict):
             values["options"] = tuple(values["options"].items())
+        if isinstance(values.get("task_options"), dict):
+            values["task_options"] = tuple(values["task_options"].items())
         try:
             return cls(**values)
         except (EtzdError, TypeError) as exc:
@@ -323,7 +335,7 @@ class RunConfig(RunningMixin, TableMixin):
         -------
         RunConfig
         """
-        duration = load_task(self.task).duration if self.duration is None else self.duration
+        duration = load_task(self.task, self.task_options).duration if self.duration is None else self.duration
         sample_count(duration, self.tau)
         task = str(Path(self.task).resolve()) if _is_file_task(self.task) else self.task
         platform = None if self.platform is None else str(Path(self.platform).resolve())

@@ -267,6 +267,7 @@ class PythonPlant:
     def __init__(self, platform, pose0: np.ndarray, jacobian: int) -> None:
         self.platform = platform
         self.pose = np.array(pose0, dtype=float)
+        self.closed = False
 
     def output(self, out: np.ndarray) -> None:
         """Write the output at the current state into ``out`` (``OUT_*``): pose, twist, leg lengths.
@@ -300,7 +301,8 @@ class PythonPlant:
         raise NotImplementedError(f"{type(self).__name__}.step")
 
     def close(self) -> None:
-        """Release what the run held (called once after the run, also when it fails)."""
+        """Release what the run held (called once after the run, also when it fails): ``closed`` is then True."""
+        self.closed = True
 
     def advance(self, params, state, k, applied, tau, out) -> int:
         """The loop's plant signature, calling :meth:`step`.

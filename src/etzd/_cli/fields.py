@@ -43,7 +43,9 @@ SENSOR_FIELDS = {
     "seed": ("seed", "int | None"),
 }
 #: Fields that no flag sets directly (``options`` are given by name, ``sensor`` by its fields).
-_COMPOSITE = {"options", "sensor"}
+_COMPOSITE = {"options", "sensor", "task_options"}
+#: ``--set task.NAME=VALUE``: a keyword argument of the task's factory (``RunConfig.task_options``).
+TASK_PREFIX = "task."
 
 
 @dataclass(frozen=True)
@@ -189,7 +191,9 @@ def split_fields(given: dict[str, tuple[str, str]]) -> tuple[dict, dict, dict, d
     for name, (text, flag) in given.items():
         if name in ("task", "controller", "platform"):
             raise EtzdError(f"{flag}: give the {name} with --{name}")
-        if name in fields:
+        if name.startswith(TASK_PREFIX) and name != TASK_PREFIX:
+            config.setdefault("task_options", {})[name[len(TASK_PREFIX) :]] = _number(text, flag)
+        elif name in fields:
             config[fields[name].field] = convert(text, fields[name].annotation, flag)
         elif name in SENSOR_FIELDS:
             key, annotation = SENSOR_FIELDS[name]

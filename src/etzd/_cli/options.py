@@ -135,7 +135,8 @@ def add_field_flags(parser: argparse.ArgumentParser, own: tuple[str, ...] = ()) 
         "--set",
         action=SetAction,
         metavar="NAME=VALUE",
-        help="any run field, sensor field or controller parameter by name (repeatable), e.g. --set epsilon=2e-6",
+        help="any run field, sensor field or controller parameter by name (repeatable), e.g. --set epsilon=2e-6; "
+        "task.NAME=VALUE for a parameter of the task's factory, e.g. --set task.period=2",
     )
 
 

@@ -55,3 +55,4 @@ class MujocoRun(PythonPlant):
 
     def close(self) -> None:
         self.sim = None
+        super().close()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 
 from ..errors import EtzdError, TaskError
@@ -26,13 +27,15 @@ def names() -> list[str]:
     return sorted(TASKS)
 
 
-def get(name: str) -> Task:
-    """The registered task ``name`` with its default parameters.
+def get(name: str, **options) -> Task:
+    """The registered task ``name``, its factory called with ``options`` (its defaults without).
 
     Parameters
     ----------
     name : str
         A name of :data:`TASKS`.
+    **options
+        Keyword arguments of the task's factory (``period``, ``a``, ... for the ellipse).
 
     Returns
     -------
@@ -41,12 +44,15 @@ def get(name: str) -> Task:
     Raises
     ------
     TaskError
-        ``name`` is not registered (the message lists the known names), or its factory raised or
-        returned something other than a :class:`Task` (one line naming the task).
+        ``name`` is not registered (the message lists the known names), an option is not one of
+        its factory's parameters, or its factory raised or returned something other than a
+        :class:`Task` (one line naming the task).
     """
     factory = TASKS.get(name)
+    if options:
+        _check_task_options(name, factory, options)
     try:
-        task = factory()
+        task = factory(**options)
     except EtzdError:
         raise
     except Exception as exc:  # a user's factory: its failure is named, not shown as a traceback
@@ -55,3 +61,18 @@ def get(name: str) -> Task:
     if not isinstance(task, Task):
         raise TaskError(f"task {name!r}: its factory returned a {type(task).__name__}, not a Task")
     return task
+
+
+def _check_task_options(name: str, factory, options: dict) -> None:
+    try:
+        parameters = inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        return
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
+        return
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    accepted = [n for n, p in parameters.items() if p.kind in kinds]
+    for option in options:
+        if option not in accepted:
+            takes = ", ".join(accepted) or "no options"
+            raise TaskError(f"task {name!r} takes no option {option!r} (it takes: {takes})")
