@@ -59,7 +59,7 @@ def test_serve_and_control_end_to_end(key_file, tmp_path):
                  "rhomboid_zd_timing.png", "rhomboid_zd_timing.csv"):  # fmt: skip
         assert (out / name).stat().st_size > 0, name
     saved = json.loads((out / "rhomboid_zd.json").read_text())
-    assert saved["params"]["hardware"] == "udp" and saved["params"]["plant"] == "legs"
+    assert saved["params"]["derived"]["hardware"] == "udp" and saved["params"]["plant"] == "legs"
     assert saved["config"]["plant"] == "legs" and "timing" in saved
 
 

@@ -98,7 +98,6 @@ MODEL_SIZE = L.MODEL_SIZE
 STATUS_USER = 32
 
 
-
 def _kernel(signature, what: str) -> Callable[[Callable], Callable]:
     def decorate(func: Callable) -> Callable:
         if not callable(func):

@@ -172,6 +172,7 @@ def run_realtime(
     hardware.log = DriveLog(n)
     hardware.open(Session(platform, tau, n, actuator.name, leg_rates, kind))
     params = plan.params()
+    params["plant"] = hardware.plant_name  # the drive names its plant once the session is open
     params["derived"]["hardware"] = hardware.name
     out0 = np.zeros(L.OUT_SIZE)
     failure = None
