@@ -31,7 +31,9 @@ def _json(capsys, *argv) -> dict:
 
 
 def test_fields_read_from_the_source_are_the_dataclass_fields():
-    declared = {f.name: f for f in dataclasses.fields(etzd.RunConfig) if f.name not in ("options", "sensor", "task_options")}
+    declared = {
+        f.name: f for f in dataclasses.fields(etzd.RunConfig) if f.name not in ("options", "sensor", "task_options")
+    }
     read = {f.field: f for f in run_fields().values()}
     assert list(read) == list(declared)
     for name, field in declared.items():
