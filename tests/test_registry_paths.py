@@ -34,7 +34,7 @@ def test_a_path_entry_is_imported_at_its_first_lookup(scratch_rule):
 
 def test_remove_unregisters(scratch_rule):
     etzd.CONTROLLERS.remove(scratch_rule)
-    assert scratch_rule not in etzd.CONTROLLERS and scratch_rule not in dict(path_registrations()).values()
+    assert scratch_rule not in etzd.CONTROLLERS
     assert all(name != scratch_rule for _, name, _ in path_registrations())
     with pytest.raises(EtzdError, match="unknown controller 'by-path-threshold'"):
         etzd.CONTROLLERS.remove(scratch_rule)

@@ -259,7 +259,18 @@ ACTUATORS.add(
 )
 ACTUATORS.add("foh", FirstOrderHold, FirstOrderHold.description)
 ACTUATORS.add("feedforward", FeedForwardHold, FeedForwardHold.description)
-from . import feedforward  # noqa: E402, F401  (registers the period-mean feed-forward holds, built on those above)
+# the period-mean feed-forward holds (etzd.feedforward, built on the holds above), by import path: the
+# module is imported at their first lookup
+ACTUATORS.add(
+    "feedforward-mean",
+    "etzd.feedforward:MeanFeedForwardHold",
+    "the path's period-mean leg rates, preloaded, plus a held correction",
+)
+ACTUATORS.add(
+    "feedforward-decay",
+    "etzd.feedforward:DecayingFeedForwardHold",
+    "period-mean feed-forward plus a held correction and a proportional one decaying as ZD's error",
+)
 
 
 def get_actuator(actuator: str | Actuator | None, **channel) -> Actuator:

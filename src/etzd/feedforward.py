@@ -24,7 +24,7 @@ import numpy as np
 
 from ._core import feedforward as kernels
 from ._core import layout as L
-from .actuators import ACTUATORS, FLOAT_BYTES, FeedForwardHold, Hold, _path_leg_rates
+from .actuators import FLOAT_BYTES, FeedForwardHold, Hold, _path_leg_rates
 from .errors import EtzdError
 from .kinematics import leg_lengths
 
@@ -117,7 +117,3 @@ class DecayingFeedForwardHold(MeanFeedForwardHold):
     description = "period-mean feed-forward plus a held correction and a proportional one decaying as ZD's error"
     decays = True
     bytes_per_update = 12 * FLOAT_BYTES
-
-
-ACTUATORS.add(MeanFeedForwardHold.name, MeanFeedForwardHold, MeanFeedForwardHold.description)
-ACTUATORS.add(DecayingFeedForwardHold.name, DecayingFeedForwardHold, DecayingFeedForwardHold.description)

@@ -40,9 +40,9 @@ def add_pareto_flags(parser: argparse.ArgumentParser) -> None:
 
 def cmd_pareto(args: argparse.Namespace) -> int:
     """``etzd pareto --condition``: every study, its CSV and JSON, one figure; the best per study."""
-    from ._cli.batch import batch_runner
     from ._cli.fields import split_fields
     from ._cli.options import given
+    from ._cli.runner import batch_runner
     from .batch import batch_executor
     from .errors import EtzdError
     from .paper.realistic import FULL_GRIDS, LAMBDAS, realistic_study, study_configs

@@ -13,18 +13,9 @@ from .build import run_config, start_warning, sweep_grid
 from .commands import warn
 from .fields import split_fields
 from .options import given
+from .runner import batch_runner
 
 __all__ = ["sweep", "pareto", "reproduce", "batch_runner", "report_rejected", "interrupted_note"]
-
-
-def batch_runner(args: argparse.Namespace, executor):
-    """The :class:`etzd.batch.Runner` of a batch command: its store ``OUT/runs``, ``--workers``,
-    ``--resume``, a progress bar unless ``--quiet``, and ``executor`` (None: the local pool)."""
-    from ..batch import Runner
-
-    return Runner(
-        Path(args.out) / "runs", workers=args.workers, resume=args.resume, progress=not args.quiet, executor=executor
-    )
 
 
 def report_rejected(args: argparse.Namespace, rejected: Sequence[str]) -> None:

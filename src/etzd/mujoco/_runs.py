@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..stages import PythonPlant
+from .._stage_base import PythonPlant
 from ._sim import STATUS_OK, HexapodSim
 
 if TYPE_CHECKING:

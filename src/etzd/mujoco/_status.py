@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..stages import STATUS_USER, register_status
+from .._stage_base import STATUS_USER, register_status
 
 __all__ = ["STATUS_BAD_ACCELERATION", "STATUS_BAD_STATE", "STATUS_CONSTRAINT"]
 
