@@ -50,6 +50,10 @@ class _System:
     kernel: object  # the trigger's compiled kernel
     rule: tuple  # its memory: (params, state, sig)
     work: np.ndarray = field(default_factory=lambda: np.zeros((6, 6, 6)))
+    value: object = field(init=False, repr=False)  # the typed event function, compiled once a run
+
+    def __post_init__(self) -> None:
+        self.value = ensure_compiled(kernels.trigger_value)
 
     def _check(self, t: float) -> None:
         code = int(self.ctx[L.CT_STATUS])
@@ -64,7 +68,7 @@ class _System:
 
     def trigger(self, t: float, y: np.ndarray) -> float:
         y = np.ascontiguousarray(y, dtype=float)
-        J = ensure_compiled(kernels.trigger_value)(t, y, self.ctx, self.grid, self.work, self.kernel, self.rule)
+        J = self.value(t, y, self.ctx, self.grid, self.work, self.kernel, self.rule)
         if self.ctx[L.CT_STATUS] != 0.0:
             self._check(t)
         return J

@@ -16,8 +16,9 @@ __all__ = ["run_params", "controller_name", "actuator_name"]
 
 def _registry_name(registry, entry_type: type, fallback: str) -> str:
     """The name a registry gives a class (its factory), else ``fallback``."""
+    by_path = registry.paths()  # entries not yet imported are not looked up (which would import them)
     for name in registry.names():
-        if name not in registry.paths() and registry.get(name) is entry_type:
+        if name not in by_path and registry.get(name) is entry_type:
             return name
     return fallback
 
