@@ -267,7 +267,7 @@ def test_summary_rows_group_the_seeds():
 def test_cli_sweep_seeds(tmp_path, capsys):
     argv = ["sweep", "--task", "rhomboid", "--param", "gamma", "--values", "10,20", "--duration", str(DURATION)]
     argv += ["--seeds", "0:3", "--workers", "1"]
-    noise = ["--noise-position", "1e-6", "--twist", "difference"]
+    noise = ["--position-std", "1e-6", "--twist", "difference"]
     assert main([*argv, *noise, "--out", str(tmp_path), "--quiet"]) == 0
     runs = (tmp_path / "sweep_rhomboid_gamma.csv").read_text().splitlines()
     summary = (tmp_path / "sweep_rhomboid_gamma_summary.csv").read_text().splitlines()

@@ -87,7 +87,7 @@ def test_task_options_from_the_command_line(capsys):
     [
         (["--controller", "zd", "--epsilon", "1e-6"], "--epsilon: the zd controller takes no epsilon"),
         (["--controller", "zd", "--set", "mu=1"], "--set mu: the zd controller takes no mu"),
-        (["--controller", "zd", "--noise-position", "-1e-6"], "--noise-position: expected a non-negative"),
+        (["--controller", "zd", "--position-std", "-1e-6"], "--position-std: expected a non-negative"),
         (["--controller", "zd", "--loss", "1.5"], "--loss: expected a probability"),
         (["--controller", "zd", "--delay", "0.5"], "--delay: expected a whole number"),
         (["--controller", "zd", "--set", "lambda"], "--set: expected NAME=VALUE"),
@@ -140,8 +140,8 @@ def test_table_and_summary_say_what_ran(capsys):
 
 
 def test_monte_carlo_at_one_point(capsys, tmp_path):
-    code, out, err = cli(capsys, "sweep", "--task", "ellipse", "--gamma", "25", "--noise-position", "1e-6",
-                         "--noise-orientation", "1e-6", "--seeds", "0:3", "--duration", "0.05", "--workers", "1",
+    code, out, err = cli(capsys, "sweep", "--task", "ellipse", "--gamma", "25", "--position-std", "1e-6",
+                         "--orientation-std", "1e-6", "--seeds", "0:3", "--duration", "0.05", "--workers", "1",
                          "--out", tmp_path)  # fmt: skip
     assert code == 0, err
     assert "ETZD (3 runs, seeds 0:3): update_count" in out and "(mean [95% interval])" in out
@@ -289,3 +289,62 @@ def test_reproduce_takes_a_platform(capsys, tmp_path):
     assert code == 0, err
     stored = [json.loads(p.read_text())["config"] for p in (tmp_path / "r" / "runs").glob("*.json")]
     assert stored and all(c["platform"] == str(toml.resolve()) and c["plant"] == "pose" for c in stored)
+
+
+# ----------------------------------------------------------------------------- the sensor's names
+
+
+def test_sensor_flags_and_csv_columns_are_the_sensor_field_names():
+    sensor = {f.name for f in dataclasses.fields(etzd.Sensor)}
+    from etzd._cli.fields import SENSOR_FIELDS
+
+    assert {key for key, _ in SENSOR_FIELDS.values()} <= sensor
+    assert all(name == key for name, (key, _) in SENSOR_FIELDS.items())  # one name: the flag is the field
+    from etzd.config import CONFIG_COLUMNS
+
+    assert {"position_std", "orientation_std", "leg_length_std"} <= set(CONFIG_COLUMNS)
+    assert not any(c.startswith("noise_") for c in CONFIG_COLUMNS)
+
+
+@pytest.mark.parametrize(
+    ("argv", "named"),
+    [
+        (
+            ["--noise-position", "1e-6", "--noise-orientation", "2e-6", "--noise-legs", "3e-6"],
+            ["--noise-position", "--noise-orientation", "--noise-legs"],
+        ),
+        (
+            ["--set", "noise_position=1e-6", "--set", "noise-orientation=2e-6", "--set", "noise_legs=3e-6"],
+            ["noise_position", "noise_orientation", "noise_legs"],
+        ),
+    ],
+)
+def test_former_sensor_names_still_set_the_sensor_with_a_warning(capsys, argv, named):
+    code, out, err = cli(capsys, "run", "--task", "rhomboid", "--controller", "zd", "--duration", "0.01", *argv,
+                         "--json")  # fmt: skip
+    assert code == 0, err
+    sensor = json.loads(out)["config"]["sensor"]
+    assert (sensor["position_std"], sensor["orientation_std"], sensor["leg_length_std"]) == (1e-6, 2e-6, 3e-6)
+    assert [line.split(" is deprecated")[0].split()[-1] for line in err.splitlines()] == named
+
+
+def test_former_sensor_flag_warns_once_naming_the_new_flag(capsys):
+    code, _, err = cli(capsys, "run", "--task", "rhomboid", "--controller", "zd", "--duration", "0.01",
+                       "--noise-position", "1e-6", "--quiet")  # fmt: skip
+    assert code == 0
+    assert err.strip().splitlines() == ["etzd: warning: --noise-position is deprecated; use --position-std"]
+    code, _, err = cli(capsys, "run", "--task", "rhomboid", "--controller", "zd", "--duration", "0.01",
+                       "--set", "noise_legs=1e-6", "--quiet")  # fmt: skip
+    assert code == 0
+    assert err.strip().splitlines() == ["etzd: warning: --set noise_legs is deprecated; use leg_length_std"]
+
+
+def test_sweep_over_a_former_sensor_name_writes_the_new_column(capsys, tmp_path):
+    code, _, err = cli(capsys, "sweep", "--task", "rhomboid", "--controller", "zd", "--param", "noise_position",
+                       "--values", "0,1e-6", "--duration", "0.02", "--workers", "1", "--out", tmp_path,
+                       "--quiet")  # fmt: skip
+    assert code == 0 and "--param noise_position is deprecated; use position_std" in err
+    (csv,) = tmp_path.glob("*.csv")
+    header, *rows = csv.read_text().splitlines()
+    column = header.split(",").index("position_std")
+    assert [float(r.split(",")[column]) for r in rows] == [0.0, 1e-6]

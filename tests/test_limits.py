@@ -36,9 +36,9 @@ def _cli_error(argv, capsys, pattern: str) -> None:
         (["--duration", "1e12"], "above the limit 1e+06 s"),
         (["--lambda", "1e300"], "lambda: 1e+300 1/s is above the limit"),
         (["--gamma", "1e300"], "gamma: 1e+300 1/s is above the limit"),
-        (["--noise-position", "1e9"], "--noise-position: 1000000000.0 m is above the limit"),
-        (["--noise-orientation", "1e9"], "--noise-orientation: 1000000000.0 rad is above the limit"),
-        (["--noise-position", "0.001", "--seed", "-1"], "--seed: expected a whole number"),
+        (["--position-std", "1e9"], "--position-std: 1000000000.0 m is above the limit"),
+        (["--orientation-std", "1e9"], "--orientation-std: 1000000000.0 rad is above the limit"),
+        (["--position-std", "0.001", "--seed", "-1"], "--seed: expected a whole number"),
     ],
 )
 def test_run_beyond_a_limit_is_one_line(options, pattern, capsys):

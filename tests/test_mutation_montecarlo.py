@@ -135,6 +135,6 @@ def test_seed_lists_are_written_as_ranges_when_they_are(seeds, text):
 
 def test_a_point_is_named_by_every_configuration_column_and_rows_have_the_summary_columns():
     assert set(POINT_COLUMNS) == set(CONFIG_COLUMNS) - {"seed"}
-    assert {"task", "controller", "lambda", "noise_position"} <= set(POINT_COLUMNS)
+    assert {"task", "controller", "lambda", "position_std"} <= set(POINT_COLUMNS)
     (point,) = summarize([_row("p", 1.0), _row("p", 2.0)], [0, 1])
     assert tuple(point) == SUMMARY_COLUMNS

@@ -51,11 +51,11 @@ def test_grid_and_best_configuration():
     assert len(full) == 120 and len(trigger_settings(2)) == 24
     assert len(pareto_configs("rhomboid")) == 1 + 3 * 120
     rows = [
-        {"hold": "feedforward", "error": None, "MAPE_ratio": 1.4, "update_count": 300, "bytes_sent": 9, "MAPE": 2.0,
+        {"actuator": "feedforward", "error": None, "MAPE_ratio": 1.4, "update_count": 300, "bytes_sent": 9, "MAPE": 2.0,
          "update_ratio": 300 / 16000},
-        {"hold": "feedforward", "error": None, "MAPE_ratio": 1.6, "update_count": 100, "bytes_sent": 9, "MAPE": 3.0,
+        {"actuator": "feedforward", "error": None, "MAPE_ratio": 1.6, "update_count": 100, "bytes_sent": 9, "MAPE": 3.0,
          "update_ratio": 100 / 16000},
-        {"hold": "zoh", "error": None, "MAPE_ratio": 1.0, "update_count": 50, "bytes_sent": 9, "MAPE": 1.0,
+        {"actuator": "zoh", "error": None, "MAPE_ratio": 1.0, "update_count": 50, "bytes_sent": 9, "MAPE": 1.0,
          "update_ratio": 50 / 16000},
     ]  # fmt: skip
     best = best_configuration(rows, ("feedforward",), 0.02, 1.5)
@@ -76,7 +76,7 @@ def test_cli_writes_csv_json_png(tiny_pareto):
         rows = list(csv.DictReader(handle))
     assert tuple(rows[0]) == PARETO_COLUMNS
     assert len(rows) == len(trigger_settings(1)) * len(HOLDS)
-    assert {r["hold"] for r in rows} == set(HOLDS) and all(r["error"] == "" for r in rows)
+    assert {r["actuator"] for r in rows} == set(HOLDS) and all(r["error"] == "" for r in rows)
     summary = json.loads((tiny_pareto / "pareto-rhomboid.json").read_text())
     assert summary["reference"]["update_count"] == 400  # ZD: every sample of 0.2 s
     assert summary["front_updates"] and summary["front_bytes"]
@@ -99,14 +99,14 @@ def test_cli_is_deterministic_and_resumable(tiny_pareto, tmp_path, capsys):
 
 
 def test_cli_noisy_variant(tmp_path):
-    argv = ["pareto", "--task", "ellipse", "--out", str(tmp_path), "--noise-position", "1e-6", *TINY]
+    argv = ["pareto", "--task", "ellipse", "--out", str(tmp_path), "--position-std", "1e-6", *TINY]
     assert main(argv) == 0
     summary = json.loads((tmp_path / "pareto-ellipse-noisy.json").read_text())
     assert summary["model"]["sensor"]["position_std"] == 1e-6 and summary["model"]["sensor"]["twist"] == "difference"
 
 
 def test_cli_rejects_bad_options(tmp_path, capsys):
-    assert main(["pareto", "--task", "rhomboid", "--out", str(tmp_path), "--noise-position", "-1", *TINY]) == 2
+    assert main(["pareto", "--task", "rhomboid", "--out", str(tmp_path), "--position-std", "-1", *TINY]) == 2
     assert "error" in capsys.readouterr().err
 
 

@@ -94,7 +94,7 @@ def test_cli_pareto_condition(tmp_path, capsys):
     [
         (["--condition", "windy"], "expected a comma list of noisy, mujoco, calibration, channel, all"),
         ([], "--task is required"),
-        (["--condition", "noisy", "--noise-position", "1e-6"], "--noise-position does not apply"),
+        (["--condition", "noisy", "--position-std", "1e-6"], "--position-std does not apply"),
     ],
 )
 def test_cli_pareto_condition_bad_input(tmp_path, capsys, argv, message):

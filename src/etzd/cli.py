@@ -40,7 +40,7 @@ EXAMPLES = {
         "etzd sweep --task rhomboid --param gamma --values 5:50:5 --out sweeps/g",
         "etzd sweep --task rhomboid --controller threshold --actuator feedforward --param epsilon "
         "--values 1e-6,2e-6,4e-6 --out sweeps/eps",
-        "etzd sweep --task ellipse --gamma 25 --noise-position 1e-6 --noise-orientation 1e-6 --seeds 0:10 --out mc/",
+        "etzd sweep --task ellipse --gamma 25 --position-std 1e-6 --orientation-std 1e-6 --seeds 0:10 --out mc/",
     ],
     "pareto": ["etzd pareto --task rhomboid --points 3 --out pareto/"],
     "reproduce": ["etzd reproduce --list", "etzd reproduce --out results/ --only fig5,table2"],

@@ -11,7 +11,7 @@ from pathlib import Path
 from ..errors import EtzdError
 from .build import run_config, start_warning, sweep_grid
 from .commands import warn
-from .fields import split_fields
+from .fields import canonical, split_fields
 from .options import given
 from .runner import batch_runner
 
@@ -48,6 +48,7 @@ def sweep(args: argparse.Namespace) -> int:
     if (args.param is None) != (args.values is None):
         raise EtzdError("--param and --values go together (leave both out for one point, e.g. a Monte Carlo)")
     param = None if args.param is None else args.param.strip().replace("-", "_")
+    param = None if param is None else canonical(param, f"--param {param}")
     base = {"lam": 50.0}
     if param is None:
         names = [c.strip() for c in str(args.controller).split(",") if c.strip()]
@@ -56,7 +57,7 @@ def sweep(args: argparse.Namespace) -> int:
         configs = sweep_grid(args, param, parse_values(args.values), base)
     if seeds is not None and configs[0].sensor is None:
         raise EtzdError(
-            "--seeds: Monte Carlo needs a noisy sensor (--noise-position, --noise-orientation or --noise-legs)"
+            "--seeds: Monte Carlo needs a noisy sensor (--position-std, --orientation-std or --leg-length-std)"
         )
     warn(args, start_warning(configs[0]))
     start = time.perf_counter()
@@ -96,7 +97,7 @@ def pareto(args: argparse.Namespace) -> int:
     if args.task is None:
         raise EtzdError("--task is required (without --condition, which runs both tasks by default)")
     fields = given(args)
-    noisy = any(k in fields for k in ("noise_position", "noise_orientation", "noise_legs"))
+    noisy = any(k in fields for k in ("position_std", "orientation_std", "leg_length_std"))
     if noisy and "twist" not in fields:  # the noisy variant differences the measured poses
         args.fields = {**fields, "twist": ("difference", "--twist")}
     config, sensor, options, flags = split_fields(given(args))

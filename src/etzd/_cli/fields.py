@@ -13,6 +13,7 @@ import argparse
 import ast
 import math
 import re
+import sys
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -25,6 +26,8 @@ __all__ = [
     "run_fields",
     "SENSOR_FIELDS",
     "CLI_NAMES",
+    "RENAMED",
+    "canonical",
     "FieldAction",
     "SetAction",
     "convert",
@@ -33,15 +36,17 @@ __all__ = [
 
 #: RunConfig fields the command line spells differently (the glossary's names).
 CLI_NAMES = {"lam": "lambda"}
-#: Sensor fields under their command-line (and CSV column) names.
+#: Sensor fields under their command-line (and CSV column) names: the :class:`etzd.Sensor` field names.
 SENSOR_FIELDS = {
-    "noise_position": ("position_std", "float"),
-    "noise_orientation": ("orientation_std", "float"),
-    "noise_legs": ("leg_length_std", "float"),
+    "position_std": ("position_std", "float"),
+    "orientation_std": ("orientation_std", "float"),
+    "leg_length_std": ("leg_length_std", "float"),
     "twist": ("twist", "str"),
     "twist_filter": ("twist_filter", "float"),
     "seed": ("seed", "int | None"),
 }
+#: Former names still accepted (flag, ``--set``, ``--param``), each with a warning naming the new one.
+RENAMED = {"noise_position": "position_std", "noise_orientation": "orientation_std", "noise_legs": "leg_length_std"}
 #: Fields that no flag sets directly (``options`` are given by name, ``sensor`` by its fields).
 _COMPOSITE = {"options", "sensor", "task_options"}
 #: ``--set task.NAME=VALUE``: a keyword argument of the task's factory (``RunConfig.task_options``).
@@ -155,6 +160,17 @@ def convert(text: str, annotation: str, flag: str) -> Any:
     return text
 
 
+def canonical(name: str, flag: str) -> str:
+    """``name`` under its current spelling: a :data:`RENAMED` one becomes its new name, with a one-line
+    warning on stderr naming ``flag`` and the replacement."""
+    new = RENAMED.get(name)
+    if new is None:
+        return name
+    replacement = f"--{new.replace('_', '-')}" if flag.startswith("--") and " " not in flag else new
+    print(f"etzd: warning: {flag} is deprecated; use {replacement}", file=sys.stderr)
+    return new
+
+
 class FieldAction(argparse.Action):
     """Store a field's text under its name in ``namespace.fields`` (``{name: (text, flag)}``)."""
 
@@ -164,7 +180,8 @@ class FieldAction(argparse.Action):
 
     def __call__(self, parser, namespace, values, option_string=None) -> None:
         fields = dict(getattr(namespace, "fields", None) or {})
-        fields[self.field] = (str(values), option_string or self.option_strings[0])
+        flag = option_string or self.option_strings[0]
+        fields[canonical(self.field, flag)] = (str(values), flag)
         namespace.fields = fields
 
 
@@ -177,7 +194,8 @@ class SetAction(argparse.Action):
         if not sep or not name:
             parser.error(f"--set: expected NAME=VALUE, got {values!r}")
         fields = dict(getattr(namespace, "fields", None) or {})
-        fields[CLI_NAMES.get(name, name)] = (text.strip(), f"--set {name}")
+        flag = f"--set {name}"
+        fields[CLI_NAMES.get(name, canonical(name, flag))] = (text.strip(), flag)
         namespace.fields = fields
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 from .. import defaults
 from ..errors import EtzdError
-from .fields import FieldAction, SetAction, run_fields
+from .fields import RENAMED, FieldAction, SetAction, run_fields
 
 __all__ = [
     "Parser",
@@ -96,9 +96,11 @@ def add_timing(parser: argparse.ArgumentParser, duration: str = "the task's, 8 s
 def add_sensor(parser: argparse.ArgumentParser) -> None:
     """The sensor's fields (a noisy sensor whenever a noise or a twist other than ideal is given)."""
     group = parser.add_argument_group("sensor")
-    _field(group, "noise_position", "pose noise std, m (default: 0)", metavar="STD")
-    _field(group, "noise_orientation", "angle noise std, rad (default: 0)", metavar="STD")
-    _field(group, "noise_legs", "leg-length noise std, m (default: 0)", metavar="STD")
+    _field(group, "position_std", "pose noise std, m (default: 0)", metavar="STD")
+    _field(group, "orientation_std", "angle noise std, rad (default: 0)", metavar="STD")
+    _field(group, "leg_length_std", "leg-length noise std, m (default: 0)", metavar="STD")
+    for old in RENAMED:  # the former flags, accepted with a warning, not shown
+        _field(group, old, argparse.SUPPRESS, metavar="STD")
     _field(group, "twist", "measured twist: ideal, difference or filtered (default: ideal)")
     _field(group, "twist_filter", "time constant of the filtered twist, s (default: 0.005)", metavar="S")
     _field(group, "seed", "seed of the sensor noise (default: 0)", metavar="N")

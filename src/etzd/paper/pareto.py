@@ -36,9 +36,9 @@ def _rerun(ctx: Context, task: str, best: dict, reference: dict, **model) -> dic
         _config(task, "zd", {}, "zoh", tau=ctx.tau, duration=ctx.duration, platform=ctx.platform, **model),
         _config(
             task,
-            best["trigger"],
+            best["controller"],
             _settings_of(best),
-            best["hold"],
+            best["actuator"],
             tau=ctx.tau,
             duration=ctx.duration,
             platform=ctx.platform,

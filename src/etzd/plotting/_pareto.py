@@ -20,7 +20,7 @@ def _pareto_panel(ax: Axes, rows: Sequence[Mapping[str, Any]], x: str, front: st
     colors, markers = styles["colors"], styles["markers"]
     groups: dict[tuple[str, str], list] = {}
     for row in rows:
-        groups.setdefault((row["trigger"], row["hold"]), []).append(row)
+        groups.setdefault((row["controller"], row["actuator"]), []).append(row)
     for (trigger, hold), group in groups.items():
         ax.scatter(
             [r["MAPE"] for r in group], [r[x] for r in group], s=22, marker=markers[hold], color=colors[trigger],
@@ -89,8 +89,8 @@ def plot_pareto(
     from matplotlib.lines import Line2D
 
     rows = [r for r in rows if r.get("MAPE") is not None]
-    triggers = list(dict.fromkeys(r["trigger"] for r in rows))
-    holds = list(dict.fromkeys(r["hold"] for r in rows))
+    triggers = list(dict.fromkeys(r["controller"] for r in rows))
+    holds = list(dict.fromkeys(r["actuator"] for r in rows))
     styles = {
         "colors": dict(zip(triggers, _TRIGGER_COLORS * len(triggers), strict=False)),
         "markers": dict(zip(holds, _HOLD_MARKERS * len(holds), strict=False)),

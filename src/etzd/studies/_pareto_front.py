@@ -19,11 +19,11 @@ TARGETS = (
 
 PARETO_COLUMNS = (
     "task",
-    "trigger",
+    "controller",
     *PARAMETERS,
-    "hold",
-    "noise_position",
-    "noise_orientation",
+    "actuator",
+    "position_std",
+    "orientation_std",
     "duration",
     "update_count",
     "bytes_sent",
@@ -67,11 +67,11 @@ def _row(config: RunConfig, record: dict, reference: dict) -> dict[str, Any]:
     sensor = config.sensor
     row: dict[str, Any] = {
         "task": config.task,
-        "trigger": config.controller,
+        "controller": config.controller,
         **{p: params.get(p) for p in PARAMETERS},
-        "hold": config.actuator,
-        "noise_position": 0.0 if sensor is None else sensor.position_std,
-        "noise_orientation": 0.0 if sensor is None else sensor.orientation_std,
+        "actuator": config.actuator,
+        "position_std": 0.0 if sensor is None else sensor.position_std,
+        "orientation_std": 0.0 if sensor is None else sensor.orientation_std,
         "duration": config.duration,
         **{m: metrics.get(m) for m in ("update_count", "bytes_sent", "MAPE", "MAOE")},
         "error": record.get("error"),
@@ -112,7 +112,7 @@ def best_configuration(rows: Sequence[dict], holds: Sequence[str], share: float,
         The row with ``met``: whether it is also within ``share`` of ZD's updates; None if no row
         is within ``max_ratio``.
     """
-    fits = [r for r in rows if r["error"] is None and r["hold"] in holds and r["MAPE_ratio"] <= max_ratio]
+    fits = [r for r in rows if r["error"] is None and r["actuator"] in holds and r["MAPE_ratio"] <= max_ratio]
     if not fits:
         return None
     pick = min(fits, key=lambda r: (r["update_count"], r["bytes_sent"], r["MAPE"]))
@@ -129,18 +129,18 @@ def describe(row: dict) -> str:
     Parameters
     ----------
     row : dict
-        A study row, with ``trigger``, ``hold`` and the trigger's parameters.
+        A study row, with ``controller``, ``actuator`` and the trigger's parameters.
 
     Returns
     -------
     str
-        ``trigger (p=v, ...) + hold``.
+        ``controller (p=v, ...) + actuator``.
     """
     params = ", ".join(f"{k}={v:g}" for k, v in _settings_of(row).items())
-    return f"{row['trigger']} ({params}) + {row['hold']}"
+    return f"{row['controller']} ({params}) + {row['actuator']}"
 
 
 def _front_rows(rows: Sequence[dict], flag: str) -> list[dict]:
-    keep = ("trigger", *PARAMETERS, "hold", "update_count", "bytes_sent", "MAPE", "MAPE_ratio", "update_ratio")
+    keep = ("controller", *PARAMETERS, "actuator", "update_count", "bytes_sent", "MAPE", "MAPE_ratio", "update_ratio")
     front = sorted((r for r in rows if r[flag]), key=lambda r: (r["MAPE"], r["update_count"], r["bytes_sent"]))
     return [{k: r[k] for k in keep if r[k] is not None} for r in front]

@@ -213,7 +213,7 @@ def _study_summary(task: str, zd: RunConfig, rows: Sequence[dict], reference: di
             "runs": len(rows) + 1,
         },
         "failed": sum(r["error"] is not None for r in rows),
-        "reference": {"controller": "zd", "hold": "zoh", **reference},
+        "reference": {"controller": "zd", "actuator": "zoh", **reference},
         "front_updates": _front_rows(rows, "front_updates"),
         "front_bytes": _front_rows(rows, "front_bytes"),
         "targets": targets,
