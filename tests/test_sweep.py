@@ -237,3 +237,39 @@ def test_cli_sweep_bad_input(tmp_path, capsys, args, message):
     assert code != 0
     assert len(err.strip().splitlines()) == 1 and message in err
     assert not list(tmp_path.glob("*.csv"))
+
+
+def _rename_stored_columns(folder, rename: dict, value=None) -> int:
+    """Rewrite each stored record's CSV columns under former names (and re-seal it), as an older etzd
+    stored them; ``value`` replaces the renamed columns' values (a forgery)."""
+    import json
+
+    from etzd.batch.store import _checksum, record_json
+
+    count = 0
+    for path in sorted(folder.glob("*.json")):
+        record = json.loads(path.read_text())
+        spec = {rename.get(k, k): v if k not in rename or value is None else value for k, v in record["spec"].items()}
+        record["spec"] = spec
+        record["checksum"] = _checksum(record)
+        path.write_text(record_json(record))
+        count += 1
+    return count
+
+
+def test_a_store_with_the_former_noise_columns_resumes(tmp_path):
+    from etzd.sensors import Sensor
+
+    specs = [RunConfig("rhomboid", "zd", lam=lam, duration=DURATION, sensor=Sensor(1e-6, 2e-6)) for lam in (10, 50)]
+    first = run_sweep(specs, "lambda", tmp_path, workers=1, progress=False)
+    former = {"position_std": "noise_position", "orientation_std": "noise_orientation", "leg_length_std": "noise_legs"}
+    assert _rename_stored_columns(tmp_path / "runs", former) == 2
+    resumed = run_sweep(specs, "lambda", tmp_path, workers=1, progress=False, resume=True)
+    assert (resumed.recalled, resumed.simulated, resumed.rejected) == (2, 0, [])
+    assert resumed.csv.read_bytes() == first.csv.read_bytes()
+    assert "position_std" in resumed.csv.read_text().splitlines()[0]
+    # a former name holding another value is still another run's columns
+    _rename_stored_columns(tmp_path / "runs", {"noise_position": "noise_position"}, value=3e-6)
+    forged = run_sweep(specs, "lambda", tmp_path, workers=1, progress=False, resume=True)
+    assert forged.recalled == 0 and forged.simulated == 2 and len(forged.rejected) == 2
+    assert all("CSV columns are not its configuration's" in why for why in forged.rejected)

@@ -50,6 +50,8 @@ RECORD_SCHEMA = {
     "arrays": (dict, type(None)),
     "checksum": (str,),
 }
+#: CSV columns a stored record may name by a former name: the run is the same, its columns renamed.
+FORMER_COLUMNS = {"noise_position": "position_std", "noise_orientation": "orientation_std", "noise_legs": "leg_length_std"}
 #: Element kinds an array of a stored run may have: floats, booleans (``updated``), integers (``flags``).
 _ARRAY_KINDS = "fbiu"
 #: Bound of one stored record's JSON, bytes (a record is about 2 kB).
@@ -200,7 +202,8 @@ def _check_config(record: dict, config: RunConfig) -> None:
         name = next(n for n in names if held.get(n, "<absent>") != expected.get(n, "<absent>"))
         got, want = held.get(name, "<absent>"), expected.get(name, "<absent>")
         raise ValueError(f"holds another configuration (field {name!r} is {str(got)[:40]}, expected {str(want)[:40]})")
-    if record["spec"] != json.loads(json.dumps(config.columns(), sort_keys=True, allow_nan=False)):
+    spec = {FORMER_COLUMNS.get(name, name): value for name, value in record["spec"].items()}
+    if spec != json.loads(json.dumps(config.columns(), sort_keys=True, allow_nan=False)):
         raise ValueError("its CSV columns are not its configuration's")
 
 
