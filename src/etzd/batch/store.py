@@ -51,7 +51,11 @@ RECORD_SCHEMA = {
     "checksum": (str,),
 }
 #: CSV columns a stored record may name by a former name: the run is the same, its columns renamed.
-FORMER_COLUMNS = {"noise_position": "position_std", "noise_orientation": "orientation_std", "noise_legs": "leg_length_std"}
+FORMER_COLUMNS = {
+    "noise_position": "position_std",
+    "noise_orientation": "orientation_std",
+    "noise_legs": "leg_length_std",
+}
 #: Element kinds an array of a stored run may have: floats, booleans (``updated``), integers (``flags``).
 _ARRAY_KINDS = "fbiu"
 #: Bound of one stored record's JSON, bytes (a record is about 2 kB).
