@@ -117,10 +117,10 @@ def realtime_run(*args, **kwargs):
 
 
 def report_run(name, result, summary, offline, cpu):
-    t = result.timing.summary()
     if result is None or len(result) < 2:
         print(f"\n{name}: stopped after {0 if result is None else len(result)} periods; no figures")
         return
+    t = result.timing.summary()
     m = result.metrics
     # the same configuration simulated offline over the same samples (all of them, unless the run stopped)
     offline = etzd.simulate(PLATFORM, "rhomboid", offline[0], duration=len(result) * result.tau, actuator=offline[1])
@@ -269,8 +269,8 @@ def case_sigterm(args, key_file, tmp, figures) -> None:
         f"\nSIGTERM to etzd serve 2 s into a ZD run (watchdog 50 ms): session end {summary['end']!r} after "
         f"{summary['steps']} steps, legs still {summary['legs_still']} {summary['still_steps_after_stopping']} "
         f"steps after the ramp began ({summary['still_steps_after_stopping'] * 0.5:g} ms), within stroke "
-        f"{summary['within_stroke']}; the controller kept {len(result)} samples; etzd serve exited "
-        f"{server.returncode} {exited * 1e3:.0f} ms after the signal"
+        f"{summary['within_stroke']}; the controller kept {0 if result is None else len(result)} samples; "
+        f"etzd serve exited {server.returncode} {exited * 1e3:.0f} ms after the signal"
     )
 
 

@@ -123,6 +123,19 @@ def test_kill_9_of_the_server_ends_the_controller_with_one_line(key_file, tmp_pa
     assert 0 < rows.size < 16000
 
 
+def test_a_lead_longer_than_the_watchdog_keeps_the_session(key_file):
+    # the drive is silent from its answer to START until t'_0: the controller counts its silence from t_0
+    with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
+        hardware = UdpHexapod(("127.0.0.1", port), read_key(key_file))
+        try:
+            result = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), hardware, duration=0.25, lead=2.0)
+        finally:
+            hardware.close()
+        summary = session_summary(server, 30)
+    assert len(result) == 500 == result.update_count == summary["updates_received"]
+    assert summary["end"] == "stop" and summary["legs_still"]
+
+
 @pytest.mark.parametrize(
     ("number", "code", "word"), [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")]
 )

@@ -174,10 +174,11 @@ class UdpHexapod(HardwareInterface):
         self.other_packets += 1
         # the drive answers START with its step 0; wait for it until t_0 at most (read waits on)
         lead = max((t0 - time.perf_counter_ns()) * 1e-9, 0.0)
-        self.last_heard = time.monotonic() + lead
         deadline = time.monotonic() + lead
         while self._latest is None and time.monotonic() < deadline:
             self._take(self._receive(max(deadline - time.monotonic(), 1e-4)))
+        # the drive sends nothing between its answer to START and t'_0: the silence counts from t_0
+        self.last_heard = max(self.last_heard, deadline)
 
     def _take(self, packets) -> None:
         for packet in packets:
