@@ -63,19 +63,26 @@ def test_serve_and_control_end_to_end(key_file, tmp_path):
     assert saved["config"]["plant"] == "legs" and "timing" in saved
 
 
-def test_feedforward_upload_and_rare_updates(key_file):
+@pytest.mark.parametrize(("hold", "update_bytes"), [("feedforward", 116), ("feedforward-mean", 172),
+                                                   ("feedforward-decay", 172)])  # fmt: skip
+def test_feedforward_upload_and_rare_updates(key_file, hold, update_bytes):
     with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
         hardware = etzd.realtime.UdpHexapod(("127.0.0.1", port), read_key(key_file))
         try:
             result = run_realtime(PLATFORM, "rhomboid", etzd.ThresholdZD(50, epsilon=2e-5), hardware,
-                                  duration=0.5, actuator="feedforward")  # fmt: skip
+                                  duration=0.5, actuator=hold)  # fmt: skip
         finally:
             hardware.close()
         summary = session_summary(server, 30)
     timing = result.timing.summary()
-    assert result.update_count == timing["packets_sent"] == summary["updates_received"] < 1000
+    assert 0 < result.update_count == timing["packets_sent"] == summary["updates_received"] < 1000
     assert timing["other_packets"] >= 1 + 63 + 1  # HELLO, the 1000 rows in 63 chunks, START (and heartbeats)
     assert sum(summary["rejected"].values()) == 0 and summary["end"] == "stop"
+    # the drive played the uploaded path: a lost upload or a wrong sign leaves the 0.16 m path by far more
+    assert result.metrics["MAPE"] < 1e-3
+    # every byte accounted for: HELLO 84, the chunks 836 each, START, the heartbeats and STOP 68 each, the updates
+    heartbeats = timing["other_packets"] - (1 + 63 + 1 + 1)
+    assert timing["bytes_sent"] == 84 + 63 * 836 + 68 * (2 + heartbeats) + update_bytes * result.update_count
 
 
 def test_kill_9_of_the_controller_trips_the_watchdog(key_file):

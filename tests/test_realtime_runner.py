@@ -24,6 +24,9 @@ CASES = [
     ("threshold", etzd.ThresholdZD(50), "feedforward", "legs"),
     ("mixed", etzd.MixedZD(50, 0.05, 1e-4), "zoh", "pose"),
     ("etzd-ideal", etzd.ETZD(100, 25), "ideal", "pose"),
+    ("etzd-mean", etzd.ETZD(50, 15), "feedforward-mean", "legs"),
+    ("zd-decay", etzd.ZD(50), "feedforward-decay", "pose"),
+    ("threshold-decay", etzd.ThresholdZD(50, epsilon=2e-6), "feedforward-decay", "legs"),
 ]
 
 
@@ -105,18 +108,34 @@ def test_bad_arguments_are_one_line_errors(kwargs, message):
     [(etzd.Estimator("kalman", gain=0.02, bias_gain=5e-4), 0.0), (None, 500.0), (etzd.Estimator("kalman"), 2000.0)],
     ids=["kalman with bias", "integral", "both"],
 )
-def test_ideal_clock_equals_simulate_with_the_estimator_and_integral_action(estimator, integral_gain):
-    """The estimator stage and the integration-enhanced law run on the real-time path as in the simulator."""
-    controller = etzd.ThresholdZD(50, epsilon=2.5e-6)
-    kw = dict(duration=0.4, actuator="feedforward", estimator=estimator, integral_gain=integral_gain)
-    ref = etzd.simulate(PLATFORM, "rhomboid", controller, plant="legs", **kw)
+@pytest.mark.parametrize(("hold", "plant", "epsilon"), [("feedforward", "legs", 2.5e-6),
+                                                       ("feedforward-decay", "pose", 1e-7)])  # fmt: skip
+def test_ideal_clock_equals_simulate_with_the_estimator_and_integral_action(estimator, integral_gain, hold, plant,
+                                                                            epsilon):  # fmt: skip
+    """The estimator stage and the integration-enhanced law run on the real-time path as in the simulator
+    (with the decaying hold the estimator predicts with what the hold's sender believes it applies; on the
+    exact legs plant that hold leaves the threshold nothing to send, hence the pose plant)."""
+    controller = etzd.ThresholdZD(50, epsilon=epsilon)
+    kw = dict(duration=0.4, actuator=hold, estimator=estimator, integral_gain=integral_gain)
+    ref = etzd.simulate(PLATFORM, "rhomboid", controller, plant=plant, **kw)
     clock = SimulatedClock()
-    got = run_realtime(PLATFORM, "rhomboid", controller, SimulatedHexapod(clock, "legs"), clock=clock, **kw)
+    got = run_realtime(PLATFORM, "rhomboid", controller, SimulatedHexapod(clock, plant), clock=clock, **kw)
     for field in ARRAYS:
         np.testing.assert_array_equal(getattr(got, field), getattr(ref, field), err_msg=field)
     assert got.metrics == ref.metrics
-    plain = etzd.simulate(PLATFORM, "rhomboid", controller, plant="legs", duration=0.4, actuator="feedforward")
+    plain = etzd.simulate(PLATFORM, "rhomboid", controller, plant=plant, duration=0.4, actuator=hold)
     assert not np.array_equal(plain.u, ref.u)  # the stage did act: the equality above is not the plain run's
+
+
+def test_the_decaying_hold_on_the_drive_is_not_the_mean_one():
+    """The two period-mean holds differ on a plant the controller does not model exactly (the equality
+    with the simulator above then tests the decay, not only the mean rates)."""
+    runs = {}
+    for hold in ("feedforward-mean", "feedforward-decay"):
+        clock = SimulatedClock()
+        runs[hold] = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), SimulatedHexapod(clock, "pose"), duration=0.2,
+                                  actuator=hold, clock=clock)  # fmt: skip
+    assert not np.array_equal(runs["feedforward-mean"].u_applied, runs["feedforward-decay"].u_applied)
 
 
 def test_a_stalled_clock_wakes_late_once_and_the_runner_catches_up():
@@ -163,3 +182,22 @@ def test_a_late_feedforward_update_keeps_the_correction_it_meant():
     late.step(u, sample=0)  # sample 0's update at step 2
     np.testing.assert_allclose(on_time.applied, u, rtol=1e-12)
     np.testing.assert_allclose(late.applied, rates[2] + u - rates[0], rtol=1e-12)
+
+
+def test_a_period_mean_hold_applies_the_packet_from_its_arrival_with_the_decay_restarted():
+    """The drive's half of the period-mean holds: ``m(t_j) + c + (1 - tau lambda)^n p``, ``n`` the steps
+    since the packet arrived, whatever sample it was made for (the packet is a correction already)."""
+    from etzd.realtime.drive import Drive
+
+    tau, lam = 5e-4, 50.0
+    means = np.outer(np.arange(1, 6), [1e-3, -2e-3, 3e-3, 1e-3, -1e-3, 2e-3])  # m(t_j) for j = 0..4
+    c, p = np.full(6, 4e-3), np.array([1e-3, -1e-3, 2e-3, 0.0, 5e-4, -5e-4])
+    drive = Drive(PLATFORM, "legs", "feedforward-decay", tau, 5, means)
+    assert drive.update_size == 13
+    drive.step()
+    np.testing.assert_array_equal(drive.applied, means[0])  # nothing received yet: the path's mean rates
+    drive.step(np.concatenate([c, p, [lam]]), sample=0)  # sample 0's packet, arriving at step 1
+    for n, j in enumerate(range(1, 5)):
+        if j > 1:
+            drive.step()
+        np.testing.assert_allclose(drive.applied, means[j] + c + (1 - tau * lam) ** n * p, rtol=1e-12, atol=0)

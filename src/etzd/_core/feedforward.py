@@ -24,6 +24,10 @@ The sender's belief of what the legs apply goes into ``sig[SIG_BELIEVED]`` for t
 same sum with the packet the sender believes arrived, that is every packet it sent, ``delay``
 samples later (the channel's nominal delay is known to it, its losses are not), clipped at the speed
 limit.  It is what the legs apply unless the channel lost an update or a leg stopped at its stroke.
+
+:func:`received_mean_feedforward` is the receiving end alone, for a drive across a real network: the
+sender's half runs on the controller (this kernel), the packet ``(c, p)`` travels, the receiver's sum
+is the same expression.
 """
 
 from __future__ import annotations
@@ -103,4 +107,25 @@ def mean_feedforward(params, state, k, sig, command, fresh, applied):
     ratio = 1.0 - sig[L.SIG_TAU] * sig[L.SIG_LAMBDA]
     state[base + L.MST_RX_DECAY] = f_rx * ratio
     state[base + L.MST_TX_DECAY] = f_tx * ratio
+    return _limits_into(params, sig, applied)
+
+
+@njit(ACTUATOR_SIG, lazy=True, nrt=False)
+def received_mean_feedforward(params, state, k, sig, command, fresh, applied):
+    """The receiving end alone of :func:`mean_feedforward` (a drive's): ``command`` is a packet the sender's
+    kernel made, ``(c, p)`` (12 floats, m/s; ``state[AST_PACKET:+12]`` there), held from its arrival
+    (``fresh``) on, with its decay restarted; the legs apply ``m(t_k) + c + f p``, ``f`` decaying by
+    ``1 - tau lambda`` a sample (``lambda`` from ``sig[SIG_LAMBDA]``); FLAG_* bits.  The parameters are
+    :func:`mean_feedforward`'s (only the limits and the rows' ``m`` are read); no delay, no loss: the
+    network is the channel."""
+    row = L.MFF_ROWS + L.MFF_ROW * k
+    decay = L.AST_LINE + L.MST_RX_DECAY
+    if fresh:
+        for i in range(12):
+            state[L.AST_RX + i] = command[i]
+        state[decay] = 1.0
+    f_rx = state[decay]
+    for i in range(6):
+        applied[i] = params[row + L.MFF_MEAN + i] + state[L.AST_RX + i] + f_rx * state[L.AST_RX + 6 + i]
+    state[decay] = f_rx * (1.0 - sig[L.SIG_TAU] * sig[L.SIG_LAMBDA])
     return _limits_into(params, sig, applied)

@@ -60,7 +60,11 @@ def add_parsers(sub) -> None:
     control.add_argument(
         "--epsilon", type=float, default=None, help="the error floor of threshold and etzd-floor, m or rad"
     )
-    control.add_argument("--actuator", default="zoh", help="the drive's hold: zoh, ideal, foh or feedforward")
+    control.add_argument(
+        "--actuator",
+        default="zoh",
+        help="the drive's hold: zoh, ideal, foh, feedforward, feedforward-mean or feedforward-decay (default: zoh)",
+    )
     control.add_argument("--jacobian", default="exact", choices=["exact", "paper"], help="the law's Jacobian")
     control.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: %(default)s)")
     control.add_argument("--duration", type=float, default=None, help="run time, s (default: the task's, 8)")

@@ -3,9 +3,10 @@
 ``open`` says HELLO (answered by an ACK with the session number and the watchdog time) and
 uploads the feed-forward leg rates; ``start`` sends START; ``read`` takes every TELEMETRY packet
 waiting (each into the drive's log) and hands the newest to the runner; ``write`` sends one
-UPDATE per update and nothing else; ``idle`` sends a HEARTBEAT when nothing was sent for a fifth
-of the watchdog time, so that an event-triggered controller that sends rarely keeps the drive's
-watchdog fed; ``stop`` sends STOP and waits for the drive's STATS.
+UPDATE per update (a CORRECTION for the period-mean feed-forward holds) and nothing else; ``idle``
+sends a HEARTBEAT when nothing was sent for a fifth of the watchdog time, so that an
+event-triggered controller that sends rarely keeps the drive's watchdog fed; ``stop`` sends STOP
+and waits for the drive's STATS.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from .codec import (
     ACK,
     ACK_MESSAGES,
     ACK_OK,
+    CORRECTION,
+    CORRECTION_HOLDS,
     DRIVE_FAULT,
     DRIVE_SHUTDOWN,
     DRIVE_WATCHDOG,
@@ -92,6 +95,7 @@ class UdpHexapod(HardwareInterface):
         self.watchdog = 0.0
         self.plant_name = "drive"
         self._latest = None
+        self._update_kind = UPDATE
         self.last_packet = b""
 
     def _where(self) -> str:
@@ -152,6 +156,7 @@ class UdpHexapod(HardwareInterface):
         if status != ACK_OK:
             raise HardwareError(f"{self._where()} refused the session: {ACK_MESSAGES.get(status, status)}")
         self.session_number = ack.session
+        self._update_kind = CORRECTION if session.hold in CORRECTION_HOLDS else UPDATE
         self.receiver.reset(ack.session)
         self.seq = 0
         self.silence = self.watchdog if self.silence is None else self.silence
@@ -219,7 +224,7 @@ class UdpHexapod(HardwareInterface):
         measurement.step = step
 
     def write(self, k: int, command: np.ndarray) -> None:
-        self._send(UPDATE, k, *command)
+        self._send(self._update_kind, k, *command)
         self.packets_sent += 1
 
     def idle(self, k: int) -> None:

@@ -51,7 +51,7 @@ TAG_SIZE = 32
 FF_ROWS = 16  # rows of leg rates in one FF_CHUNK packet
 
 # Packet kinds: controller -> drive, then drive -> controller.
-HELLO, FF_CHUNK, START, UPDATE, HEARTBEAT, STOP = 1, 2, 3, 4, 5, 6
+HELLO, FF_CHUNK, START, UPDATE, HEARTBEAT, STOP, CORRECTION = 1, 2, 3, 4, 5, 6, 7
 ACK, TELEMETRY, STATS = 101, 102, 103
 KINDS = {
     HELLO: "hello",
@@ -60,11 +60,12 @@ KINDS = {
     UPDATE: "update",
     HEARTBEAT: "heartbeat",
     STOP: "stop",
+    CORRECTION: "correction",
     ACK: "ack",
     TELEMETRY: "telemetry",
     STATS: "stats",
 }
-TO_DRIVE = frozenset({HELLO, FF_CHUNK, START, UPDATE, HEARTBEAT, STOP})
+TO_DRIVE = frozenset({HELLO, FF_CHUNK, START, UPDATE, HEARTBEAT, STOP, CORRECTION})
 TO_CONTROLLER = frozenset({ACK, TELEMETRY, STATS})
 
 #: Rejection reasons, in the order of the counters a STATS packet carries.
@@ -98,6 +99,9 @@ PAYLOADS = {
     UPDATE: struct.Struct("<I4x6d"),
     HEARTBEAT: struct.Struct("<I4x"),
     STOP: struct.Struct("<I4x"),
+    # sample k, 4 pad, the update of the period-mean feed-forward holds as their sender made it: the held
+    # correction c and the decaying one p (6 leg velocities each, m/s; p = 0 without decay), the law's lambda (1/s)
+    CORRECTION: struct.Struct("<I4x13d"),
     # status (ACK_*), 3 pad, FF chunks expected, watchdog (s), the HELLO's session field echoed, 4 pad,
     # the drive's plant name (ASCII, NUL-padded)
     ACK: struct.Struct("<B3xIdI4x16s"),
@@ -110,7 +114,12 @@ PAYLOADS = {
     STATS: struct.Struct(f"<IIIIdd{len(REASONS)}I"),
 }
 
-HOLD_CODES = {"zoh": 0, "ideal": 1, "foh": 2, "feedforward": 3}
+HOLD_CODES = {"zoh": 0, "ideal": 1, "foh": 2, "feedforward": 3, "feedforward-mean": 4, "feedforward-decay": 5}
+#: The holds that upload the path's leg rates at set-up (FF_CHUNK): the feed-forward one ``l_dot_d(t_j)``, the
+#: period-mean ones ``(l_d(t_(j+1)) - l_d(t_j)) / tau``.
+UPLOAD_HOLDS = frozenset({"feedforward", "feedforward-mean", "feedforward-decay"})
+#: The holds whose updates are CORRECTION packets (the rest send UPDATE, the command ``u``).
+CORRECTION_HOLDS = frozenset({"feedforward-mean", "feedforward-decay"})
 ACK_OK, ACK_BUSY, ACK_PLATFORM, ACK_HOLD, ACK_TAU, ACK_UPLOAD = 0, 1, 2, 3, 4, 5
 ACK_MESSAGES = {
     ACK_BUSY: "the drive is busy with another session",

@@ -4,8 +4,11 @@
 server (``etzd serve``) both run: at step ``j`` the hold kernel of :mod:`etzd._core.actuators`
 turns the last command received into leg velocities within the speed and stroke limits, and the
 plant kernel advances one period -- the simulator's actuator and plant stages, called one step
-at a time.  The hold sees in its signals only what a drive knows: ``t_j``, ``tau`` and the leg
-lengths.  :meth:`Drive.stop_step` ramps the leg velocities linearly to zero (the watchdog, and
+at a time.  The period-mean feed-forward holds (``"feedforward-mean"``, ``"feedforward-decay"``) run
+their receiving end alone (:func:`etzd._core.feedforward.received_mean_feedforward`): their update is
+the packet their sender's kernel made on the controller, ``(c, p, lambda)``.  The hold sees in its
+signals only what a drive knows: ``t_j``, ``tau``, the leg lengths (and the law's ``lambda`` of the
+last packet).  :meth:`Drive.stop_step` ramps the leg velocities linearly to zero (the watchdog, and
 the end of the path) through the zero-order hold, so the limits still hold while stopping.
 """
 
@@ -14,11 +17,13 @@ from __future__ import annotations
 import numpy as np
 
 from .._core import actuators as hold_kernels
+from .._core import feedforward as feedforward_kernels
 from .._core import layout as L
 from .._core.jit import ensure_compiled
 from ..actuators import Hold, get_actuator
 from ..errors import EtzdError
 from ..plants import get_plant
+from .codec import CORRECTION_HOLDS, UPLOAD_HOLDS
 
 __all__ = ["Drive"]
 
@@ -32,13 +37,14 @@ class Drive:
     plant : str or Plant
         ``"legs"``, ``"pose"``, ``"mujoco"`` or a :class:`etzd.plants.Plant`.
     hold : str
-        ``"zoh"``, ``"ideal"``, ``"foh"`` or ``"feedforward"``.
+        ``"zoh"``, ``"ideal"``, ``"foh"``, ``"feedforward"``, ``"feedforward-mean"`` or ``"feedforward-decay"``.
     tau : float
         The period, s.
     samples : int
-        Steps of the session; the feed-forward hold plays ``leg_rates`` for these.
+        Steps of the session; the feed-forward holds play ``leg_rates`` for these.
     leg_rates : ndarray (samples * 6,), optional
-        The path's leg rates ``l_dot_d(t_j)``, m/s (the feed-forward hold's upload).
+        The upload, m/s: the path's leg rates ``l_dot_d(t_j)`` (``"feedforward"``) or its period-mean
+        leg rates ``(l_d(t_(j+1)) - l_d(t_j)) / tau`` (the period-mean holds).
     pose0 : ndarray (6,), optional
         The initial pose (home by default).
     jacobian : int
@@ -54,14 +60,21 @@ class Drive:
         self.samples = int(samples)
         self.actuator = get_actuator(hold)
         limits = Hold.params(self.actuator, platform, self.tau)
-        if self.actuator.name == "feedforward":
+        name = self.actuator.name
+        self.corrections = name in CORRECTION_HOLDS
+        if name == "feedforward":
             self.params = np.concatenate([limits, np.zeros(6 * self.samples)])
-            if leg_rates is not None:
-                self.set_leg_rates(leg_rates)
+        elif self.corrections:  # the sender's layout (layout.MFF_*), of which the receiver reads the limits and m
+            self.params = np.concatenate([limits, np.zeros(L.MFF_ROWS - L.ACT_SIZE + L.MFF_ROW * self.samples)])
         else:
             self.params = limits
+        if leg_rates is not None and name in UPLOAD_HOLDS:
+            self.set_leg_rates(leg_rates)
         self.stop_params = limits.copy()
-        self.kernel = ensure_compiled(self.actuator.kernel_function)
+        kernel = feedforward_kernels.received_mean_feedforward if self.corrections else self.actuator.kernel_function
+        self.kernel = ensure_compiled(kernel)
+        #: floats in an update: the command ``u`` (6), or a period-mean hold's packet ``(c, p, lambda)`` (13)
+        self.update_size = 13 if self.corrections else 6
         self.stop_kernel = ensure_compiled(hold_kernels.hold)
         self.state = self.actuator.new_state()
         self.stop_state = np.zeros(L.AST_LINE)
@@ -74,18 +87,22 @@ class Drive:
         self.out = np.ascontiguousarray(out, float)
         self.sig = np.zeros(L.SIG_SIZE)
         self.sig[L.SIG_TAU] = self.tau
-        self.command = np.zeros(6)
+        self.command = np.zeros(self.update_size)
         self.applied = np.zeros(6)
         self.flags = 0
         self.step_index = 0  # steps taken: the output is the state at t_(step_index)
         self._stop_from = None
 
     def set_leg_rates(self, leg_rates) -> None:
-        """The feed-forward hold's path, ``l_dot_d(t_j)`` for every step: (samples * 6,) or (samples, 6), m/s."""
+        """The feed-forward holds' upload for every step (``leg_rates`` above): (samples * 6,) or (samples, 6), m/s."""
         rates = np.ascontiguousarray(leg_rates, float).ravel()
         if rates.size != 6 * self.samples:
-            raise EtzdError(f"feedforward: {rates.size // 6} rows of leg rates for {self.samples} samples")
-        self.params[L.ACT_FF :] = rates
+            raise EtzdError(f"{self.actuator.name}: {rates.size // 6} rows of leg rates for {self.samples} samples")
+        if self.corrections:
+            rows = self.params[L.MFF_ROWS :].reshape(self.samples, L.MFF_ROW)
+            rows[:, L.MFF_MEAN : L.MFF_MEAN + 6] = rates.reshape(self.samples, 6)
+        else:
+            self.params[L.ACT_FF :] = rates
 
     def _signals(self) -> None:
         self.sig[L.SIG_T] = self.step_index * self.tau
@@ -97,13 +114,14 @@ class Drive:
         return int(status)
 
     def step(self, command=None, sample: int | None = None) -> int:
-        """One period with the hold: ``command`` (6,) is a new update (None: hold the last); a status.
+        """One period with the hold: ``command`` (:attr:`update_size`,) is a new update (None: hold the
+        last); a status.
 
         ``sample`` is the sample ``k`` the update was computed for (this step by default).  The
         feed-forward hold keeps the correction the update meant, ``c = u_k - l_dot_d(t_k)``, also
         when it arrives at a later step ``j`` (as the simulator's delayed channel does), and plays
-        ``l_dot_d(t_j) + c``.  Past the session's samples, or once :meth:`stop_step` ran, the drive
-        stops instead.
+        ``l_dot_d(t_j) + c``; a period-mean hold's packet is that correction already, held from its
+        arrival on.  Past the session's samples, or once :meth:`stop_step` ran, the drive stops instead.
         """
         if self.step_index >= self.samples or self._stop_from is not None:
             return self.stop_step()
@@ -111,6 +129,8 @@ class Drive:
         fresh = command is not None
         if fresh:
             self.command[:] = command
+            if self.corrections:
+                self.sig[L.SIG_LAMBDA] = self.command[12]
             late = sample is not None and 0 <= sample < self.step_index
             if late and self.actuator.name == "feedforward":  # the kernel subtracts l_dot_d(t_j)
                 ff = L.ACT_FF

@@ -6,7 +6,8 @@ A drive is reached through an object with these methods, called by
     open(session)          once: the session's period, samples, hold, the feed-forward upload
     start(t0)              once: the session's t_0 on the runner's clock (ns)
     read(measurement)      every period, at t_k: fill the measurement of the drive's latest step
-    write(k, command)      at an update: send the command (6 leg velocities, m/s) of sample k
+    write(k, command)      at an update: send the command (6 leg velocities, m/s) of sample k; for the
+                           period-mean feed-forward holds the packet their sender made (c, p, lambda)
     idle(k)                at every other sample (a link sends its heartbeats here)
     stop(k)                once, after the last sample: end the session, collect the drive's counts
     close()                always, also after an error
@@ -46,9 +47,11 @@ class Session:
     samples : int
         Samples of the run, ``N``.
     hold : str
-        The hold's name (``"zoh"``, ``"ideal"``, ``"foh"``, ``"feedforward"``).
+        The hold's name (``"zoh"``, ``"ideal"``, ``"foh"``, ``"feedforward"``, ``"feedforward-mean"``,
+        ``"feedforward-decay"``).
     leg_rates : ndarray (N * 6,) or None
-        The feed-forward hold's upload, ``l_dot_d(t_k)`` row by row, m/s.
+        The feed-forward holds' upload, row by row, m/s: ``l_dot_d(t_k)`` (``"feedforward"``), the
+        period-mean leg rates ``(l_d(t_(k+1)) - l_d(t_k)) / tau`` (the period-mean holds).
     jacobian : int
         Jacobian kind of the run (the ``"pose"`` plant's), ``layout.KIND_*``.
     """
@@ -177,6 +180,7 @@ class SimulatedHexapod(HardwareInterface):
         self.drive = Drive(session.platform, self.plant, session.hold, session.tau, session.samples,
                            session.leg_rates, self.initial_pose, session.jacobian)  # fmt: skip
         self.plant_name = self.drive.plant_name
+        self._command = np.zeros(self.drive.update_size)
         self._tau_ns = round(session.tau * 1e9)
 
     def start(self, t0: int) -> None:

@@ -4,7 +4,9 @@
 its Python definition, which calls the same compiled measurement, trigger and law kernels --
 with two Python stages in place of the actuator and the plant:
 
-* the *link* (actuator stage): on an update ``hardware.write(k, u)``, otherwise ``hardware.idle(k)``;
+* the *link* (actuator stage): on an update ``hardware.write(k, u)``, otherwise ``hardware.idle(k)``
+  (the period-mean feed-forward holds run their own kernel here, the sender's half of the hold, and
+  write the packet it made, ``(c, p, lambda)``, which the drive's half applies);
 * the *clock* (plant stage): wait for ``t_(k+1)`` (sleep, then spin), then ``hardware.read(...)``
   into the loop's plant output, which the loop measures at the next sample; a reading of another
   step than ``k + 1`` is carried to ``t_(k+1)`` with the drive's twist (:meth:`_Record.take`).
@@ -30,7 +32,7 @@ from ..geometry import StewartPlatform
 from ..plan import plan_run
 from ..plants import Plant
 from .clock import WallClock, collector_paused
-from .codec import HOLD_CODES
+from .codec import CORRECTION_HOLDS, HOLD_CODES
 from .interface import DriveLog, HardwareError, HardwareInterface, Measurement, Session
 from .timing import RealtimeResult, RealtimeTiming
 
@@ -90,7 +92,7 @@ def run_realtime(
         Control period, s.
     duration : float, optional
         Run time, s (the task's by default); ``N = round(duration / tau)`` samples.
-    actuator : {"zoh", "ideal", "foh", "feedforward"}
+    actuator : {"zoh", "ideal", "foh", "feedforward", "feedforward-mean", "feedforward-decay"}
         The hold the drive applies (its channel is the network: no simulated delay or loss).
     jacobian : {"exact", "paper"}
         The law's Jacobian.
@@ -134,7 +136,7 @@ def run_realtime(
     tau, n, kind, actuator = plan.tau, plan.samples, plan.kind, plan.actuator
     pose_d, twist_d = plan.pose_desired, plan.twist_desired
     act_params = np.ascontiguousarray(actuator.params(platform, tau, pose_d, twist_d), float)
-    leg_rates = act_params[L.ACT_FF :] if actuator.name == "feedforward" else None
+    leg_rates = _upload(actuator.name, act_params, n)
     clock = WallClock() if clock is None else clock
     tau_ns = round(tau * 1e9)
     estimator = plan.estimator
@@ -146,7 +148,19 @@ def run_realtime(
     log = _Record(n)
     measurement = Measurement()
 
+    sender = ensure_compiled(actuator.kernel_function) if actuator.name in CORRECTION_HOLDS else None
+    packet = np.zeros(13)
+
     def link(ap, ast, k, sig, command, fresh, applied):
+        if sender is not None:  # the hold's own kernel makes the packet (and sig[SIG_BELIEVED], for the estimator)
+            sender(ap, ast, k, sig, command, fresh, applied)
+            if fresh:
+                packet[:12] = ast[L.AST_PACKET : L.AST_PACKET + 12]
+                packet[12] = sig[L.SIG_LAMBDA]
+                hardware.write(k, packet)
+            else:
+                hardware.idle(k)
+            return 0
         if fresh:
             hardware.write(k, command)
         else:
@@ -165,10 +179,15 @@ def run_realtime(
     estimator_params = plan.estimator_params()
 
     def stage_data(trigger_state):
-        return (np.ascontiguousarray(trigger.params, float), trigger_state, act_params, np.zeros(1), np.zeros(1),
+        act_state = actuator.new_state() if sender is not None else np.zeros(1)
+        return (np.ascontiguousarray(trigger.params, float), trigger_state, act_params, act_state, np.zeros(1),
                 np.zeros(1), estimator_params, estimator.new_state())  # fmt: skip
 
     _warm_up(plan, stages, stage_data(controller.state.copy()))
+    if sender is not None:
+        sig = np.zeros(L.SIG_SIZE)
+        sig[L.SIG_TAU] = tau
+        sender(act_params, actuator.new_state(), 0, sig, np.zeros(6), True, np.zeros(6))
     hardware.log = DriveLog(n)
     hardware.open(Session(platform, tau, n, actuator.name, leg_rates, kind))
     params = plan.params()
@@ -201,6 +220,17 @@ def run_realtime(
         raise RealtimeError(f"the run stopped at step {int(status[1])}: {L.STATUS_MESSAGES[int(status[0])]}",
                             result=result, step=int(status[1]))  # fmt: skip
     return result
+
+
+def _upload(hold: str, act_params: np.ndarray, n: int) -> np.ndarray | None:
+    """What the drive's hold gets at set-up, (n * 6,) m/s: the feed-forward hold's ``l_dot_d(t_k)``, the
+    period-mean holds' ``m(t_k)`` (layout ``MFF_*``); None for the others."""
+    if hold == "feedforward":
+        return act_params[L.ACT_FF :]
+    if hold in CORRECTION_HOLDS:
+        rows = act_params[L.MFF_ROWS :].reshape(n, L.MFF_ROW)
+        return np.ascontiguousarray(rows[:, L.MFF_MEAN : L.MFF_MEAN + 6]).ravel()
+    return None
 
 
 def _warm_up(plan, stages, stage_data) -> None:

@@ -41,6 +41,8 @@ from .codec import (
     ACK_PLATFORM,
     ACK_TAU,
     ACK_UPLOAD,
+    CORRECTION,
+    CORRECTION_HOLDS,
     DRIVE_FAULT,
     DRIVE_FINISHED,
     DRIVE_RUNNING,
@@ -57,6 +59,7 @@ from .codec import (
     TELEMETRY,
     TO_DRIVE,
     UPDATE,
+    UPLOAD_HOLDS,
     Codec,
     Receiver,
     platform_digest,
@@ -77,15 +80,16 @@ class _Session:
 
     def __init__(self, number: int, peer, tau: float, samples: int, hold: str) -> None:
         self.number, self.peer, self.tau, self.samples, self.hold = number, peer, tau, samples, hold
-        self.leg_rates = np.zeros(samples * 6) if hold == "feedforward" else None
-        self.chunks = -(-samples // FF_ROWS) if hold == "feedforward" else 0
+        self.leg_rates = np.zeros(samples * 6) if hold in UPLOAD_HOLDS else None
+        self.chunks = -(-samples // FF_ROWS) if hold in UPLOAD_HOLDS else 0
         self.have = np.zeros(self.chunks, dtype=bool)
         self.seq = 0
         self.updates = 0
         self.late = 0  # updates of sample k applied at a step after k
         self.stamp_offset = 0  # ns: this clock minus the controller's, plus the least transit time
         self.t0 = 0  # the controller's t_0 on the controller's clock, ns
-        self.pending: list[tuple] = []  # updates received for later steps (sample k, u...)
+        self.pending: list[tuple] = []  # updates received for later steps (sample k, u... or c, p, lambda)
+        self.update_kind = CORRECTION if hold in CORRECTION_HOLDS else UPDATE  # the hold's kind of update
         self.still_at = None  # when the legs stood still after stopping began (time.monotonic)
         self.still_after = None  # steps from the start of stopping to legs standing still
         self.drive: Drive | None = None
@@ -134,7 +138,7 @@ class DriveServer:
         """Load every hold's kernels and the plant's before the first session's first period."""
         for hold in HOLD_CODES:
             drive = Drive(self.platform, self.plant, hold, 5e-4, 2, np.zeros(12))
-            drive.step(np.zeros(6))
+            drive.step(np.zeros(drive.update_size))
             drive.step()
             drive.stop_step()
 
@@ -195,7 +199,7 @@ class DriveServer:
         index, rows, *values = packet.fields
         session = self.session
         first = index * FF_ROWS
-        if session.hold != "feedforward" or index >= session.chunks or rows != min(FF_ROWS, session.samples - first):
+        if session.hold not in UPLOAD_HOLDS or index >= session.chunks or rows != min(FF_ROWS, session.samples - first):
             self.receiver.refuse("value")
             return
         session.leg_rates[6 * first : 6 * (first + rows)] = values[: 6 * rows]
@@ -253,7 +257,7 @@ class DriveServer:
         tau_ns = round(session.tau * 1e9)
         drive = session.drive
         half = drive.ramp_steps
-        if session.hold == "feedforward":
+        if session.hold in UPLOAD_HOLDS:
             drive.set_leg_rates(session.leg_rates)
         # t'_j = t_j + tau / 2 on this clock; the offset between the clocks (plus the least transit
         # time) is the least of (arrival - stamp) over the session's packets, let rise by OFFSET_LEAK
@@ -307,7 +311,7 @@ class DriveServer:
         for packet, _, arrival in self.port.packets():
             session.last_valid = time.monotonic()
             session.stamp_offset = min(session.stamp_offset, arrival - round(packet.stamp * 1e9))
-            if packet.kind == UPDATE and state == DRIVE_RUNNING:
+            if packet.kind == session.update_kind and state == DRIVE_RUNNING:
                 pending.append(packet.fields)
                 if len(pending) > MAX_PENDING:
                     del pending[0]
