@@ -149,6 +149,22 @@ def report_run(name, result, summary, offline, cpu):
     print(f"  CPU: controller {cpu[0]:.2f} s, drive {cpu[1]:.2f} s (user + system)")
 
 
+def report_windows(result, windows: dict) -> None:
+    """Tracking against offline, late applications and the worst wake-up in each time window of a ZD run."""
+    offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=len(result) * result.tau)
+    e, o = np.abs(result.error), np.abs(offline.error)
+    late = np.any(result.u_applied != result.u, axis=1)  # ZD updates every sample: applied at a later step
+    t = result.timing
+    for name, (start, end) in windows.items():
+        rows = slice(round(start / result.tau), round(end / result.tau))
+        print(
+            f"  {name} ({start:g}-{end:g} s): MAPE x{e[rows, :3].max() / o[rows, :3].max():.2f}, MAOE "
+            f"x{e[rows, 3:].max() / o[rows, 3:].max():.2f} of offline there; updates applied late "
+            f"{int(late[rows].sum())}, stale readings {int(np.count_nonzero(t.lag[rows]))}, the controller's "
+            f"worst wake-up {t.jitter[rows].max() * 1e3:.2f} ms late"
+        )
+
+
 def kill_controller(key_file, priority, tmp: Path) -> None:
     with drive_process(key_file, "--sessions", "1", "--watchdog", "50", *rt_args(priority)) as (server, port):
         control = subprocess.Popen(
@@ -225,6 +241,9 @@ def case_fuzz(args, key_file, tmp, figures) -> None:
         flood_rate=args.flood_rate, flood_processes=args.flood_processes,
     )  # fmt: skip
     report_run("ZD with the fuzzing client and a flood", result, summary, (etzd.ZD(50), "zoh"), cpu)
+    if result is not None and len(result) > 1:
+        report_windows(result, {"before the flood": (0.0, 0.5), "during the flood": (0.5, 2.5),
+                                "after it": (2.5, len(result) * result.tau)})  # fmt: skip
     counted = sum(summary["rejected"].values())
     nonzero = {k: v for k, v in summary["rejected"].items() if v}
     expected = hardware.bad_sent + flooded[0]

@@ -10,8 +10,9 @@ system); the load average first.  Asserts nothing.
 The variants: the default (sleep, then spin the last 200 us); sleep only (spin 0); spin 450 us of
 the 500; pinned to one core (``os.sched_setaffinity``); ``nice -10`` (a larger share of the CPU
 under the normal scheduler; needs the privilege, or an RLIMIT_NICE); SCHED_FIFO priority 10 (the
-reference; needs the privilege).  Every variant runs with the garbage collector paused and the
-timer slack at 1 ns, as every real-time run does.
+reference; needs the privilege, or an RLIMIT_RTPRIO of 10 or more); SCHED_RR (the same limit);
+SCHED_BATCH (no privilege: the scheduler treats the loop as a batch job).  Every variant runs with
+the garbage collector paused and the timer slack at 1 ns, as every real-time run does.
 """
 
 from __future__ import annotations
@@ -37,6 +38,8 @@ VARIANTS = {
     "nice -10 + sleep only": {"spin_us": 0, "nice": -10},
     "slice 0.1 ms + sleep only": {"spin_us": 0, "slice_us": 100},
     "slice 0.1 ms + spin 50 us": {"spin_us": 50, "slice_us": 100},
+    "SCHED_RR 10 + spin 50 us": {"spin_us": 50, "rr": 10},
+    "SCHED_BATCH + sleep only": {"spin_us": 0, "batch": True},
 }
 
 
@@ -70,6 +73,10 @@ def child(variant: dict, duration: float) -> None:
         set_slice(variant["slice_us"] * 1000)
     if "fifo" in variant:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(variant["fifo"]))
+    if "rr" in variant:
+        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(variant["rr"]))
+    if "batch" in variant:
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
     import etzd
     from etzd.realtime import SimulatedHexapod, WallClock, run_realtime
 

@@ -93,3 +93,26 @@ def test_a_second_server_on_the_port_is_refused(port):
     codec = C.Codec(KEY)
     with pytest.raises(OSError):
         DrivePort(port.address, codec, C.Receiver(codec, C.TO_DRIVE), WallClock())
+
+
+@linux_only
+@pytest.mark.parametrize(("spin_ns", "window"), [(0, 0), (0, 1_000_000), (200_000, 0)],
+                         ids=["waiting on the socket", "listening window", "clock's spin"])  # fmt: skip
+def test_the_wait_before_a_step_takes_the_controller_and_drains_the_strangers(port, spin_ns, window):
+    """Whether it spins (a real-time policy) or blocks on the session's socket (a clock that only sleeps),
+    the wait returns at its deadline or after, with the controller's datagrams read and the strangers' drained."""
+    controller, stranger = _client(port), _client(port)
+    try:
+        port.clock = WallClock(spin_ns)
+        port.open_session(controller.getsockname())
+        port.receiver.reset(9)
+        controller.send(C.Codec(KEY).encode(C.UPDATE, 9, 1, 0.0, 0, *([0.1] * 6)))
+        for data in flood_pool(5):
+            stranger.send(data)
+        due = port.clock.now() + 2_000_000
+        assert port.wait_polling(due, window) >= due
+        assert port.drained == 5 and _counts(port) == {"sender": 5}
+        assert [p.kind for p, _, _ in port.packets()] == [C.UPDATE]
+    finally:
+        controller.close()
+        stranger.close()

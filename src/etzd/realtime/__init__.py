@@ -3,8 +3,8 @@
 :func:`run_realtime` runs the simulator's loop at a fixed period on a clock against a
 :class:`HardwareInterface`: :class:`SimulatedHexapod` in process, or :class:`UdpHexapod`, the
 client of a drive served by :class:`DriveServer` (``etzd serve``).  Packets are signed with
-HMAC-SHA256 (:mod:`etzd.realtime.codec`; the key file: :mod:`etzd.realtime.keys`).  Nothing here
-is imported by ``import etzd``.
+HMAC-SHA256 over a shared key (:func:`read_key`, :func:`new_key`); their format is documented in the
+real-time guide.  Nothing here is imported by ``import etzd``.
 """
 
 import importlib

@@ -15,6 +15,7 @@ dropped as it is read.
 from __future__ import annotations
 
 import os
+import select
 import socket
 import sys
 import time
@@ -205,14 +206,30 @@ class DrivePort:
         """Sleep, then spin until ``due`` (ns) taking datagrams as they arrive (and draining the
         listening socket, :data:`DRAIN_PER_POLL` at a time); the time woken.  It spins the clock's
         spin or ``window`` ns, whichever is longer: a datagram read while spinning is stamped when
-        it arrived, one that arrives during the sleep only when the sleep ends."""
+        it arrived, one that arrives during the sleep only when the sleep ends.  With neither (a
+        clock that only sleeps: the normal scheduler, where spinning costs the process its share)
+        it waits on the session's socket instead, woken by each datagram of the controller (stamped
+        then), and drains the listening socket once a wake-up."""
         remaining = due - self.clock.now()
         spin = max(self.clock.spin_ns, window)
+        if spin == 0 and self.session_sock is not None:
+            return self._wait_selecting(due)
         if remaining > spin:
             time.sleep((remaining - spin) * 1e-9)
-        while True:
+        while True:  # what arrived is taken at least once, also when the sleep ended late
+            self.poll()
+            self.drain(DRAIN_PER_POLL)
             now = self.clock.now()
             if now >= due:
                 return now
+
+    def _wait_selecting(self, due: int) -> int:
+        """Block on the session's socket until ``due`` (ns), reading what arrives; the time woken."""
+        sock = [self.session_sock]
+        while True:
             self.poll()
             self.drain(DRAIN_PER_POLL)
+            now = self.clock.now()
+            if now >= due:
+                return now
+            select.select(sock, [], [], (due - now) * 1e-9)

@@ -92,7 +92,9 @@ def _scheduling(args: argparse.Namespace):
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
         except (OSError, AttributeError) as exc:
-            raise EtzdError(f"--rt-priority {args.rt_priority}: SCHED_FIFO refused ({exc})") from None
+            raise EtzdError(f"--rt-priority {args.rt_priority}: SCHED_FIFO refused ({exc}); without root it needs an "
+                            f"RLIMIT_RTPRIO of {args.rt_priority} or more (limits.conf rtprio, systemd LimitRTPRIO=)"
+                            ) from None  # fmt: skip
     if args.spin is None:
         return WallClock()
     if not 0.0 <= args.spin <= 1e6:

@@ -55,7 +55,8 @@ class WallClock:
     ----------
     spin_ns : int, optional
         How long before a deadline :meth:`wait_until` stops sleeping and spins, ns
-        (:func:`default_spin_ns` by default: the policy's, when the clock is made).
+        (by default 50 us under a real-time policy, SCHED_FIFO or SCHED_RR, and 0 otherwise: the
+        process's policy when the clock is made).
     """
 
     ideal = False
@@ -70,7 +71,18 @@ class WallClock:
         return time.perf_counter_ns()
 
     def wait_until(self, deadline: int) -> int:
-        """Return at ``deadline`` (ns) or as soon after it as the machine allows; the time woken."""
+        """Return at ``deadline`` or as soon after it as the machine allows.
+
+        Parameters
+        ----------
+        deadline : int
+            ns on this clock.
+
+        Returns
+        -------
+        int
+            The time woken, ns.
+        """
         now = time.perf_counter_ns()
         remaining = deadline - now
         if remaining > self.spin_ns:
@@ -81,7 +93,7 @@ class WallClock:
 
 
 class SimulatedClock:
-    """An ideal clock: :meth:`wait_until` advances it to the deadline at once.
+    """An ideal clock: :meth:`~etzd.realtime.SimulatedClock.wait_until` advances it to the deadline at once.
 
     Parameters
     ----------
@@ -106,6 +118,18 @@ class SimulatedClock:
         return self._now
 
     def wait_until(self, deadline: int) -> int:
+        """Advance to ``deadline`` at once (and by a stall's length, when one is due).
+
+        Parameters
+        ----------
+        deadline : int
+            ns on this clock.
+
+        Returns
+        -------
+        int
+            The time woken, ns.
+        """
         self._now = max(self._now, int(deadline))
         if self._first is None:
             self._first = int(deadline)

@@ -39,7 +39,7 @@ class HardwareError(EtzdError):
 class Session:
     """What the controller tells the drive before a run.
 
-    Attributes
+    Parameters
     ----------
     platform : StewartPlatform
     tau : float
@@ -68,7 +68,7 @@ class Session:
 class Measurement:
     """One reading of the drive, filled in place by ``read``.
 
-    Attributes
+    Parameters
     ----------
     out : ndarray (layout.OUT_SIZE,)
         Pose (6; m, rad), twist (6; what the applied velocities produce there) and leg lengths
@@ -125,29 +125,82 @@ class HardwareInterface:
         self.log = DriveLog(0)  # set by the runner before open()
 
     def open(self, session: Session) -> None:
+        """Receive the session (once, before :meth:`start`).
+
+        Parameters
+        ----------
+        session : Session
+            The platform, period, samples, hold and the feed-forward holds' upload.
+        """
         raise NotImplementedError
 
     def start(self, t0: int) -> None:
+        """Start the session (once).
+
+        Parameters
+        ----------
+        t0 : int
+            The session's ``t_0`` on the runner's clock, ns (a little ahead: the drive's set-up margin).
+        """
         raise NotImplementedError
 
     def read(self, measurement: Measurement) -> None:
+        """Fill ``measurement`` with the drive's latest step (every period, at ``t_k``).
+
+        Parameters
+        ----------
+        measurement : Measurement
+            Filled in place: ``out``, ``applied``, ``flags``, ``step``.
+
+        Raises
+        ------
+        HardwareError
+            The drive is gone, stopped its legs, or failed.
+        """
         raise NotImplementedError
 
     def write(self, k: int, command: np.ndarray) -> None:
+        """Send sample ``k``'s update.
+
+        Parameters
+        ----------
+        k : int
+            The sample it was computed for.
+        command : ndarray (6,) or (13,)
+            The command ``u`` (6 leg velocities, m/s); for the period-mean feed-forward holds the packet
+            their sender made, the held and the decaying correction (6 + 6, m/s) and the law's ``lambda`` (1/s).
+
+        Raises
+        ------
+        HardwareError
+            The drive is gone.
+        """
         raise NotImplementedError
 
     def idle(self, k: int) -> None:
-        """Nothing to send at sample ``k``."""
+        """Nothing to send at sample ``k``.
+
+        Parameters
+        ----------
+        k : int
+            The sample.
+        """
 
     def stop(self, k: int) -> None:
-        """End the session after sample ``k``."""
+        """End the session after sample ``k``; put the drive's counts in ``drive_stats``.
+
+        Parameters
+        ----------
+        k : int
+            The last sample.
+        """
 
     def close(self) -> None:
         """Release what the interface holds; safe to call twice."""
 
 
 class SimulatedHexapod(HardwareInterface):
-    """An in-process drive on the runner's clock: the hold and the plant (:class:`Drive`).
+    """An in-process drive on the runner's clock: the hold and the plant, stepped as ``etzd serve`` steps them.
 
     ``read`` first steps the drive to the period the clock is in (every whole period since
     ``t_0``; a late reader finds the legs moved on with the held command), so on a
@@ -155,11 +208,12 @@ class SimulatedHexapod(HardwareInterface):
 
     Parameters
     ----------
-    plant : str or Plant
-        The plant (``"legs"`` by default).
     clock : WallClock or SimulatedClock
         The runner's clock (the same object).
+    plant : str or Plant
+        The plant (``"legs"`` by default).
     initial_pose : array_like (6,), optional
+        The legs' pose at ``t_0`` (m, rad; home by default).
     """
 
     name = "in-process"

@@ -22,7 +22,23 @@ _MAX_TEXT = 4096
 
 
 def read_key(path: str | os.PathLike) -> bytes:
-    """The key in ``path`` (hex text), checked: owner-only permissions, at least 16 bytes."""
+    """The key in ``path`` (hex text), checked: owner-only permissions, at least 16 bytes.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The key file: one line of hexadecimal digits, readable by its owner only.
+
+    Returns
+    -------
+    bytes
+        The key.
+
+    Raises
+    ------
+    EtzdError
+        A missing or unreadable file, one the group or others can read, or not a key.
+    """
     path = Path(path)
     try:
         mode = path.stat().st_mode
@@ -48,7 +64,18 @@ def read_key(path: str | os.PathLike) -> bytes:
 
 
 def new_key(path: str | os.PathLike) -> Path:
-    """Write a fresh random 32-byte key to ``path`` (mode 600); refuse to overwrite a file."""
+    """Write a fresh random 32-byte key to ``path`` (mode 600); refuse to overwrite a file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Where to write it (the file must not exist).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     path = Path(path)
     try:
         fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)

@@ -40,7 +40,17 @@ __all__ = ["run_realtime", "RealtimeError"]
 
 
 class RealtimeError(SimulationError):
-    """A real-time run ended early (the drive is gone or stopped); ``result`` keeps its samples."""
+    """A real-time run ended early (the drive is gone or stopped); ``result`` keeps its samples.
+
+    Parameters
+    ----------
+    message : str
+        One line: the step, what the drive said or did, the samples kept.
+    result : RealtimeResult, optional
+        The samples before it.
+    step : int, optional
+        The sample at which it stopped.
+    """
 
 
 class _Record:

@@ -106,7 +106,7 @@ class DriveServer:
     key : bytes
         The shared key (:func:`etzd.realtime.read_key`).
     bind : (str, int)
-        Address to listen on (port 0: any free port; :attr:`address` tells which).
+        Address to listen on (port 0: any free port; the attribute ``address`` tells which).
     plant : str
         ``"legs"`` or ``"mujoco"`` (or any registered plant).
     watchdog : float
@@ -146,7 +146,13 @@ class DriveServer:
         self.port.close()
 
     def shut_down(self, reason: str = "shut down") -> None:
-        """End the server: the running session's legs ramped to rest first (safe in a signal handler)."""
+        """End the server: the running session's legs ramped to rest first (safe in a signal handler).
+
+        Parameters
+        ----------
+        reason : str
+            Why, as the session's summary and the log say it (``etzd serve``: ``"terminated"``, ``"interrupted"``).
+        """
         if self.shutdown is None:
             self.shutdown = reason
 
@@ -208,7 +214,13 @@ class DriveServer:
     # ------------------------------------------------------------------ states
 
     def serve(self, sessions: int = 0) -> None:
-        """Serve sessions until ``sessions`` have run (0: until interrupted) or :meth:`shut_down`."""
+        """Serve sessions until ``sessions`` have run or :meth:`shut_down` is called.
+
+        Parameters
+        ----------
+        sessions : int
+            Sessions to serve (0: until shut down).
+        """
         done = 0
         while (sessions <= 0 or done < sessions) and self.shutdown is None:
             with collector_paused():  # collected before a session, not in one
@@ -263,7 +275,9 @@ class DriveServer:
         # time) is the least of (arrival - stamp) over the session's packets, let rise by OFFSET_LEAK
         # per period so that it follows a clock running at another rate
         session.t0 = round(start) - session.stamp_offset
-        listen = tau_ns * 2 // 5  # the drive listens from t_j + tau / 10 on, when the controller's update arrives
+        # under a real-time policy the drive listens (spins) from t_j + tau / 10 on, when the controller's
+        # update arrives; a clock that only sleeps waits on the socket instead (DrivePort.wait_polling)
+        listen = tau_ns * 2 // 5 if self.clock.spin_ns else 0
         self._telemetry(drive, DRIVE_RUNNING)
         jitter = []
         misses = 0

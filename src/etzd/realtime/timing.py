@@ -31,7 +31,7 @@ def _us(values: np.ndarray, q: float) -> float:
 class RealtimeTiming:
     """Timing and traffic of one real-time run.
 
-    Attributes
+    Parameters
     ----------
     jitter : ndarray (N,)
         Wake-up jitter of each sample, s.
@@ -76,7 +76,14 @@ class RealtimeTiming:
         )
 
     def summary(self) -> dict:
-        """The figures: misses, jitter and compute percentiles (us), stale readings, the counts."""
+        """The figures: misses, jitter and compute percentiles (us), stale readings, the counts.
+
+        Returns
+        -------
+        dict
+            ``periods``, ``deadline_misses``, ``miss_fraction``, ``jitter_p50_us`` / ``_p99_us`` /
+            ``_max_us``, ``compute_p50_us`` / ``_p99_us`` / ``_max_us``, ``stale_readings``, then ``counts``.
+        """
         n = int(self.missed.size)
         return {
             "periods": n,
@@ -93,7 +100,18 @@ class RealtimeTiming:
         }
 
     def to_csv(self, path: str | os.PathLike) -> Path:
-        """One row per sample: ``k, jitter_us, compute_us, missed, lag``."""
+        """One row per sample: ``k, jitter_us, compute_us, missed, lag``.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The CSV file.
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
         cols = {
             "k": np.arange(self.missed.size),
             "jitter_us": self.jitter * 1e6,
@@ -104,7 +122,20 @@ class RealtimeTiming:
         return write_csv(path, cols, int_columns=("k", "missed", "lag"))
 
     def plot(self, path: str | os.PathLike, tau: float) -> Path:
-        """The timing figure: the wake-up jitter histogram and the compute time per period."""
+        """The timing figure: the wake-up jitter histogram and the compute time per period.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The image file (PNG).
+        tau : float
+            The run's period, s.
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
+        """
         import matplotlib
 
         matplotlib.use("Agg")
@@ -138,7 +169,20 @@ class RealtimeTiming:
 
 @dataclass(eq=False)
 class RealtimeResult(SimulationResult):
-    """A :class:`etzd.SimulationResult` of a real-time run, with its ``timing``."""
+    """A :class:`etzd.SimulationResult` of a real-time run, with its ``timing``.
+
+    Row ``j`` holds the drive's own step ``j`` (its pose, leg lengths and applied velocities) and the
+    controller's sample ``j`` (``pose_measured``, ``u``, ``updated``, ``J``).
+
+    Parameters
+    ----------
+    t, pose_desired, twist_desired, pose_actual, pose_measured, u, updated, J, leg_lengths : ndarray
+        As :class:`etzd.SimulationResult`.
+    tau, params, u_applied, flags, config, platform, event_times : object
+        As :class:`etzd.SimulationResult`.
+    timing : RealtimeTiming or None
+        The run's timing and traffic.
+    """
 
     timing: RealtimeTiming | None = None
 
