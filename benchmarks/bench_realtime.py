@@ -17,7 +17,8 @@ depend on the machine's load, printed first.  The cases (tau = 0.5 ms, the rhomb
    feed-forward holds: in process on a stalled ``SimulatedClock``, and over UDP;
 7. SIGTERM to ``etzd serve`` mid-run: the legs' ramp to rest, the server's exit.
 
-``--cases`` picks some; ``--flood-rate`` and ``--flood-processes`` set the flood.
+``--cases`` picks some; ``--flood-rate`` and ``--flood-processes`` set the flood, ``--fuzz-hold`` the fuzz
+case's hold.
 """
 
 from __future__ import annotations
@@ -149,11 +150,13 @@ def report_run(name, result, summary, offline, cpu):
     print(f"  CPU: controller {cpu[0]:.2f} s, drive {cpu[1]:.2f} s (user + system)")
 
 
-def report_windows(result, windows: dict) -> None:
+def report_windows(result, hold: str, windows: dict) -> None:
     """Tracking against offline, late applications and the worst wake-up in each time window of a ZD run."""
-    offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=len(result) * result.tau)
+    offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=len(result) * result.tau, actuator=hold)
     e, o = np.abs(result.error), np.abs(offline.error)
-    late = np.any(result.u_applied != result.u, axis=1)  # ZD updates every sample: applied at a later step
+    # ZD updates every sample: the legs apply its command (to rounding, through a feed-forward hold) unless it
+    # came late (or a limit cut it)
+    late = np.any(np.abs(result.u_applied - result.u) > 1e-12, axis=1)
     t = result.timing
     for name, (start, end) in windows.items():
         rows = slice(round(start / result.tau), round(end / result.tau))
@@ -236,13 +239,14 @@ def case_threshold(args, key_file, tmp, figures) -> None:
 
 
 def case_fuzz(args, key_file, tmp, figures) -> None:
+    hold = args.fuzz_hold
     result, summary, flooded, cpu, hardware = over_udp(
-        key_file, args.rt_priority, etzd.ZD(50), "zoh", args.duration, FuzzingHexapod, flood_seconds=2.0,
+        key_file, args.rt_priority, etzd.ZD(50), hold, args.duration, FuzzingHexapod, flood_seconds=2.0,
         flood_rate=args.flood_rate, flood_processes=args.flood_processes,
     )  # fmt: skip
-    report_run("ZD with the fuzzing client and a flood", result, summary, (etzd.ZD(50), "zoh"), cpu)
+    report_run(f"ZD ({hold}) with the fuzzing client and a flood", result, summary, (etzd.ZD(50), hold), cpu)
     if result is not None and len(result) > 1:
-        report_windows(result, {"before the flood": (0.0, 0.5), "during the flood": (0.5, 2.5),
+        report_windows(result, hold, {"before the flood": (0.0, 0.5), "during the flood": (0.5, 2.5),
                                 "after it": (2.5, len(result) * result.tau)})  # fmt: skip
     counted = sum(summary["rejected"].values())
     nonzero = {k: v for k, v in summary["rejected"].items() if v}
@@ -315,7 +319,7 @@ def case_stalls(args, key_file, tmp, figures) -> None:
     duration = args.duration
     stalls = {at: 0.0 for at in np.arange(0.37, duration, 1.0)}
     print(f"\nZD (lambda 50) under stalls of the controller at t = 0.37 s + n s ({len(stalls)} in {duration:g} s):")
-    for hold in ("zoh", "foh", "feedforward"):
+    for hold in ("zoh", "foh", "feedforward", "feedforward-mean", "feedforward-decay"):
         offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration, actuator=hold)
         o = offline.metrics
         cells = []
@@ -324,8 +328,9 @@ def case_stalls(args, key_file, tmp, figures) -> None:
             run = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), SimulatedHexapod(clock), duration=duration,
                                actuator=hold, clock=clock)  # fmt: skip
             m = run.metrics
-            cells.append(f"{length * 1e3:g} ms: MAPE x{m['MAPE'] / o['MAPE']:.3f} MAOE x{m['MAOE'] / o['MAOE']:.3f}")
-        print(f"  in process, simulated clock, {hold:11s} (offline MAPE {o['MAPE']:.3e} m): " + "; ".join(cells))
+            cells.append(f"{length * 1e3:g} ms: MAPE {m['MAPE']:.3e} m (x{m['MAPE'] / o['MAPE']:.3f}) MAOE "
+                         f"x{m['MAOE'] / o['MAOE']:.3f}")  # fmt: skip
+        print(f"  in process, simulated clock, {hold} (offline MAPE {o['MAPE']:.3e} m): " + "; ".join(cells))
     for hold in ("zoh", "feedforward"):
         result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), hold, duration, StallingUdp)
         report_run(f"ZD over UDP, {hold}, the controller sleeping {StallingUdp.STALL * 1e3:g} ms every second",
@@ -349,6 +354,7 @@ def main() -> None:
     parser.add_argument("--rt-priority", type=int, default=0, help="SCHED_FIFO priority of both sides (0: none)")
     parser.add_argument("--flood-rate", type=float, default=1e5, help="bad packets per second (default 1e5)")
     parser.add_argument("--flood-processes", type=int, default=1, help="processes sending the flood (default 1)")
+    parser.add_argument("--fuzz-hold", default="zoh", help="the hold of the fuzz case's ZD run (default zoh)")
     parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, of {', '.join(CASES)} (all)")
     args = parser.parse_args()
     cases = args.cases.split(",")
