@@ -85,6 +85,26 @@ def test_feedforward_upload_and_rare_updates(key_file, hold, update_bytes):
     assert timing["bytes_sent"] == 84 + 63 * 836 + 68 * (2 + heartbeats) + update_bytes * result.update_count
 
 
+def test_a_correction_whose_decay_would_grow_is_refused(key_file):
+    class Wrong(UdpHexapod):
+        def write(self, k, command):
+            if k == 10:  # lambda 1e4 /s: 1 - tau lambda = -4, a correction growing fivefold a period
+                command = np.concatenate([command[:12], [1e4]])
+            super().write(k, command)
+
+    with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
+        hardware = Wrong(("127.0.0.1", port), read_key(key_file))
+        try:
+            result = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), hardware, duration=0.1,
+                                  actuator="feedforward-decay")  # fmt: skip
+        finally:
+            hardware.close()
+        summary = session_summary(server, 30)
+    assert hardware.packets_sent == 200 == result.update_count
+    assert summary["updates_received"] == 199 and summary["rejected"]["value"] == 1
+    assert result.metrics["MAPE"] < 1e-4
+
+
 def test_kill_9_of_the_controller_trips_the_watchdog(key_file):
     with drive_process(key_file, "--sessions", "1", "--watchdog", WATCHDOG) as (server, port):
         control = subprocess.Popen(

@@ -325,7 +325,9 @@ class DriveServer:
         for packet, _, arrival in self.port.packets():
             session.last_valid = time.monotonic()
             session.stamp_offset = min(session.stamp_offset, arrival - round(packet.stamp * 1e9))
-            if packet.kind == session.update_kind and state == DRIVE_RUNNING:
+            if packet.kind == CORRECTION and not 0.0 <= session.tau * packet.fields[13] < 2.0:
+                self.receiver.refuse("value")  # a decay ratio 1 - tau lambda outside (-1, 1]: it would grow
+            elif packet.kind == session.update_kind and state == DRIVE_RUNNING:
                 pending.append(packet.fields)
                 if len(pending) > MAX_PENDING:
                     del pending[0]
