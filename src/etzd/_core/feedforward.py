@@ -26,8 +26,8 @@ samples later (the channel's nominal delay is known to it, its losses are not), 
 limit.  It is what the legs apply unless the channel lost an update or a leg stopped at its stroke.
 
 :func:`received_mean_feedforward` is the receiving end alone, for a drive across a real network: the
-sender's half runs on the controller (this kernel), the packet ``(c, p)`` travels, the receiver's sum
-is the same expression.
+controller runs :func:`mean_feedforward` for the packet ``(c, p)``, the packet travels, and the drive's
+sum is the same expression in the same order.
 """
 
 from __future__ import annotations
