@@ -319,7 +319,7 @@ def case_stalls(args, key_file, tmp, figures) -> None:
     duration = args.duration
     stalls = {at: 0.0 for at in np.arange(0.37, duration, 1.0)}
     print(f"\nZD (lambda 50) under stalls of the controller at t = 0.37 s + n s ({len(stalls)} in {duration:g} s):")
-    for hold in ("zoh", "foh", "feedforward", "feedforward-mean", "feedforward-decay"):
+    for hold in ("zoh", "foh", "feedforward"):  # every hold, and an earlier ramp: bench_realtime_stalls.py
         offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration, actuator=hold)
         o = offline.metrics
         cells = []
@@ -328,9 +328,8 @@ def case_stalls(args, key_file, tmp, figures) -> None:
             run = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), SimulatedHexapod(clock), duration=duration,
                                actuator=hold, clock=clock)  # fmt: skip
             m = run.metrics
-            cells.append(f"{length * 1e3:g} ms: MAPE {m['MAPE']:.3e} m (x{m['MAPE'] / o['MAPE']:.3f}) MAOE "
-                         f"x{m['MAOE'] / o['MAOE']:.3f}")  # fmt: skip
-        print(f"  in process, simulated clock, {hold} (offline MAPE {o['MAPE']:.3e} m): " + "; ".join(cells))
+            cells.append(f"{length * 1e3:g} ms: MAPE x{m['MAPE'] / o['MAPE']:.3f} MAOE x{m['MAOE'] / o['MAOE']:.3f}")
+        print(f"  in process, simulated clock, {hold:11s} (offline MAPE {o['MAPE']:.3e} m): " + "; ".join(cells))
     for hold in ("zoh", "feedforward"):
         result, summary, _, cpu, _ = over_udp(key_file, args.rt_priority, etzd.ZD(50), hold, duration, StallingUdp)
         report_run(f"ZD over UDP, {hold}, the controller sleeping {StallingUdp.STALL * 1e3:g} ms every second",
