@@ -201,3 +201,20 @@ def test_a_period_mean_hold_applies_the_packet_from_its_arrival_with_the_decay_r
         if j > 1:
             drive.step()
         np.testing.assert_allclose(drive.applied, means[j] + c + (1 - tau * lam) ** n * p, rtol=1e-12, atol=0)
+
+
+def test_a_refused_real_time_policy_is_one_line_naming_the_limit(monkeypatch):
+    """``--rt-priority`` without the privilege: the error says what would grant it (no traceback)."""
+    import argparse
+    import os
+
+    from etzd.realtime.cli import _scheduling
+
+    def refuse(*args):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    with pytest.raises(EtzdError, match=r"--rt-priority 20: SCHED_FIFO refused .*RLIMIT_RTPRIO of 20 or more"):
+        _scheduling(argparse.Namespace(rt_priority=20, spin=None))
+    with pytest.raises(EtzdError, match="--rt-priority: expected 1 to 99, got 120"):
+        _scheduling(argparse.Namespace(rt_priority=120, spin=None))
