@@ -17,7 +17,8 @@ depend on the machine's load, printed first.  The cases (tau = 0.5 ms, the rhomb
    feed-forward holds: in process on a stalled ``SimulatedClock``, and over UDP;
 7. SIGTERM to ``etzd serve`` mid-run: the legs' ramp to rest, the server's exit.
 
-``--cases`` picks some; ``--flood-rate`` and ``--flood-processes`` set the flood.
+``--cases`` picks some; ``--flood-rate`` and ``--flood-processes`` set the flood, ``--fuzz-hold`` the fuzz
+case's hold.
 """
 
 from __future__ import annotations
@@ -117,10 +118,10 @@ def realtime_run(*args, **kwargs):
 
 
 def report_run(name, result, summary, offline, cpu):
-    t = result.timing.summary()
     if result is None or len(result) < 2:
         print(f"\n{name}: stopped after {0 if result is None else len(result)} periods; no figures")
         return
+    t = result.timing.summary()
     m = result.metrics
     # the same configuration simulated offline over the same samples (all of them, unless the run stopped)
     offline = etzd.simulate(PLATFORM, "rhomboid", offline[0], duration=len(result) * result.tau, actuator=offline[1])
@@ -147,6 +148,24 @@ def report_run(name, result, summary, offline, cpu):
         f"{offline.update_count}"
     )
     print(f"  CPU: controller {cpu[0]:.2f} s, drive {cpu[1]:.2f} s (user + system)")
+
+
+def report_windows(result, hold: str, windows: dict) -> None:
+    """Tracking against offline, late applications and the worst wake-up in each time window of a ZD run."""
+    offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=len(result) * result.tau, actuator=hold)
+    e, o = np.abs(result.error), np.abs(offline.error)
+    # ZD updates every sample: the legs apply its command (to rounding, through a feed-forward hold) unless it
+    # came late (or a limit cut it)
+    late = np.any(np.abs(result.u_applied - result.u) > 1e-12, axis=1)
+    t = result.timing
+    for name, (start, end) in windows.items():
+        rows = slice(round(start / result.tau), round(end / result.tau))
+        print(
+            f"  {name} ({start:g}-{end:g} s): MAPE x{e[rows, :3].max() / o[rows, :3].max():.2f}, MAOE "
+            f"x{e[rows, 3:].max() / o[rows, 3:].max():.2f} of offline there; updates applied late "
+            f"{int(late[rows].sum())}, stale readings {int(np.count_nonzero(t.lag[rows]))}, the controller's "
+            f"worst wake-up {t.jitter[rows].max() * 1e3:.2f} ms late"
+        )
 
 
 def kill_controller(key_file, priority, tmp: Path) -> None:
@@ -220,11 +239,15 @@ def case_threshold(args, key_file, tmp, figures) -> None:
 
 
 def case_fuzz(args, key_file, tmp, figures) -> None:
+    hold = args.fuzz_hold
     result, summary, flooded, cpu, hardware = over_udp(
-        key_file, args.rt_priority, etzd.ZD(50), "zoh", args.duration, FuzzingHexapod, flood_seconds=2.0,
+        key_file, args.rt_priority, etzd.ZD(50), hold, args.duration, FuzzingHexapod, flood_seconds=2.0,
         flood_rate=args.flood_rate, flood_processes=args.flood_processes,
     )  # fmt: skip
-    report_run("ZD with the fuzzing client and a flood", result, summary, (etzd.ZD(50), "zoh"), cpu)
+    report_run(f"ZD ({hold}) with the fuzzing client and a flood", result, summary, (etzd.ZD(50), hold), cpu)
+    if result is not None and len(result) > 1:
+        report_windows(result, hold, {"before the flood": (0.0, 0.5), "during the flood": (0.5, 2.5),
+                                "after it": (2.5, len(result) * result.tau)})  # fmt: skip
     counted = sum(summary["rejected"].values())
     nonzero = {k: v for k, v in summary["rejected"].items() if v}
     expected = hardware.bad_sent + flooded[0]
@@ -269,8 +292,8 @@ def case_sigterm(args, key_file, tmp, figures) -> None:
         f"\nSIGTERM to etzd serve 2 s into a ZD run (watchdog 50 ms): session end {summary['end']!r} after "
         f"{summary['steps']} steps, legs still {summary['legs_still']} {summary['still_steps_after_stopping']} "
         f"steps after the ramp began ({summary['still_steps_after_stopping'] * 0.5:g} ms), within stroke "
-        f"{summary['within_stroke']}; the controller kept {len(result)} samples; etzd serve exited "
-        f"{server.returncode} {exited * 1e3:.0f} ms after the signal"
+        f"{summary['within_stroke']}; the controller kept {0 if result is None else len(result)} samples; "
+        f"etzd serve exited {server.returncode} {exited * 1e3:.0f} ms after the signal"
     )
 
 
@@ -296,7 +319,7 @@ def case_stalls(args, key_file, tmp, figures) -> None:
     duration = args.duration
     stalls = {at: 0.0 for at in np.arange(0.37, duration, 1.0)}
     print(f"\nZD (lambda 50) under stalls of the controller at t = 0.37 s + n s ({len(stalls)} in {duration:g} s):")
-    for hold in ("zoh", "foh", "feedforward"):
+    for hold in ("zoh", "foh", "feedforward"):  # every hold, and an earlier ramp: bench_realtime_stalls.py
         offline = etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50), duration=duration, actuator=hold)
         o = offline.metrics
         cells = []
@@ -330,6 +353,7 @@ def main() -> None:
     parser.add_argument("--rt-priority", type=int, default=0, help="SCHED_FIFO priority of both sides (0: none)")
     parser.add_argument("--flood-rate", type=float, default=1e5, help="bad packets per second (default 1e5)")
     parser.add_argument("--flood-processes", type=int, default=1, help="processes sending the flood (default 1)")
+    parser.add_argument("--fuzz-hold", default="zoh", help="the hold of the fuzz case's ZD run (default zoh)")
     parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, of {', '.join(CASES)} (all)")
     args = parser.parse_args()
     cases = args.cases.split(",")

@@ -60,7 +60,11 @@ def add_parsers(sub) -> None:
     control.add_argument(
         "--epsilon", type=float, default=None, help="the error floor of threshold and etzd-floor, m or rad"
     )
-    control.add_argument("--actuator", default="zoh", help="the drive's hold: zoh, ideal, foh or feedforward")
+    control.add_argument(
+        "--actuator",
+        default="zoh",
+        help="the drive's hold: zoh, ideal, foh, feedforward, feedforward-mean or feedforward-decay (default: zoh)",
+    )
     control.add_argument("--jacobian", default="exact", choices=["exact", "paper"], help="the law's Jacobian")
     control.add_argument("--tau", type=float, default=5e-4, help="control period, s (default: %(default)s)")
     control.add_argument("--duration", type=float, default=None, help="run time, s (default: the task's, 8)")
@@ -88,7 +92,9 @@ def _scheduling(args: argparse.Namespace):
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
         except (OSError, AttributeError) as exc:
-            raise EtzdError(f"--rt-priority {args.rt_priority}: SCHED_FIFO refused ({exc})") from None
+            raise EtzdError(f"--rt-priority {args.rt_priority}: SCHED_FIFO refused ({exc}); without root it needs an "
+                            f"RLIMIT_RTPRIO of {args.rt_priority} or more (limits.conf rtprio, systemd LimitRTPRIO=)"
+                            ) from None  # fmt: skip
     if args.spin is None:
         return WallClock()
     if not 0.0 <= args.spin <= 1e6:

@@ -3,9 +3,10 @@
 ``open`` says HELLO (answered by an ACK with the session number and the watchdog time) and
 uploads the feed-forward leg rates; ``start`` sends START; ``read`` takes every TELEMETRY packet
 waiting (each into the drive's log) and hands the newest to the runner; ``write`` sends one
-UPDATE per update and nothing else; ``idle`` sends a HEARTBEAT when nothing was sent for a fifth
-of the watchdog time, so that an event-triggered controller that sends rarely keeps the drive's
-watchdog fed; ``stop`` sends STOP and waits for the drive's STATS.
+UPDATE per update (a CORRECTION for the period-mean feed-forward holds) and nothing else; ``idle``
+sends a HEARTBEAT when nothing was sent for a fifth of the watchdog time, so that an
+event-triggered controller that sends rarely keeps the drive's watchdog fed; ``stop`` sends STOP
+and waits for the drive's STATS.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from .codec import (
     ACK,
     ACK_MESSAGES,
     ACK_OK,
+    CORRECTION,
+    CORRECTION_HOLDS,
     DRIVE_FAULT,
     DRIVE_SHUTDOWN,
     DRIVE_WATCHDOG,
@@ -92,6 +95,7 @@ class UdpHexapod(HardwareInterface):
         self.watchdog = 0.0
         self.plant_name = "drive"
         self._latest = None
+        self._update_kind = UPDATE
         self.last_packet = b""
 
     def _where(self) -> str:
@@ -152,6 +156,7 @@ class UdpHexapod(HardwareInterface):
         if status != ACK_OK:
             raise HardwareError(f"{self._where()} refused the session: {ACK_MESSAGES.get(status, status)}")
         self.session_number = ack.session
+        self._update_kind = CORRECTION if session.hold in CORRECTION_HOLDS else UPDATE
         self.receiver.reset(ack.session)
         self.seq = 0
         self.silence = self.watchdog if self.silence is None else self.silence
@@ -174,10 +179,11 @@ class UdpHexapod(HardwareInterface):
         self.other_packets += 1
         # the drive answers START with its step 0; wait for it until t_0 at most (read waits on)
         lead = max((t0 - time.perf_counter_ns()) * 1e-9, 0.0)
-        self.last_heard = time.monotonic() + lead
         deadline = time.monotonic() + lead
         while self._latest is None and time.monotonic() < deadline:
             self._take(self._receive(max(deadline - time.monotonic(), 1e-4)))
+        # the drive sends nothing between its answer to START and t'_0: the silence counts from t_0
+        self.last_heard = max(self.last_heard, deadline)
 
     def _take(self, packets) -> None:
         for packet in packets:
@@ -218,7 +224,7 @@ class UdpHexapod(HardwareInterface):
         measurement.step = step
 
     def write(self, k: int, command: np.ndarray) -> None:
-        self._send(UPDATE, k, *command)
+        self._send(self._update_kind, k, *command)
         self.packets_sent += 1
 
     def idle(self, k: int) -> None:

@@ -6,7 +6,8 @@ A drive is reached through an object with these methods, called by
     open(session)          once: the session's period, samples, hold, the feed-forward upload
     start(t0)              once: the session's t_0 on the runner's clock (ns)
     read(measurement)      every period, at t_k: fill the measurement of the drive's latest step
-    write(k, command)      at an update: send the command (6 leg velocities, m/s) of sample k
+    write(k, command)      at an update: send the command (6 leg velocities, m/s) of sample k; for the
+                           period-mean feed-forward holds the packet their sender made (c, p, lambda)
     idle(k)                at every other sample (a link sends its heartbeats here)
     stop(k)                once, after the last sample: end the session, collect the drive's counts
     close()                always, also after an error
@@ -38,7 +39,7 @@ class HardwareError(EtzdError):
 class Session:
     """What the controller tells the drive before a run.
 
-    Attributes
+    Parameters
     ----------
     platform : StewartPlatform
     tau : float
@@ -46,9 +47,11 @@ class Session:
     samples : int
         Samples of the run, ``N``.
     hold : str
-        The hold's name (``"zoh"``, ``"ideal"``, ``"foh"``, ``"feedforward"``).
+        The hold's name (``"zoh"``, ``"ideal"``, ``"foh"``, ``"feedforward"``, ``"feedforward-mean"``,
+        ``"feedforward-decay"``).
     leg_rates : ndarray (N * 6,) or None
-        The feed-forward hold's upload, ``l_dot_d(t_k)`` row by row, m/s.
+        The feed-forward holds' upload, row by row, m/s: ``l_dot_d(t_k)`` (``"feedforward"``), the
+        period-mean leg rates ``(l_d(t_(k+1)) - l_d(t_k)) / tau`` (the period-mean holds).
     jacobian : int
         Jacobian kind of the run (the ``"pose"`` plant's), ``layout.KIND_*``.
     """
@@ -65,7 +68,7 @@ class Session:
 class Measurement:
     """One reading of the drive, filled in place by ``read``.
 
-    Attributes
+    Parameters
     ----------
     out : ndarray (layout.OUT_SIZE,)
         Pose (6; m, rad), twist (6; what the applied velocities produce there) and leg lengths
@@ -122,29 +125,82 @@ class HardwareInterface:
         self.log = DriveLog(0)  # set by the runner before open()
 
     def open(self, session: Session) -> None:
+        """Receive the session (once, before :meth:`start`).
+
+        Parameters
+        ----------
+        session : Session
+            The platform, period, samples, hold and the feed-forward holds' upload.
+        """
         raise NotImplementedError
 
     def start(self, t0: int) -> None:
+        """Start the session (once).
+
+        Parameters
+        ----------
+        t0 : int
+            The session's ``t_0`` on the runner's clock, ns (a little ahead: the drive's set-up margin).
+        """
         raise NotImplementedError
 
     def read(self, measurement: Measurement) -> None:
+        """Fill ``measurement`` with the drive's latest step (every period, at ``t_k``).
+
+        Parameters
+        ----------
+        measurement : Measurement
+            Filled in place: ``out``, ``applied``, ``flags``, ``step``.
+
+        Raises
+        ------
+        HardwareError
+            The drive is gone, stopped its legs, or failed.
+        """
         raise NotImplementedError
 
     def write(self, k: int, command: np.ndarray) -> None:
+        """Send sample ``k``'s update.
+
+        Parameters
+        ----------
+        k : int
+            The sample it was computed for.
+        command : ndarray (6,) or (13,)
+            The command ``u`` (6 leg velocities, m/s); for the period-mean feed-forward holds the packet
+            their sender made, the held and the decaying correction (6 + 6, m/s) and the law's ``lambda`` (1/s).
+
+        Raises
+        ------
+        HardwareError
+            The drive is gone.
+        """
         raise NotImplementedError
 
     def idle(self, k: int) -> None:
-        """Nothing to send at sample ``k``."""
+        """Nothing to send at sample ``k``.
+
+        Parameters
+        ----------
+        k : int
+            The sample.
+        """
 
     def stop(self, k: int) -> None:
-        """End the session after sample ``k``."""
+        """End the session after sample ``k``; put the drive's counts in ``drive_stats``.
+
+        Parameters
+        ----------
+        k : int
+            The last sample.
+        """
 
     def close(self) -> None:
         """Release what the interface holds; safe to call twice."""
 
 
 class SimulatedHexapod(HardwareInterface):
-    """An in-process drive on the runner's clock: the hold and the plant (:class:`Drive`).
+    """An in-process drive on the runner's clock: the hold and the plant, stepped as ``etzd serve`` steps them.
 
     ``read`` first steps the drive to the period the clock is in (every whole period since
     ``t_0``; a late reader finds the legs moved on with the held command), so on a
@@ -152,11 +208,12 @@ class SimulatedHexapod(HardwareInterface):
 
     Parameters
     ----------
-    plant : str or Plant
-        The plant (``"legs"`` by default).
     clock : WallClock or SimulatedClock
         The runner's clock (the same object).
+    plant : str or Plant
+        The plant (``"legs"`` by default).
     initial_pose : array_like (6,), optional
+        The legs' pose at ``t_0`` (m, rad; home by default).
     """
 
     name = "in-process"
@@ -177,6 +234,7 @@ class SimulatedHexapod(HardwareInterface):
         self.drive = Drive(session.platform, self.plant, session.hold, session.tau, session.samples,
                            session.leg_rates, self.initial_pose, session.jacobian)  # fmt: skip
         self.plant_name = self.drive.plant_name
+        self._command = np.zeros(self.drive.update_size)
         self._tau_ns = round(session.tau * 1e9)
 
     def start(self, t0: int) -> None:

@@ -41,6 +41,8 @@ from .codec import (
     ACK_PLATFORM,
     ACK_TAU,
     ACK_UPLOAD,
+    CORRECTION,
+    CORRECTION_HOLDS,
     DRIVE_FAULT,
     DRIVE_FINISHED,
     DRIVE_RUNNING,
@@ -57,6 +59,7 @@ from .codec import (
     TELEMETRY,
     TO_DRIVE,
     UPDATE,
+    UPLOAD_HOLDS,
     Codec,
     Receiver,
     platform_digest,
@@ -77,15 +80,16 @@ class _Session:
 
     def __init__(self, number: int, peer, tau: float, samples: int, hold: str) -> None:
         self.number, self.peer, self.tau, self.samples, self.hold = number, peer, tau, samples, hold
-        self.leg_rates = np.zeros(samples * 6) if hold == "feedforward" else None
-        self.chunks = -(-samples // FF_ROWS) if hold == "feedforward" else 0
+        self.leg_rates = np.zeros(samples * 6) if hold in UPLOAD_HOLDS else None
+        self.chunks = -(-samples // FF_ROWS) if hold in UPLOAD_HOLDS else 0
         self.have = np.zeros(self.chunks, dtype=bool)
         self.seq = 0
         self.updates = 0
         self.late = 0  # updates of sample k applied at a step after k
         self.stamp_offset = 0  # ns: this clock minus the controller's, plus the least transit time
         self.t0 = 0  # the controller's t_0 on the controller's clock, ns
-        self.pending: list[tuple] = []  # updates received for later steps (sample k, u...)
+        self.pending: list[tuple] = []  # updates received for later steps (sample k, u... or c, p, lambda)
+        self.update_kind = CORRECTION if hold in CORRECTION_HOLDS else UPDATE  # the hold's kind of update
         self.still_at = None  # when the legs stood still after stopping began (time.monotonic)
         self.still_after = None  # steps from the start of stopping to legs standing still
         self.drive: Drive | None = None
@@ -102,7 +106,7 @@ class DriveServer:
     key : bytes
         The shared key (:func:`etzd.realtime.read_key`).
     bind : (str, int)
-        Address to listen on (port 0: any free port; :attr:`address` tells which).
+        Address to listen on (port 0: any free port; the attribute ``address`` tells which).
     plant : str
         ``"legs"`` or ``"mujoco"`` (or any registered plant).
     watchdog : float
@@ -134,7 +138,7 @@ class DriveServer:
         """Load every hold's kernels and the plant's before the first session's first period."""
         for hold in HOLD_CODES:
             drive = Drive(self.platform, self.plant, hold, 5e-4, 2, np.zeros(12))
-            drive.step(np.zeros(6))
+            drive.step(np.zeros(drive.update_size))
             drive.step()
             drive.stop_step()
 
@@ -142,7 +146,13 @@ class DriveServer:
         self.port.close()
 
     def shut_down(self, reason: str = "shut down") -> None:
-        """End the server: the running session's legs ramped to rest first (safe in a signal handler)."""
+        """End the server: the running session's legs ramped to rest first (safe in a signal handler).
+
+        Parameters
+        ----------
+        reason : str
+            Why, as the session's summary and the log say it (``etzd serve``: ``"terminated"``, ``"interrupted"``).
+        """
         if self.shutdown is None:
             self.shutdown = reason
 
@@ -195,7 +205,7 @@ class DriveServer:
         index, rows, *values = packet.fields
         session = self.session
         first = index * FF_ROWS
-        if session.hold != "feedforward" or index >= session.chunks or rows != min(FF_ROWS, session.samples - first):
+        if session.hold not in UPLOAD_HOLDS or index >= session.chunks or rows != min(FF_ROWS, session.samples - first):
             self.receiver.refuse("value")
             return
         session.leg_rates[6 * first : 6 * (first + rows)] = values[: 6 * rows]
@@ -204,7 +214,13 @@ class DriveServer:
     # ------------------------------------------------------------------ states
 
     def serve(self, sessions: int = 0) -> None:
-        """Serve sessions until ``sessions`` have run (0: until interrupted) or :meth:`shut_down`."""
+        """Serve sessions until ``sessions`` have run or :meth:`shut_down` is called.
+
+        Parameters
+        ----------
+        sessions : int
+            Sessions to serve (0: until shut down).
+        """
         done = 0
         while (sessions <= 0 or done < sessions) and self.shutdown is None:
             with collector_paused():  # collected before a session, not in one
@@ -253,13 +269,15 @@ class DriveServer:
         tau_ns = round(session.tau * 1e9)
         drive = session.drive
         half = drive.ramp_steps
-        if session.hold == "feedforward":
+        if session.hold in UPLOAD_HOLDS:
             drive.set_leg_rates(session.leg_rates)
         # t'_j = t_j + tau / 2 on this clock; the offset between the clocks (plus the least transit
         # time) is the least of (arrival - stamp) over the session's packets, let rise by OFFSET_LEAK
         # per period so that it follows a clock running at another rate
         session.t0 = round(start) - session.stamp_offset
-        listen = tau_ns * 2 // 5  # the drive listens from t_j + tau / 10 on, when the controller's update arrives
+        # under a real-time policy the drive listens (spins) from t_j + tau / 10 on, when the controller's
+        # update arrives; a clock that only sleeps waits on the socket instead (DrivePort.wait_polling)
+        listen = tau_ns * 2 // 5 if self.clock.spin_ns else 0
         self._telemetry(drive, DRIVE_RUNNING)
         jitter = []
         misses = 0
@@ -307,7 +325,9 @@ class DriveServer:
         for packet, _, arrival in self.port.packets():
             session.last_valid = time.monotonic()
             session.stamp_offset = min(session.stamp_offset, arrival - round(packet.stamp * 1e9))
-            if packet.kind == UPDATE and state == DRIVE_RUNNING:
+            if packet.kind == CORRECTION and not 0.0 <= session.tau * packet.fields[13] < 2.0:
+                self.receiver.refuse("value")  # a decay ratio 1 - tau lambda outside (-1, 1]: it would grow
+            elif packet.kind == session.update_kind and state == DRIVE_RUNNING:
                 pending.append(packet.fields)
                 if len(pending) > MAX_PENDING:
                     del pending[0]
