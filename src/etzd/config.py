@@ -118,7 +118,7 @@ class RunConfig(RunningMixin, TableMixin):
         ``"sampled"``: the sampled loop (:func:`etzd.simulate`); or a continuous-time run of
         :data:`etzd.continuous.DISCRETISATIONS` (:func:`etzd.simulate_continuous`: a trigger with a
         continuous form, plant ``"pose"`` or ``"legs"``, the ideal actuator and sensor).
-    estimator : {"none", "kalman"}
+    estimator : {"none", "kalman", "kalman-startup"}
         What the law and the trigger see of the pose (:class:`etzd.Estimator`).
     estimator_gain, estimator_bias_gain : float
         The ``kalman`` estimator's gains ``g`` (on the pose) and ``g_d`` (on the bias), per sample.

@@ -11,6 +11,11 @@ pose.  Built-in kinds (:data:`ESTIMATORS`):
     whose prediction uses what the controller knows it sent, ``r- = r_hat + tau (A^-1(r_hat) v +
     d_hat)`` (kernel :func:`etzd._core.estimators.kalman`); gains stated directly or from noise
     settings by :func:`kalman_gains`.
+``"kalman-startup"``
+    the same filter with time-varying gains: those of the least-squares fit to every measurement so
+    far (the Kalman filter from a diffuse prior) until they fall to the steady-state ``g`` and ``g_d``
+    (kernel :func:`etzd._core.estimators_startup.kalman_startup`): the bias is learnt from the first
+    samples instead of at the steady rate ``g_d``.
 
 What the filter assumes: the leg velocities ``v`` are the held command (plus, for the feed-forward
 hold, the change of the preloaded leg rates since the last update), clipped at the speed limit; the
@@ -28,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from ._core import estimators as kernels
+from ._core import estimators_startup as startup
 from ._core import layout as L
 from ._validate import non_negative_number, positive_number
 from .errors import EtzdError
@@ -52,6 +58,14 @@ ESTIMATORS.add(
     "kalman",
     _Kind("kalman", "steady-state Kalman filter on pose and bias, predicted with the sent command", kernels.kalman),
 )
+ESTIMATORS.add(
+    "kalman-startup",
+    _Kind(
+        "kalman-startup",
+        "the kalman filter, its gains the least-squares fit's until the steady ones",
+        startup.kalman_startup,
+    ),
+)
 
 
 @dataclass(frozen=True)
@@ -60,7 +74,7 @@ class Estimator:
 
     Parameters
     ----------
-    kind : {"none", "kalman"}
+    kind : {"none", "kalman", "kalman-startup"}
         A registered kind (:data:`ESTIMATORS`).
     gain : float
         ``g`` in (0, 1]: the share of the innovation ``y - r-`` added to the predicted pose each

@@ -95,7 +95,7 @@ def simulate(
         just computed at this sample, through the law's model (``A^-1 u_new = r_d_dot +
         lambda e``, so ``e_dot = -lambda e`` and ETZD's ``J = (gamma / 2 - lambda) |e|^2``).
         ``"new"`` computes the law at every sample.
-    estimator : {"none", "kalman"} or Estimator, optional
+    estimator : {"none", "kalman", "kalman-startup"} or Estimator, optional
         What the law and the trigger see of the pose (:class:`etzd.Estimator`); None: the
         measurement (``"none"``, the plain run bit for bit).
     integral_gain : float

@@ -88,22 +88,33 @@ def kalman(params, state, k, model, sig):
     ``filtered``) is replaced by the estimator's rate ``A^-1(r_hat) v + d_hat``; the ideal twist
     is kept (``params[EST_TWIST] = 0``).  Returns a status.
     """
+    if k == 0:
+        return kalman_first(state, sig)
+    return kalman_step(params, state, k, model, sig, params[L.EST_GAIN], params[L.EST_BIAS_GAIN] / params[L.EST_TAU])
+
+
+@njit(inline=True)
+def kalman_first(state, sig):
+    """``k = 0``: the estimate is the measurement, the bias zero.  Returns ``STATUS_OK``."""
+    for i in range(6):
+        state[L.ESS_POSE + i] = sig[L.SIG_POSE + i]
+        state[L.ESS_BIAS + i] = 0.0
+    _keep_twist_d(state, sig)
+    return L.STATUS_OK
+
+
+@njit(nrt=False)
+def kalman_step(params, state, k, model, sig, gain, bias_gain):
+    """One predict-correct step at ``k > 0`` with the gains ``gain`` (on the pose, per sample) and
+    ``bias_gain`` (on ``d_hat``, 1/s: ``g_d / tau``); the estimate into ``sig``.  Returns a status."""
     pose = state[L.ESS_POSE : L.ESS_POSE + 6]
     bias = state[L.ESS_BIAS : L.ESS_BIAS + 6]
-    if k == 0:
-        for i in range(6):
-            pose[i] = sig[L.SIG_POSE + i]
-            bias[i] = 0.0
-        _keep_twist_d(state, sig)
-        return L.STATUS_OK
     work = state[L.ESS_WORK : L.ESS_WORK + 216].reshape((6, 6, 6))
     status = _believed_rate(params, state, k, model, sig, work)
     if status != L.STATUS_OK:
         return status
     rate = work[4, 3]
     tau = params[L.EST_TAU]
-    gain = params[L.EST_GAIN]
-    bias_gain = params[L.EST_BIAS_GAIN] / tau
     twist = params[L.EST_TWIST] != 0.0
     for i in range(6):
         predicted = pose[i] + tau * (rate[i] + bias[i])
