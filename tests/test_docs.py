@@ -19,7 +19,16 @@ import etzd
 
 ROOT = Path(__file__).resolve().parents[1]
 API = ROOT / "docs" / "api"
-PACKAGES = ["etzd", "etzd.tasks", "etzd.defaults", "etzd.batch", "etzd.studies.pareto", "etzd.paper", "etzd.mujoco"]
+PACKAGES = [
+    "etzd",
+    "etzd.tasks",
+    "etzd.defaults",
+    "etzd.batch",
+    "etzd.studies.pareto",
+    "etzd.studies.realistic",
+    "etzd.paper",
+    "etzd.mujoco",
+]
 
 
 def _documented() -> dict[str, set[str]]:

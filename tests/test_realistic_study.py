@@ -9,9 +9,10 @@ import pytest
 from etzd import RunConfig
 from etzd.batch import Runner
 from etzd.cli import main
-from etzd.paper.realistic import (
+from etzd.studies.realistic import (
     CONDITIONS,
     FULL_GRIDS,
+    NOISE_SENSOR,
     REPRODUCE_GRIDS,
     TARGETS,
     Grid,
@@ -42,6 +43,19 @@ def test_grids_and_conditions():
     assert {c.actuator for c in triggered} == {"feedforward", "feedforward-mean", "feedforward-decay"}
     with pytest.raises(Exception, match="condition: expected one of"):
         study_configs("rhomboid", "windy", SMALL)
+
+
+def test_the_study_moved_from_the_paper_keeps_the_paper_settings():
+    import etzd.paper.realistic as old
+    import etzd.studies.realistic as study
+    from etzd.paper import ELLIPSE, RHOMBOID
+    from etzd.paper import NOISE_SENSOR as PAPER_NOISE
+
+    assert old.FULL_GRIDS is study.FULL_GRIDS and old.realistic_study is study.realistic_study
+    assert study.LAMBDAS == {"rhomboid": RHOMBOID["lam"], "ellipse": ELLIPSE["lam"]}
+    assert NOISE_SENSOR == PAPER_NOISE
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        old.nothing  # noqa: B018
 
 
 def test_study_picks_the_fewest_updates_within_the_bound_and_its_json_reruns(tmp_path):

@@ -17,7 +17,7 @@ __all__ = ["add_pareto_flags", "cmd_pareto"]
 
 
 def _conditions(text: str) -> list[str]:
-    from .paper.realistic import CONDITIONS
+    from .studies.realistic import CONDITIONS
 
     names = [c.strip() for c in text.split(",") if c.strip()]
     bad = [c for c in names if c not in CONDITIONS]
@@ -45,8 +45,7 @@ def cmd_pareto(args: argparse.Namespace) -> int:
     from ._cli.runner import batch_runner
     from .batch import batch_executor
     from .errors import EtzdError
-    from .paper.realistic import FULL_GRIDS, LAMBDAS, realistic_study, study_configs
-    from .paper.realistic_report import plot_realistic
+    from .studies.realistic import FULL_GRIDS, LAMBDAS, plot_realistic, realistic_study, study_configs
 
     config, sensor, options, flags = split_fields(given(args))
     ignored = [flag for name, flag in flags.items() if name not in ("tau", "duration")]
