@@ -5,7 +5,8 @@ the other processes on the machine inflate less than wall time) and the ratio; a
 The target: a run with the estimator costs at most 1.3x the same run without it.
 
 Runs: plant ``legs``, Jacobian ``exact``, the report's noisy sensor; the threshold trigger with the
-feed-forward hold (a sparse run, where the estimator's per-sample work shows most) and ZD.
+feed-forward hold (a sparse run, where the estimator's per-sample work shows most) and ZD; each with
+``kalman``, ``kalman-startup`` (its gains computed per sample) and ``kalman`` with the exact prediction.
 """
 
 from __future__ import annotations
@@ -43,10 +44,12 @@ def main() -> int:
         plain = cpu_ms(etzd.RunConfig("rhomboid", lam=50.0, **fields, **common))
         kalman = etzd.RunConfig("rhomboid", lam=50.0, estimator="kalman", **fields, **common)
         with_it = cpu_ms(kalman)
+        startup = cpu_ms(etzd.RunConfig("rhomboid", lam=50.0, estimator="kalman-startup", **fields, **common))
         every = cpu_ms_refresh(kalman)
         print(
             f"  {label:<40} without {plain:7.2f} ms   kalman {with_it:7.2f} ms ({with_it / plain:.2f}x, "
-            f"target <= 1.3x)   exact A^-1(r_hat) v (refresh 0) {every:7.2f} ms ({every / plain:.2f}x)"
+            f"target <= 1.3x)   kalman-startup {startup:7.2f} ms ({startup / plain:.2f}x)   "
+            f"exact A^-1(r_hat) v (refresh 0) {every:7.2f} ms ({every / plain:.2f}x)"
         )
     return 0
 

@@ -14,6 +14,7 @@ from etzd.studies.realistic import (
     FULL_GRIDS,
     NOISE_SENSOR,
     REPRODUCE_GRIDS,
+    STUDY_CONDITIONS,
     TARGETS,
     Grid,
     realistic_study,
@@ -24,7 +25,7 @@ SMALL = Grid((1e-6, 3e-6, 1e-5), ("zoh", "feedforward"), ({},), (0.0, 500.0), ({
 
 
 def test_grids_and_conditions():
-    assert set(FULL_GRIDS) == set(REPRODUCE_GRIDS) == set(TARGETS) == set(CONDITIONS)
+    assert set(FULL_GRIDS) == set(TARGETS) == set(CONDITIONS) > set(REPRODUCE_GRIDS) == set(STUDY_CONDITIONS)
     for condition, grid in FULL_GRIDS.items():
         zd, triggered = study_configs("ellipse", condition, grid)
         assert len(zd) + len(triggered) == grid.runs
@@ -36,11 +37,19 @@ def test_grids_and_conditions():
     all_at_once = study_configs("rhomboid", "all", FULL_GRIDS["all"])[1][0]
     assert (all_at_once.plant, all_at_once.delay, all_at_once.loss) == ("mujoco", 2, 0.1)
     assert all_at_once.calibration_error == 5e-4 and all_at_once.sensor.position_std == 1e-6
-    assert 2 * sum(g.runs for g in FULL_GRIDS.values()) == 1398
+    assert 2 * sum(FULL_GRIDS[c].runs for c in STUDY_CONDITIONS) == 1112
+    assert (CONDITIONS["noisy-mujoco"]["plant"], CONDITIONS["channel-mujoco"]["delay"]) == ("mujoco", 2)
     # ZD runs through its own holds (the decaying hold would apply what the mean one does), the trigger every hold
     zd, triggered = study_configs("rhomboid", "noisy", FULL_GRIDS["noisy"])
     assert {c.actuator for c in zd} == {"feedforward", "feedforward-mean"}
-    assert {c.actuator for c in triggered} == {"feedforward", "feedforward-mean", "feedforward-decay"}
+    assert {c.actuator for c in triggered} == {"feedforward-mean", "feedforward-decay"}
+    # the firing rule's guard is a grid axis: absent from the options at 1, ZD has none
+    zd, triggered = study_configs("rhomboid", "mujoco", FULL_GRIDS["mujoco"])
+    spacing = [dict(c.options).get("min_interval", 1) for c in triggered]
+    assert spacing.count(1) == spacing.count(4) == len(triggered) // 2
+    assert all("min_interval" not in dict(c.options) for c in zd)
+    assert "min_interval ∈ {1, 4}" in FULL_GRIDS["mujoco"].describe()
+    assert {c.estimator for c in triggered} == {"none", "kalman-startup"}
     with pytest.raises(Exception, match="condition: expected one of"):
         study_configs("rhomboid", "windy", SMALL)
 
@@ -89,7 +98,8 @@ def test_study_picks_the_fewest_updates_within_the_bound_and_its_json_reruns(tmp
         metrics = RunConfig.from_dict(entry["config"]).run().metrics
         assert metrics["update_count"] == entry["update_count"]
         assert metrics["MAPE"] == entry["MAPE"]
-    assert (tmp_path / "realistic-calibration-rhomboid.csv").read_text().count("\n") == SMALL.runs + 1
+    csv = (tmp_path / "realistic-calibration-rhomboid.csv").read_text()
+    assert csv.count("\n") == SMALL.runs + 1 and csv.split("\n")[0].split(",")[4] == "min_interval"
 
 
 def test_cli_pareto_condition(tmp_path, capsys):

@@ -34,7 +34,7 @@ def add_pareto_flags(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="LIST",
         help="the realistic-conditions study: a comma list of noisy, mujoco, calibration, channel, all "
-        "(all: everything at once), on --task or both tasks, over its full grid",
+        "(all: everything at once), noisy-mujoco, channel-mujoco, on --task or both tasks, over its full grid",
     )
 
 

@@ -8,6 +8,7 @@ from ..studies.realistic import (
     CONDITIONS,
     LAMBDAS,
     REPRODUCE_GRIDS,
+    STUDY_CONDITIONS,
     plot_realistic,
     realistic_study,
     study_configs,
@@ -42,9 +43,11 @@ def render_realistic(summary: dict) -> str:
         "The threshold trigger with each hold x estimator x integral gain under each condition; the reference is "
         "the best ZD under the same condition (lowest MAPE over the grid's holds, estimators and integral gains); "
         "the best configuration has the fewest updates within the MAPE bound. λ as in the paper's sections "
-        "(rhomboid 50, ellipse 100), Jacobian `exact`, τ = 5e-4 s. Conditions:",
+        "(rhomboid 50, ellipse 100), Jacobian `exact`, τ = 5e-4 s. `min_interval` is the firing rule's guard (at "
+        "least that many samples between updates, so at most 1/min_interval of ZD's); `kalman-startup` is the "
+        "filter whose gains start as the least-squares fit's (docs/guide/realistic.md). Conditions:",
         "",
-        *[f"- `{name}`: {CONDITION_TEXT[name]}" for name in CONDITIONS],
+        *[f"- `{name}`: {CONDITION_TEXT[name]}" for name in STUDY_CONDITIONS],
         "",
         "Reduced grid of this reproduction (`etzd pareto --condition ...` runs the full one, stated in "
         "docs/guide/realistic.md):",
@@ -80,7 +83,7 @@ def render_realistic(summary: dict) -> str:
 def realistic(ctx: Context) -> dict:
     from .mechanism import _mujoco_available
 
-    conditions = [c for c in CONDITIONS if _mujoco_available() or CONDITIONS[c]["plant"] != "mujoco"]
+    conditions = [c for c in STUDY_CONDITIONS if _mujoco_available() or CONDITIONS[c]["plant"] != "mujoco"]
     plan = [(task, condition) for condition in conditions for task in LAMBDAS]
     configs = []
     for task, condition in plan:
@@ -97,5 +100,5 @@ def realistic(ctx: Context) -> dict:
     return {
         "studies": [{k: v for k, v in s.items() if k != "rows"} for s in studies],
         "grids": {c: REPRODUCE_GRIDS[c].describe() for c in conditions},
-        "skipped": [c for c in CONDITIONS if c not in conditions],
+        "skipped": [c for c in STUDY_CONDITIONS if c not in conditions],
     }
