@@ -66,12 +66,32 @@ _STARTUP_FAST = {"estimator": "kalman-startup", "estimator_gain": 0.05, "estimat
 
 @dataclass(frozen=True)
 class Grid:
-    """The grid of one condition: the threshold trigger's epsilons (m / rad) x holds x estimators
-    (RunConfig fields) x integral gains (1/s^2); ZD over its own holds (None: the same) x estimators x
-    integral gains (with an update at every sample the feed-forward holds apply ZD's command, the
-    period-mean ones plus ``m - l_dot_d``, and they play the path on time under a delay); the
-    trigger also over its ``min_intervals`` (samples, the firing rule's guard: at least that many
-    between updates; 1: none)."""
+    """The grid of one condition: the threshold trigger's runs and ZD's (the reference's candidates).
+
+    With an update at every sample the feed-forward holds apply ZD's command (the period-mean ones
+    plus ``m - l_dot_d``), and they play the path on time under a delay.
+
+    Parameters
+    ----------
+    epsilons : tuple of float
+        The threshold trigger's epsilons, m / rad.
+    holds : tuple of str
+        Its holds (registered actuators).
+    estimators : tuple of dict
+        Its estimators, as RunConfig fields (``{}``: none).
+    integral_gains : tuple of float
+        Its ``lambda_I``, 1/s^2.
+    zd_estimators : tuple of dict
+        ZD's estimators.
+    zd_integral_gains : tuple of float
+        ZD's ``lambda_I``, 1/s^2.
+    duration : float, optional
+        Horizon, s (None: the task's).
+    zd_holds : tuple of str, optional
+        ZD's holds (None: ``holds``).
+    min_intervals : tuple of int
+        The trigger's firing-rule guard, samples: at least that many between updates (1: none).
+    """
 
     epsilons: tuple[float, ...]
     holds: tuple[str, ...]

@@ -11,8 +11,24 @@ __all__ = ["plot_realistic"]
 
 
 def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats: Sequence[str] = ("png",)):
-    """One panel per condition: share of ZD's updates against MAPE / the reference's, every run of
-    both tasks (circles rhomboid, squares ellipse), the best ones filled black, the target dashed."""
+    """The study's figure: one panel per condition, each run's share of ZD's updates against its MAPE
+    over the reference's, both tasks (circles rhomboid, squares ellipse), the best ones filled black,
+    the target dashed.
+
+    Parameters
+    ----------
+    studies : sequence of dict
+        What :func:`etzd.studies.realistic.realistic_study` returns, one per task and condition.
+    out_path : str or os.PathLike
+        The figure's path; each format's suffix replaces its own.
+    formats : sequence of str
+        Image formats ("png", "svg", ...).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
     from matplotlib.ticker import LogFormatter
 
     from ..plotting import save_figure

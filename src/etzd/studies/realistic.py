@@ -10,7 +10,7 @@ the one with the fewest updates within the target's MAPE bound, marked met when 
 the target's share of ZD's updates.  Each study's JSON names the best configuration and its
 reference as :meth:`etzd.RunConfig.to_dict` dicts, so ``RunConfig.from_dict(d).run()`` gives the
 same figures.  ``etzd pareto --condition`` runs the full grid; the registered experiment
-``realistic`` of ``etzd reproduce`` (:mod:`etzd.paper.realistic_report`) a reduced one
+``realistic`` of ``etzd reproduce`` (``etzd.paper.realistic_report``) a reduced one
 (:data:`REPRODUCE_GRIDS`); :func:`plot_realistic` draws the figure of both.
 """
 
@@ -108,7 +108,26 @@ def _config(
 
 
 def study_configs(task: str, condition: str, grid: Grid, tau: float = 5e-4, duration: float | None = None):
-    """``(zd_configs, triggered_configs)`` of one task under one condition."""
+    """The runs of one task under one condition.
+
+    Parameters
+    ----------
+    task : {"rhomboid", "ellipse"}
+        A task of :data:`LAMBDAS` (its lambda is the paper's).
+    condition : str
+        A condition of :data:`CONDITIONS`.
+    grid : Grid
+        The grid to run.
+    tau : float
+        Control period, s.
+    duration : float, optional
+        Horizon, s; None: the grid's (or the task's).
+
+    Returns
+    -------
+    (list of RunConfig, list of RunConfig)
+        ZD's runs (the reference's candidates) and the threshold trigger's.
+    """
     if task not in LAMBDAS:
         raise EtzdError(f"realistic study: task {task!r} has no paper lambda (known: {', '.join(LAMBDAS)})")
     if condition not in CONDITIONS:
@@ -131,7 +150,18 @@ def study_configs(task: str, condition: str, grid: Grid, tau: float = 5e-4, dura
 
 
 def describe_config(config: RunConfig) -> str:
-    """``threshold (ε=5e-06, min_interval=4) + feedforward, kalman (g=0.02, g_d=0.0005), λ_I=500``."""
+    """One line naming a run of the study.
+
+    Parameters
+    ----------
+    config : RunConfig
+        A run of :func:`study_configs`.
+
+    Returns
+    -------
+    str
+        E.g. ``threshold (ε=5e-06, min_interval=4) + feedforward, kalman (g=0.02, g_d=0.0005), λ_I=500``.
+    """
     options = dict(config.options)
     spacing = f", min_interval={options['min_interval']:g}" if options.get("min_interval", 1) != 1 else ""
     head = "ZD" if config.controller == "zd" else f"{config.controller} (ε={options.get('epsilon', 0.0):g}{spacing})"
@@ -197,12 +227,33 @@ def realistic_study(
 ) -> dict:
     """Run one task under one condition; write ``realistic-<condition>-<task>.csv`` and ``.json``.
 
-    Returns the JSON's content: the condition, the grid, the target, the reference (the best ZD over
-    the grid's estimators and integral gains) and the best configuration against it (fewest updates
-    within the MAPE bound; None if none is); the same against the best ZD of the plain law
-    (``lambda_I = 0``: ``reference_plain``, ``best_plain``) and with every integral gain at most each of
-    ZD's (``by_max_integral_gain``: gain -> reference, best); each with its ``config``
-    (:meth:`RunConfig.to_dict`), ``update_count``, ``MAPE`` and ratios; and every row.
+    Parameters
+    ----------
+    task : {"rhomboid", "ellipse"}
+        A task of :data:`LAMBDAS`.
+    condition : str
+        A condition of :data:`CONDITIONS`.
+    out : str or os.PathLike
+        The output folder (created).
+    runner : etzd.batch.Runner
+        Runs (or recalls) the configurations.
+    grid : Grid, optional
+        None: the condition's :data:`FULL_GRIDS` entry.
+    tau : float
+        Control period, s.
+    duration : float, optional
+        Horizon, s; None: the grid's (or the task's).
+
+    Returns
+    -------
+    dict
+        The JSON's content: the condition, the grid, the target, the reference (the best ZD over the
+        grid's holds, estimators and integral gains) and the best configuration against it (fewest
+        updates within the MAPE bound; None if none is); the same against the best ZD of the plain
+        law (``lambda_I = 0``: ``reference_plain``, ``best_plain``) and with every integral gain at
+        most each of ZD's (``by_max_integral_gain``: gain -> reference, best); each with its
+        ``config`` (:meth:`etzd.RunConfig.to_dict`), ``update_count``, ``MAPE`` and ratios; and
+        every row (``rows``, not in the JSON).
     """
     grid = FULL_GRIDS[condition] if grid is None else grid
     zd, triggered = study_configs(task, condition, grid, tau, duration)
