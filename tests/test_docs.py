@@ -25,6 +25,7 @@ PACKAGES = [
     "etzd.defaults",
     "etzd.batch",
     "etzd.studies.pareto",
+    "etzd.studies.realistic",
     "etzd.paper",
     "etzd.mujoco",
     "etzd.realtime",
