@@ -53,8 +53,8 @@ def plot_realistic(studies: Sequence[dict], out_path: str | os.PathLike, formats
         )
         for study in (s for s in studies if s["condition"] == condition):
             rows = [r for r in study["rows"] if r["error"] is None and r["controller"] != "zd"]
-            for hold in dict.fromkeys(r["hold"] for r in rows):
-                pts = [(100 * r["update_ratio"], r["MAPE_ratio"]) for r in rows if r["hold"] == hold]
+            for hold in dict.fromkeys(r["actuator"] for r in rows):
+                pts = [(100 * r["update_ratio"], r["MAPE_ratio"]) for r in rows if r["actuator"] == hold]
                 ax.scatter(
                     *zip(*pts, strict=True),
                     s=14,
