@@ -6,6 +6,7 @@ Part of :mod:`etzd.config` (which re-exports :func:`factory_parameters` and :fun
 from __future__ import annotations
 
 import inspect
+import weakref
 from typing import Any
 
 from ._validate import real_number
@@ -16,11 +17,31 @@ from .sensors import Sensor
 __all__ = ["factory_parameters", "takes_gamma"]
 
 
-def _accepts(factory, parameter: str) -> bool:
+# A factory's signature, read once per factory object: every configuration checks its options
+# against it, thousands of times in a study.  A factory that is not weakly referable is read every time.
+_signatures: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _signature(factory) -> inspect.Signature | None:
+    """``inspect.signature(factory)``, or None when it cannot be read."""
     try:
-        return parameter in inspect.signature(factory).parameters
+        return _signatures[factory]
+    except (KeyError, TypeError):
+        pass
+    try:
+        signature = inspect.signature(factory)
     except (TypeError, ValueError):
-        return True
+        signature = None
+    try:
+        _signatures[factory] = signature
+    except TypeError:  # not weakly referable or not hashable
+        pass
+    return signature
+
+
+def _accepts(factory, parameter: str) -> bool:
+    signature = _signature(factory)
+    return True if signature is None else parameter in signature.parameters
 
 
 def _options(value: Any, what: str = "options", reserved: tuple = ("lam", "gamma")) -> tuple:
@@ -62,10 +83,10 @@ def factory_parameters(factory) -> dict[str, Any] | None:
     Required parameters map to :data:`inspect.Parameter.empty`; None when the signature cannot be
     read or takes ``**kwargs`` (then any option is passed on unchecked).
     """
-    try:
-        parameters = list(inspect.signature(factory).parameters.values())[1:]
-    except (TypeError, ValueError):
+    signature = _signature(factory)
+    if signature is None:
         return None
+    parameters = list(signature.parameters.values())[1:]
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters):
         return None
     kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)

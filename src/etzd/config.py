@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from . import defaults, tasks
@@ -275,7 +275,8 @@ class RunConfig(RunningMixin, TableMixin):
             Every field, the channel fields, ``trigger_input`` and ``discretisation`` left out at
             their defaults.
         """
-        data = asdict(self)
+        # every field is immutable (names, numbers, tuples) but these four, converted below: no deep copy
+        data = {name: getattr(self, name) for name in _FIELD_NAMES}
         data["sensor"] = None if self.sensor is None else self.sensor.as_dict()
         data["options"] = dict(self.options)
         data["task_options"] = dict(self.task_options)
@@ -369,6 +370,8 @@ class RunConfig(RunningMixin, TableMixin):
         text = json.dumps(self.identity(), sort_keys=True, allow_nan=False)
         return hashlib.sha1(text.encode()).hexdigest()[:20]
 
+
+_FIELD_NAMES = tuple(f.name for f in fields(RunConfig))
 
 #: The leading columns of a sweep's CSV (:meth:`etzd.RunConfig.columns`).
 CONFIG_COLUMNS = tuple(RunConfig("rhomboid", "zd").columns())
