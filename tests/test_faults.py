@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -181,17 +182,18 @@ NPZ_DAMAGE = {
 
 @pytest.fixture(scope="module")
 def sweep_reference(tmp_path_factory):
+    """The sweep's arguments, its folder (the CSV, the figures, the store) and its CSV."""
     out = tmp_path_factory.mktemp("store")
     args = ["sweep", "--task", "rhomboid", "--controller", "zd", "--param", "lambda", "--values", "10,20,30"]
     args += ["--duration", "0.2", "--workers", "1", "--quiet", "--formats", "svg"]
     assert main([*args, "--out", str(out)]) == 0
-    return args, (out / CSV).read_bytes()
+    return args, out, (out / CSV).read_bytes()
 
 
 @pytest.mark.parametrize("kind", sorted(JSON_DAMAGE))
 def test_damaged_record_is_recomputed(kind, sweep_reference, tmp_path, capsys):
-    args, csv = sweep_reference
-    assert main([*args, "--out", str(tmp_path)]) == 0
+    args, reference, csv = sweep_reference
+    shutil.copytree(reference, tmp_path, dirs_exist_ok=True)  # what the sweep wrote, as a fresh sweep writes it
     victim = sorted((tmp_path / "runs").glob("*.json"))[1]
     JSON_DAMAGE[kind](victim)
     capsys.readouterr()
