@@ -38,7 +38,13 @@ WAIT_S = 300  # a hang guard on a whole sweep (the suite may share the cores wit
 
 def _etzd(args: list[str]) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(SRC)}
-    return subprocess.Popen([sys.executable, "-m", "etzd", *args], env=env, stderr=subprocess.PIPE, text=True)
+    # SIGINT as a terminal gives it, also when pytest was started in the background (which ignores it)
+    return subprocess.Popen([sys.executable, "-m", "etzd", *args], env=env, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)  # fmt: skip
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _children(pid: int) -> set[int]:
