@@ -93,6 +93,16 @@ def test_stroke_stops_a_leg_just_inside_its_limit():
     np.testing.assert_array_equal(applied[0], inside)
 
 
+def test_a_rate_exactly_at_the_stroke_stop_is_not_a_stop():
+    # the largest rate that keeps leg 0 1e-12 m inside its top and leg 5 inside its bottom, as the rule states
+    u = np.zeros(6)
+    u[0] = (LMAX[0] - A.STROKE_MARGIN - LEGS[0]) * (1.0 / TAU)
+    u[5] = (LMIN[5] + A.STROKE_MARGIN - LEGS[5]) * (1.0 / TAU)
+    applied, flags = _run(A.hold, _params(lmin=LMIN, lmax=LMAX), _state(), [u])
+    assert flags == [0]
+    np.testing.assert_array_equal(applied[0], u)
+
+
 def test_each_leg_has_its_own_stroke():
     lmin = LEGS - np.array([0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
     lmax = LEGS + np.array([0.06, 0.05, 0.04, 0.03, 0.02, 0.01])
