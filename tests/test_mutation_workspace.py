@@ -1,0 +1,229 @@
+"""The workspace kernels (``_core/workspace.py``) called directly, against values worked out by hand.
+
+The mutation target of ``_core/workspace.py`` (``mutation/core_workspace.toml``): the norms behind the
+sufficient conditioning test, the path check (stroke, gimbal lock, conditioning, leg speed, in that
+order, with the failing sample, leg and value) and the distances between leg segments.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import etzd
+from etzd._core import layout as L
+from etzd._core import workspace as W
+
+PLATFORM = etzd.StewartPlatform.default()
+M6 = np.array(
+    [[0.0, 2.0, 1.0, -1.0, 0.5, 3.0], [4.0, -1.0, 0.0, 2.0, 1.0, 0.0], [1.0, 3.0, -2.0, 0.0, 0.0, 1.0],
+     [0.0, 0.0, 5.0, 1.0, -3.0, 2.0], [2.0, 1.0, 1.0, 6.0, 0.0, -1.0], [-1.0, 0.0, 2.0, 1.0, 7.0, 0.5]]
+)  # fmt: skip
+
+
+def _scratch():
+    return np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6)
+
+
+# ----------------------------------------------------------------------------- norms
+
+
+def test_frobenius_norms():
+    assert W.frobenius(M6) == pytest.approx(math.sqrt(np.sum(M6**2)), rel=1e-15)
+    assert W.frobenius(np.diag([3.0, 4.0, 0.0, 0.0, 0.0, 0.0])) == 5.0
+    assert W.inverse_frobenius(M6, *_scratch()) == pytest.approx(np.linalg.norm(np.linalg.inv(M6)), rel=1e-12)
+    d = np.array([1.0, 2.0, 4.0, 0.5, 0.25, 8.0])
+    assert W.inverse_frobenius(np.diag(d), *_scratch()) == pytest.approx(math.sqrt(np.sum(1 / d**2)), rel=1e-15)
+    assert W.inverse_frobenius(np.zeros((6, 6)), *_scratch()) == math.inf
+
+
+def test_bound_margin():
+    assert W.bound_margin(0.0) == 1.0 - 1e-9
+    assert W.bound_margin(1e4) == pytest.approx(1.0 - 1e-9 - 1e-9, rel=0, abs=1e-16)
+
+
+def test_new_reference_copies_and_bounds_the_smallest_singular_value():
+    A_ref = np.zeros((6, 6))
+    s = W.new_reference(M6, A_ref, *_scratch())
+    np.testing.assert_array_equal(A_ref, M6)
+    assert s == pytest.approx(1.0 / np.linalg.norm(np.linalg.inv(M6)), rel=1e-12)
+    assert s <= np.linalg.svd(M6, compute_uv=False).min()
+    assert W.new_reference(np.zeros((6, 6)), A_ref, *_scratch()) == 0.0
+
+
+def test_near_reference_is_weyls_bound():
+    A_ref = np.eye(6) * 2.0
+    s_ref = 2.0
+    A = A_ref.copy()
+    A[0, 1] = 0.6  # ||A - A_ref||_F = 0.6, gap 1.4; ||A||_F = sqrt(24.36)
+    bound = math.sqrt(24.36) / 1.4
+    assert W.near_reference(A, A_ref, s_ref, bound * 1.0001)
+    assert not W.near_reference(A, A_ref, s_ref, bound * 0.9999)
+    assert not W.near_reference(A, A_ref, 0.0, 1e300)  # no reference yet
+    assert not W.near_reference(A, A_ref, -1.0, 1e300)
+    far = A_ref.copy()
+    far[0, 1] = 2.0  # distance 2 = s_ref: no gap
+    assert not W.near_reference(far, A_ref, s_ref, 1e300)
+    assert W.near_reference(A_ref, A_ref, s_ref, math.sqrt(24.0) / 2.0)  # equal: the bound itself passes
+
+
+# ----------------------------------------------------------------------------- the path check
+
+
+def _check(poses, twists=None, max_condition=1e3, max_speed=math.inf, model=PLATFORM.model):
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    twists = np.zeros((0, 6)) if twists is None else np.atleast_2d(np.asarray(twists, dtype=float))
+    uncertain = np.full(len(poses), -5, dtype=np.int64)
+    index, value = np.full(3, 9, dtype=np.int64), np.full(1, 9.0)
+    n = W.check_path(model, poses, twists, max_condition, max_speed, uncertain, index, value)
+    return index.tolist(), value[0], uncertain[:n].tolist()
+
+
+POSES = np.array([np.zeros(6), [0.01, -0.01, 0.02, 0.05, -0.04, 0.03], [-0.02, 0.01, -0.01, -0.03, 0.06, -0.05]])
+
+
+def test_a_path_inside_the_workspace_passes():
+    assert _check(POSES) == ([-1, L.CHECK_OK, -1], 0.0, [])
+    assert _check(POSES, np.full((3, 6), 0.01), max_speed=1.0) == ([-1, L.CHECK_OK, -1], 0.0, [])
+
+
+def test_stroke_names_the_first_sample_and_leg_with_its_length():
+    lo, hi = PLATFORM.min_leg_length, PLATFORM.max_leg_length
+    home = PLATFORM.home_leg_lengths
+    up = np.array([0.0, 0.0, (hi[0] - home[0]) * 1.5, 0.0, 0.0, 0.0])  # straight up: every leg too long
+    index, value, _ = _check(np.vstack([POSES, up, -up]))
+    assert index == [3, L.CHECK_STROKE, 0]
+    assert value == pytest.approx(PLATFORM.leg_lengths(up)[0], rel=1e-15) and value > hi[0]
+    down = np.array([0.0, 0.0, -(home[0] - lo[0]) * 1.5, 0.0, 0.0, 0.0])
+    index, value, _ = _check(np.vstack([POSES[:1], down]))
+    assert index == [1, L.CHECK_STROKE, 0] and value < lo[0]
+    # a yaw lengthens some legs and shortens others: the first leg out of its stroke is named
+    yaw = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+    lengths = PLATFORM.leg_lengths(yaw)
+    first = int(np.flatnonzero((lengths < lo) | (lengths > hi))[0])
+    assert _check(yaw)[0] == [0, L.CHECK_STROKE, first]
+
+
+def test_gimbal_lock_is_singular_with_an_infinite_value():
+    wide = np.array(PLATFORM.model)
+    wide[L.OFF_LMIN : L.OFF_LMIN + 6], wide[L.OFF_LMAX : L.OFF_LMAX + 6] = 1e-3, 1e3  # no stroke to speak of
+    pitch = np.array([0.0, 0.0, 0.0, 0.0, math.pi / 2 - 1e-7, 0.0])  # |cos theta| = 1e-7 < 1e-6
+    index, value, _ = _check(np.vstack([np.zeros(6), pitch]), model=wide)
+    assert index == [1, L.CHECK_SINGULAR, -1] and value == math.inf
+    near = np.array([0.0, 0.0, 0.0, 0.0, math.pi / 2 - 1e-5, 0.0])  # 1e-5: not gimbal lock by this test
+    assert _check(near, model=wide, max_condition=1e30)[0][1] != L.CHECK_SINGULAR
+
+
+def test_speed_names_the_leg_and_its_signed_speed():
+    twists = np.zeros((3, 6))
+    twists[2] = [0.0, 0.0, -0.5, 0.0, 0.0, 0.0]  # straight down: every leg shortens
+    speeds = PLATFORM.jacobian(POSES[2], kind="exact") @ twists[2]
+    limit = 0.99 * np.min(np.abs(speeds))
+    index, value, _ = _check(POSES, twists, max_speed=limit)
+    assert index == [2, L.CHECK_SPEED, 0]
+    assert value == pytest.approx(speeds[0], rel=1e-12) and value < 0
+    assert _check(POSES, twists, max_speed=1.01 * np.max(np.abs(speeds)))[0] == [-1, L.CHECK_OK, -1]
+    exact = np.max(np.abs(speeds))
+    assert _check(POSES, twists, max_speed=exact * (1 + 1e-12))[0][1] == L.CHECK_OK
+
+
+def test_stroke_comes_before_speed():
+    up = np.array([0.0, 0.0, 0.2, 0.0, 0.0, 0.0])
+    index, _, _ = _check(np.vstack([up]), np.full((1, 6), 10.0), max_speed=1e-6)
+    assert index[1] == L.CHECK_STROKE
+
+
+def test_a_sample_the_sufficient_test_cannot_clear_is_uncertain_not_failed():
+    cond = np.linalg.cond(PLATFORM.jacobian(POSES, kind="exact"))  # 2-norm condition numbers
+    tight = 0.999 * cond.min()
+    index, _, uncertain = _check(POSES, max_condition=tight)
+    assert index == [-1, L.CHECK_OK, -1]
+    assert uncertain == [0, 1, 2]
+    assert _check(POSES, max_condition=1e3)[2] == []
+    # speeds are still checked for an uncertain sample
+    twists = np.full((3, 6), 1.0)
+    index, _, uncertain = _check(POSES, twists, max_condition=tight, max_speed=1e-3)
+    assert index[:2] == [0, L.CHECK_SPEED] and uncertain == [0]
+
+
+def test_the_reference_clears_nearby_samples_without_a_new_factorisation():
+    # samples within a hair of the first: the first needs its own bound, the others pass by Weyl's.
+    # A limit just above the first's own bound leaves no room for a new reference that is looser.
+    poses = np.array([POSES[1], POSES[1] + 1e-9, POSES[1] - 1e-9])
+    A = PLATFORM.jacobian(POSES[1], kind="exact")
+    own = np.linalg.norm(A) * np.linalg.norm(np.linalg.inv(A))
+    index, _, uncertain = _check(poses, max_condition=own * 1.001)
+    assert index == [-1, L.CHECK_OK, -1] and uncertain == []
+    index, _, uncertain = _check(poses, max_condition=own * 0.999)
+    assert uncertain == [0, 1, 2]
+
+
+# ----------------------------------------------------------------------------- leg clearance
+
+
+def _p(*xs):
+    return np.array(xs, dtype=float)
+
+
+def test_point_segment_distance():
+    q, v = _p(0, 0, 0), _p(2, 0, 0)
+    assert W.point_segment_squared(1.0, 3.0, 4.0, q, v) == 25.0  # above the middle
+    assert W.point_segment_squared(-3.0, 4.0, 0.0, q, v) == 25.0  # beyond the start: to q
+    assert W.point_segment_squared(5.0, 0.0, 4.0, q, v) == 25.0  # beyond the end: to q + v
+    assert W.point_segment_squared(1.0, 2.0, 0.0, q, _p(0, 0, 0)) == 5.0  # a degenerate segment is a point
+
+
+@pytest.mark.parametrize(
+    ("p", "u", "q", "v", "distance"),
+    [
+        ((0, 0, 0), (2, 0, 0), (1, -1, 1), (0, 2, 0), 1.0),  # skew, crossing over the middles
+        ((0, 0, 0), (2, 0, 0), (1, -1, 0), (0, 2, 0), 0.0),  # crossing
+        ((0, 0, 0), (2, 0, 0), (0, 3, 0), (2, 0, 0), 3.0),  # parallel, side by side
+        ((0, 0, 0), (2, 0, 0), (5, 0, 0), (1, 0, 0), 3.0),  # collinear, apart
+        ((0, 0, 0), (2, 0, 0), (3, 1, 2), (0, 5, 0), math.sqrt(6.0)),  # the stationary point is off the square
+        ((0, 0, 0), (0, 0, 0), (0, 3, 4), (0, 0, 0), 5.0),  # two points
+        ((1, 1, 1), (1, 2, 3), (1, 1, 1), (3, 2, 1), 0.0),  # sharing an end
+    ],
+)
+def test_segment_distance(p, u, q, v, distance):
+    got = W.segment_distance(_p(*p), _p(*u), _p(*q), _p(*v))
+    assert got == pytest.approx(distance, abs=1e-12)
+    assert W.segment_distance(_p(*q), _p(*v), _p(*p), _p(*u)) == pytest.approx(distance, abs=1e-12)
+
+
+def test_segment_distance_against_a_dense_grid():
+    rng = np.random.default_rng(3)
+    s = np.linspace(0.0, 1.0, 401)
+    for _ in range(5):
+        p, u, q, v = rng.normal(size=(4, 3))
+        grid = np.linalg.norm((p + s[:, None, None] * u) - (q + s[None, :, None] * v), axis=2).min()
+        got = W.segment_distance(p, u, q, v)
+        assert got <= grid + 1e-12 and got > grid - 0.02
+
+
+def test_batch_segment_distance():
+    p = np.array([[0.0, 0, 0], [0, 0, 0]])
+    u = np.array([[2.0, 0, 0], [2, 0, 0]])
+    q = np.array([[1.0, -1, 1], [0, 3, 0]])
+    v = np.array([[0.0, 2, 0], [2, 0, 0]])
+    out = np.zeros(2)
+    W.batch_segment_distance(p, u, q, v, out)
+    np.testing.assert_allclose(out, [1.0, 3.0], atol=1e-12)
+
+
+def test_leg_clearance_is_the_closest_pair_of_legs():
+    poses = np.vstack([POSES, [0.0, 0.0, 0.0, 0.0, 0.0, 0.4]])
+    distance, pairs = np.zeros(len(poses)), np.zeros((len(poses), 2), dtype=np.int64)
+    W.batch_leg_clearance(PLATFORM.model, poses, distance, pairs)
+    a = PLATFORM.base_joints
+    for m, pose in enumerate(poses):
+        legs = PLATFORM.leg_vectors(pose)
+        table = {(i, j): W.segment_distance(a[i], legs[i], a[j], legs[j]) for i in range(6) for j in range(i + 1, 6)}
+        best = min(table, key=table.get)
+        assert tuple(pairs[m]) == best and distance[m] == table[best]
+        s = np.linspace(0.0, 1.0, 201)
+        i, j = best
+        grid = np.linalg.norm((a[i] + s[:, None, None] * legs[i]) - (a[j] + s[None, :, None] * legs[j]), axis=2)
+        assert distance[m] <= grid.min() + 1e-12
