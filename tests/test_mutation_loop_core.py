@@ -52,7 +52,7 @@ class Stages:
         self.commands.append(command.copy())
         for i in range(6):
             applied[i] = self.applied_scale * command[i]
-        return self.codes[k]
+        return np.int64(self.codes[k])
 
     def plant(self, params, state, k, u, tau, out):
         assert tau == TAU
@@ -60,7 +60,7 @@ class Stages:
         out[L.OUT_POSE : L.OUT_POSE + 6] = POSES[k + 1]
         out[L.OUT_TWIST : L.OUT_TWIST + 6] = TWISTS[k + 1]
         out[L.OUT_LENGTHS : L.OUT_LENGTHS + 6] = LENGTHS[k + 1]
-        return self.plant_codes[k]
+        return np.int64(self.plant_codes[k])  # a numpy integer, as a Python stage may well return
 
     def estimator(self, params, state, k, model, sig):
         self.est_sigs.append(sig.copy())
@@ -68,7 +68,7 @@ class Stages:
             for i in range(6):
                 sig[L.SIG_POSE + i] = self.estimate[k, i]
                 sig[L.SIG_E + i] = sig[L.SIG_POSE_D + i] - self.estimate[k, i]
-        return self.est_codes[k]
+        return np.int64(self.est_codes[k])
 
 
 def _run(
@@ -105,7 +105,7 @@ def _run(
     options[L.OPT_ESTIMATOR] = estimator
     noise = np.zeros((n, L.NOISE_SIZE)) if noise is None else noise
     rec = np.full((n, L.REC_SIZE), -7.0)
-    flags = np.zeros(n, dtype=np.int64)
+    flags = np.full(n, -1, dtype=np.int64)  # every bit set: the loop writes a sample's flags before it reads them
     status = np.full(2, -1, dtype=np.int64)
     empty = np.zeros(1)
     stage = (empty, empty, empty, empty, empty, empty, empty, empty)
@@ -279,8 +279,8 @@ def test_leg_noise_that_forward_kinematics_cannot_follow_stops_the_run():
 # ----------------------------------------------------------------------------- integral action
 
 
-def test_integral_of_the_error_enters_the_law():
-    lam_i = 300.0
+@pytest.mark.parametrize("lam_i", [300.0, 1.0])
+def test_integral_of_the_error_enters_the_law(lam_i):
     stages = Stages()
     _run(stages, lam_i=lam_i)
     z = np.zeros(6)
@@ -294,7 +294,8 @@ def test_integral_of_the_error_enters_the_law():
 
 def test_the_integral_is_held_after_a_saturated_period():
     lam_i = 300.0
-    codes = [0, L.FLAG_SPEED, 0, L.FLAG_STROKE, L.FLAG_UPDATED, 0]  # windup after k = 1 and k = 3
+    # windup after k = 0 and k = 3; bit 8 (no limit) and the update bit are not windup
+    codes = [L.FLAG_SPEED, 8, 0, L.FLAG_STROKE, L.FLAG_UPDATED, 0]
     stages = Stages(codes=codes)
     _run(stages, lam_i=lam_i)
     z = np.zeros(6)
