@@ -156,6 +156,15 @@ def test_loss_follows_the_seeded_draw():
         np.testing.assert_array_equal(applied[k], last)
 
 
+def test_an_update_is_lost_when_its_draw_is_below_the_loss_probability():
+    draw = A.loss_uniform(7, 3)  # a loss probability equal to the draw: the draw is not below it, not lost
+    commands = [None, None, None, U, None]
+    applied, _ = _run(A.hold, _params(loss=draw, seed=7), _state(), commands)
+    np.testing.assert_array_equal(applied[3:], [U, U])
+    applied, _ = _run(A.hold, _params(loss=np.nextafter(draw, 1.0), seed=7), _state(), commands)
+    np.testing.assert_array_equal(applied[3:], np.zeros((2, 6)))
+
+
 def test_loss_uniform_is_a_fixed_hash_in_the_unit_interval():
     # the xor-shift-multiply hash of (seed, k), worked out once; a loss pattern is reproducible across versions
     assert A._mix32(0) == 0
