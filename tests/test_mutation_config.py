@@ -50,7 +50,9 @@ def test_a_config_runs_existing_tests_uncompiled_on_one_worker(path):
     config = _load(path)
     assert (ROOT / config["module-path"]).exists()
     command = shlex.split(config["test-command"])
-    assert command[:4] == ["env", "NUMBA_DISABLE_JIT=1", "python", "-m"]  # the mutant is what runs
+    # the mutant is what runs, uncompiled; the numba glue's options matter only compiled
+    jit = "NUMBA_DISABLE_JIT=0" if config["module-path"] == "src/etzd/_core/jit.py" else "NUMBA_DISABLE_JIT=1"
+    assert command[:4] == ["env", jit, "python", "-m"]
     assert "-x" in command and "no:xdist" in command
     tests = [a for a in command if a.startswith("tests/")]
     assert tests and all((ROOT / t.partition("::")[0]).is_file() for t in tests)
