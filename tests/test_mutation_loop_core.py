@@ -288,6 +288,7 @@ def test_integral_of_the_error_enters_the_law(lam_i):
         e = POSE_D[k] - POSES[k]
         z = z + TAU * e
         np.testing.assert_allclose(stages.sigs[k][L.SIG_INTEGRAL : L.SIG_INTEGRAL + 6], z, rtol=1e-12)
+        np.testing.assert_array_equal(stages.sigs[k][L.SIG_BELIEVED : L.SIG_BELIEVED + 6], 0.0)  # a hold's slot
         u = _law(POSES[k], k, z=z, lam_i=lam_i)
         np.testing.assert_allclose(stages.commands[k], u, rtol=1e-12, atol=1e-15)
 
