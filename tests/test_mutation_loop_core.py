@@ -86,6 +86,7 @@ def _run(
     kind=L.KIND_EXACT,
     noise=None,
     n=N,
+    status=None,
 ):
     model = np.array(PLATFORM.model)  # writable, as the loop's
     law = np.zeros(L.LAW_SIZE)
@@ -106,7 +107,7 @@ def _run(
     noise = np.zeros((n, L.NOISE_SIZE)) if noise is None else noise
     rec = np.full((n, L.REC_SIZE), -7.0)
     flags = np.full(n, -1, dtype=np.int64)  # every bit set: the loop writes a sample's flags before it reads them
-    status = np.full(2, -1, dtype=np.int64)
+    status = np.full(2, -1, dtype=np.int64) if status is None else status
     empty = np.zeros(1)
     stage = (empty, empty, empty, empty, empty, empty, empty, empty)
     path = (POSE_D[:n], TWIST_D[:n], noise)
@@ -317,6 +318,7 @@ def test_trigger_new_sees_the_twist_of_the_command_just_computed():
         sig = stages.sigs[k]
         np.testing.assert_allclose(sig[L.SIG_E_DOT : L.SIG_E_DOT + 6], -LAM * e - lam_i * z, rtol=1e-12)
         np.testing.assert_array_equal(sig[L.SIG_TWIST : L.SIG_TWIST + 6], TWISTS[k])  # left as measured
+        np.testing.assert_array_equal(sig[L.SIG_POSE : L.SIG_POSE + 6], POSES[k])
         np.testing.assert_allclose(sig[L.SIG_U_NEW : L.SIG_U_NEW + 6], _law(POSES[k], k, z=z, lam_i=lam_i), rtol=1e-12)
 
 
@@ -366,6 +368,22 @@ def test_a_non_finite_command_stops_the_run():
     assert rows == 0 and status.tolist() == [L.STATUS_NONFINITE, 0] and stages.inputs == []
     stages = Stages(applied_scale=math.nan)
     assert _run(stages)[3].tolist() == [L.STATUS_NONFINITE, 0]
+    stages = Stages(applied_scale=math.nan, codes=[L.FLAG_SPEED] * N)  # a flag is not a failure of the actuator
+    assert _run(stages)[3].tolist() == [L.STATUS_NONFINITE, 0]
+
+
+def test_a_stage_that_raises_leaves_its_sample_in_the_status():
+    class Raising(Stages):
+        def plant(self, params, state, k, u, tau, out):
+            if k == 3:
+                raise RuntimeError("plant failed")
+            return super().plant(params, state, k, u, tau, out)
+
+    status = np.full(2, -1, dtype=np.int64)
+    stages = Raising()
+    with pytest.raises(RuntimeError, match="plant failed"):
+        _run(stages, status=status)
+    assert status[1] == 3  # the samples before it are complete
 
 
 def test_a_plant_failure_keeps_its_row():
