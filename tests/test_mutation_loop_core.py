@@ -390,3 +390,11 @@ def test_a_plant_failure_keeps_its_row():
     stages = Stages(plant_codes=[0, 0, 0, 0, L.STATUS_STROKE, 0])
     rows, _, _, status = _run(stages)
     assert rows == 5 and status.tolist() == [L.STATUS_STROKE, 4] and len(stages.inputs) == 5
+
+
+def test_every_status_but_zero_stops_the_run():
+    # 0 is success; any other code, a negative one too, stops the loop and is reported as given
+    rows, _, _, status = _run(Stages(plant_codes=[0, -1, 0, 0, 0, 0]))
+    assert rows == 2 and status.tolist() == [-1, 1]
+    rows, _, _, status = _run(Stages(est_codes=[0, 0, -3, 0, 0, 0]), estimator=True)
+    assert rows == 2 and status.tolist() == [-3, 2]
