@@ -129,10 +129,13 @@ def test_pose_plant_stops_on_a_runaway_pose():
 
 
 def test_pose_plant_reports_a_singular_jacobian():
-    state = _state(pose=np.array([0.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0]))
+    state = _state()
+    assert _step(P.pose_plant, _params(L.KIND_EXACT), state)[0] == L.STATUS_OK
+    assert state[L.PST_WORK + 5 * 36] == 1.0  # work[5, 0, 0]: the cached factors are valid
+    state[L.PST_POSE : L.PST_POSE + 6] = [0.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0]
     code, _ = _step(P.pose_plant, _params(L.KIND_EXACT), state)
     assert code == L.STATUS_SINGULAR
-    assert state[L.PST_WORK + 5 * 36] == 0.0  # the cache is marked invalid
+    assert state[L.PST_WORK + 5 * 36] == 0.0  # and now marked invalid
 
 
 def test_a_stroke_check_of_each_leg():
