@@ -95,6 +95,12 @@ def test_pose_plant_reuses_the_factors_of_an_unchanged_pose_and_kind():
     _step(P.pose_plant, params, twin)
     expected_half = pose1 + 0.5 * TAU * np.linalg.solve(PLATFORM.jacobian(pose1), U)
     np.testing.assert_allclose(twin[L.PST_POSE : L.PST_POSE + 6], expected_half, rtol=0, atol=1e-14)
+    # a paper kind's factors are not an exact kind's
+    paper = _state()
+    _step(P.pose_plant, _params(L.KIND_PAPER), paper)
+    start = paper[L.PST_POSE : L.PST_POSE + 6].copy()
+    _step(P.pose_plant, _params(L.KIND_EXACT), paper)
+    np.testing.assert_allclose(paper[L.PST_POSE : L.PST_POSE + 6], _pose_euler(start, U, "exact"), rtol=0, atol=1e-14)
     # another kind, or another pose, refactors
     for change in ("kind", "pose"):
         other = state.copy()
@@ -205,6 +211,8 @@ def test_legs_plant_stops_at_the_stroke_before_moving():
 def test_legs_plant_stops_on_runaway_lengths():
     code, _ = _step(P.legs_plant, _params(), _state(), u=np.full(6, 1e9))
     assert code == L.STATUS_NONFINITE
+    long = (999.5 - PLATFORM.leg_lengths(POSE0)) / TAU  # finite lengths beyond every stroke: out of stroke
+    assert _step(P.legs_plant, _params(), _state(), u=long)[0] == L.STATUS_STROKE
     code, _ = _step(P.legs_plant, _params(), _state(), u=np.full(6, np.nan))
     assert code == L.STATUS_NONFINITE
 
