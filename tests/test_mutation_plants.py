@@ -132,6 +132,9 @@ def test_pose_plant_stops_on_a_runaway_pose():
     assert code == L.STATUS_NONFINITE
     code, _ = _step(P.pose_plant, _params(), _state(), u=np.full(6, np.nan))
     assert code == L.STATUS_NONFINITE
+    far = _state()
+    far[L.PST_POSE] = 999.5  # finite, below the runaway bound: a stroke exit
+    assert _step(P.pose_plant, _params(), far, u=np.zeros(6))[0] == L.STATUS_STROKE
 
 
 def test_pose_plant_reports_a_singular_jacobian():
