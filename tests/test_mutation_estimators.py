@@ -42,12 +42,12 @@ def _params(source=L.EST_FF_NONE, vmax=np.inf, refresh=0.0, kind=L.KIND_EXACT, t
     return p
 
 
-def _sig(k, twist=None):
+def _sig(k, twist=None, y=Y):
     sig = np.zeros(L.SIG_SIZE)
-    sig[L.SIG_POSE : L.SIG_POSE + 6] = Y[k]
+    sig[L.SIG_POSE : L.SIG_POSE + 6] = y[k]
     sig[L.SIG_POSE_D : L.SIG_POSE_D + 6] = POSE_D[k]
     sig[L.SIG_TWIST_D : L.SIG_TWIST_D + 6] = TWIST_D[k]
-    sig[L.SIG_E : L.SIG_E + 6] = POSE_D[k] - Y[k]
+    sig[L.SIG_E : L.SIG_E + 6] = POSE_D[k] - y[k]
     sig[L.SIG_TWIST : L.SIG_TWIST + 6] = 0.5 if twist is None else twist
     sig[L.SIG_E_DOT : L.SIG_E_DOT + 6] = -0.5
     sig[L.SIG_U_HELD : L.SIG_U_HELD + 6] = U_HELD[k]
@@ -57,19 +57,19 @@ def _sig(k, twist=None):
     return sig
 
 
-def _run(params, kernel=E.kalman):
+def _run(params, kernel=E.kalman, y=Y):
     state = np.zeros(L.ESS_SIZE)
     sigs = []
     for k in range(N):
-        sig = _sig(k)
+        sig = _sig(k, y=y)
         assert kernel(params, state, k, PLATFORM.model, sig) == L.STATUS_OK
         sigs.append(sig)
     return sigs, state
 
 
-def _reference(source=L.EST_FF_NONE, vmax=np.inf, refresh=0.0, kind="exact"):
+def _reference(source=L.EST_FF_NONE, vmax=np.inf, refresh=0.0, kind="exact", y=Y):
     """The estimates, biases and rates ``A^-1 v`` of each sample, from the equations."""
-    r, d = Y[0].copy(), np.zeros(6)
+    r, d = y[0].copy(), np.zeros(6)
     factored = None
     out = [(r.copy(), d.copy(), np.zeros(6))]
     for k in range(1, N):
@@ -85,7 +85,7 @@ def _reference(source=L.EST_FF_NONE, vmax=np.inf, refresh=0.0, kind="exact"):
                 factored = r.copy()
             rate = TWIST_D[k - 1] + np.linalg.solve(PLATFORM.jacobian(factored, kind=kind), v - FF[k - 1])
         predicted = r + TAU * (rate + d)
-        innovation = Y[k] - predicted
+        innovation = y[k] - predicted
         r = predicted + GAIN * innovation
         d = d + BIAS_GAIN / TAU * innovation
         out.append((r.copy(), d.copy(), rate))
@@ -160,6 +160,14 @@ def test_the_believed_velocity_is_clipped_at_the_speed_limit():
 def test_the_rate_linearised_about_the_path(refresh):
     sigs, state = _run(_params(refresh=refresh))
     _check(sigs, state, _reference(refresh=refresh))
+
+
+def test_refresh_compares_every_coordinate_with_the_factored_pose():
+    # the yaw far from 0 but within the refresh distance of the pose last factored: no refactoring
+    y = Y + np.array([0.0, 0.0, 0.0, 0.0, 0.0, 3e-3])
+    sigs, _ = _run(_params(refresh=5e-4), y=y)
+    for k, (r, _d, _rate) in enumerate(_reference(refresh=5e-4, y=y)):
+        np.testing.assert_allclose(sigs[k][L.SIG_POSE : L.SIG_POSE + 6], r, rtol=1e-11, atol=1e-17)
 
 
 def test_refresh_stale_factors_differ_from_fresh_ones():
