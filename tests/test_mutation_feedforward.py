@@ -138,3 +138,22 @@ def test_the_proportional_part_into_its_packet_slots():
     F._proportional_into(params, state, L.AST_LINE, 3, _sig(3), packet)
     np.testing.assert_allclose(packet[6:], _p(3), rtol=1e-12, atol=1e-16)
     np.testing.assert_array_equal(packet[:6], 5.0)
+
+
+def test_an_update_every_sample_through_a_delay_of_two():
+    applied, believed, _ = _run(_params(decay=True, delay=2), _state(2), [1.0, 0.5, -1.0, 2.0, 1.5, -0.5])
+    scale = [1.0, 0.5, -1.0, 2.0, 1.5, -0.5]
+    expected = [MEAN[0], MEAN[1]]
+    for k in range(2, N):  # the packet of k - 2 arrives at k: its whole correction, not yet decayed
+        expected.append(MEAN[k] + scale[k - 2] * U - TANGENT[k - 2])
+    np.testing.assert_allclose(applied, expected, rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(believed, expected, rtol=1e-12, atol=1e-16)
+
+
+def test_a_delay_line_slot_that_nothing_was_sent_in_delivers_nothing():
+    applied, _, _ = _run(_params(decay=True, delay=2), _state(2), [1.0, None, 2.0, None, None, None])
+    p0, p2 = _p(0), _p(2)
+    c0, c2 = U - TANGENT[0] - p0, 2 * U - TANGENT[2] - p2
+    expected = [MEAN[0], MEAN[1], MEAN[2] + c0 + p0, MEAN[3] + c0 + RATIO * p0, MEAN[4] + c2 + p2]
+    expected.append(MEAN[5] + c2 + RATIO * p2)
+    np.testing.assert_allclose(applied, expected, rtol=1e-12, atol=1e-16)
