@@ -179,6 +179,8 @@ def test_point_segment_distance():
     ("p", "u", "q", "v", "distance"),
     [
         ((0, 0, 0), (2, 0, 0), (1, -1, 1), (0, 2, 0), 1.0),  # skew, crossing over the middles
+        ((0, 0, 0), (2, 0, 0), (1, -1.5, 1), (0, 3, 0), 1.0),  # the same, a longer second segment
+        ((0, 0, 0), (2, 0, 0), (0, -1, 1), (2, 2, 0), 1.0),  # skew at 45 degrees: s = t = 1/2
         ((0, 0, 0), (2, 0, 0), (1, -1, 0), (0, 2, 0), 0.0),  # crossing
         ((0, 0, 0), (2, 0, 0), (0, 3, 0), (2, 0, 0), 3.0),  # parallel, side by side
         ((0, 0, 0), (2, 0, 0), (5, 0, 0), (1, 0, 0), 3.0),  # collinear, apart
