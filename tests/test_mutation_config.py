@@ -65,7 +65,7 @@ def test_the_runner_and_the_extra():
     script = (ROOT / "mutation/run.sh").read_text()
     for step in ("cosmic-ray init", "cr-filter-operators", "cr-filter-lines", "skip-annotations", "cosmic-ray exec"):
         assert step in script
-    assert "sessions.py score" in script
+    assert "sessions.py score" in script and "sessions.py sample" in script  # mutation/run.sh NAME FRACTION SEED
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert any(r.startswith("cosmic-ray>=") for r in project["optional-dependencies"]["mutation"])
     assert "mutation/*.sqlite" in (ROOT / ".gitignore").read_text().split()
