@@ -195,6 +195,14 @@ def test_segment_distance(p, u, q, v, distance):
     assert W.segment_distance(_p(*q), _p(*v), _p(*p), _p(*u)) == pytest.approx(distance, abs=1e-12)
 
 
+def test_segment_distance_is_invariant_under_a_rotation():
+    R = np.linalg.qr(np.random.default_rng(8).normal(size=(3, 3)))[0]  # every component of every vector non-zero
+    p, u, q, v = (R @ _p(*x) for x in ((0, 0, 0), (2, 0, 0), (0, -1, 1), (2, 2, 0)))
+    assert W.segment_distance(p + 0.3, u, q + 0.3, v) == pytest.approx(1.0, abs=1e-12)
+    p, u, q, v = (R @ _p(*x) for x in ((0, 0, 0), (2, 0, 0), (1, -1.5, 1), (0, 3, 0)))
+    assert W.segment_distance(p, u, q, v) == pytest.approx(1.0, abs=1e-12)
+
+
 def test_segment_distance_against_a_dense_grid():
     rng = np.random.default_rng(3)
     s = np.linspace(0.0, 1.0, 401)
