@@ -20,6 +20,7 @@ from etzd._core import estimators as E
 from etzd._core import layout as L
 
 PLATFORM = etzd.StewartPlatform.default()
+MODEL = np.array(PLATFORM.model)  # writable, as the loop passes it: the kernel's signature is the loop's
 TAU = 0.01
 N = 6
 GAIN, BIAS_GAIN = 0.3, 0.05
@@ -62,7 +63,7 @@ def _run(params, kernel=E.kalman, y=Y):
     sigs = []
     for k in range(N):
         sig = _sig(k, y=y)
-        assert kernel(params, state, k, PLATFORM.model, sig) == L.STATUS_OK
+        assert kernel(params, state, k, MODEL, sig) == L.STATUS_OK
         sigs.append(sig)
     return sigs, state
 
@@ -116,7 +117,7 @@ def test_the_first_estimate_is_the_measurement():
     state = np.full(L.ESS_SIZE, 3.0)  # whatever a previous run left: k = 0 starts afresh
     sig = _sig(0)
     before = sig.copy()
-    assert E.kalman(_params(), state, 0, PLATFORM.model, sig) == L.STATUS_OK
+    assert E.kalman(_params(), state, 0, MODEL, sig) == L.STATUS_OK
     np.testing.assert_array_equal(sig, before)
     np.testing.assert_array_equal(state[L.ESS_POSE : L.ESS_POSE + 6], Y[0])
     np.testing.assert_array_equal(state[L.ESS_BIAS : L.ESS_BIAS + 6], 0.0)
@@ -181,13 +182,13 @@ def test_a_singular_jacobian_is_reported():
     sig = _sig(0)
     sig[L.SIG_POSE + 4] = np.pi / 2  # gimbal lock
     params = _params()
-    assert E.kalman(params, state, 0, PLATFORM.model, sig) == L.STATUS_OK
-    assert E.kalman(params, state, 1, PLATFORM.model, _sig(1)) == L.STATUS_SINGULAR
+    assert E.kalman(params, state, 0, MODEL, sig) == L.STATUS_OK
+    assert E.kalman(params, state, 1, MODEL, _sig(1)) == L.STATUS_SINGULAR
 
 
 def test_no_estimator_changes_nothing():
     sig, state = _sig(2), np.zeros(L.ESS_SIZE)
     before = sig.copy()
-    assert E.no_estimator(_params(), state, 2, PLATFORM.model, sig) == L.STATUS_OK
+    assert E.no_estimator(_params(), state, 2, MODEL, sig) == L.STATUS_OK
     np.testing.assert_array_equal(sig, before)
     np.testing.assert_array_equal(state, 0.0)
