@@ -79,6 +79,15 @@ def test_a_zero_input_stays_in_steps_growing_tenfold():
     assert state[L.IVP_STEPS] == 5 and state[L.IVP_REJECTED] == 0 and state[L.IVP_NFEV] == 1 + 1 + 5 * 6
 
 
+def test_the_tableau_is_scipys():
+    from scipy.integrate import RK45
+
+    for ours, scipys in ((ivp.RK45_C, RK45.C), (ivp.RK45_A, RK45.A), (ivp.RK45_B, RK45.B), (ivp.RK45_E, RK45.E)):
+        np.testing.assert_array_equal(ours, scipys)
+    assert ivp.ERROR_ORDER == RK45.error_estimator_order
+    assert (ivp.SAFETY, ivp.MIN_FACTOR, ivp.MAX_FACTOR) == (0.9, 0.2, 10.0)  # scipy's step control
+
+
 def test_step_factor_and_initial_step():
     assert ivp._step_factor(0.0) == ivp.MAX_FACTOR
     assert ivp._step_factor(1.0) == pytest.approx(0.9)
