@@ -281,3 +281,23 @@ def test_rows_are_measured_with_the_input_before_each_decision():
     states[1, 4] = math.pi / 2
     rows = ROWS_INTO(times, states, u_before, ctx, GRID, np.zeros((6, 6, 6)), poses, lengths, J, _spy, rule)
     assert rows == 1 and ctx[L.CT_STATUS] == L.STATUS_SINGULAR
+
+
+def test_the_interpolant_is_scipys_cubic_hermite_spline_on_an_uneven_grid():
+    from scipy.interpolate import CubicHermiteSpline
+
+    times = np.array([0.0, 0.1, 0.15, 0.4, 0.41, 1.0])
+    rng = np.random.default_rng(4)
+    values, slopes = rng.normal(size=(6, 6)), rng.normal(size=(6, 6))
+    grid = np.zeros((6, L.GRID_SIZE))
+    grid[:, L.GRID_T], grid[:, L.GRID_POSE : L.GRID_POSE + 6], grid[:, L.GRID_TWIST : L.GRID_TWIST + 6] = (
+        times,
+        values,
+        slopes,
+    )
+    spline = CubicHermiteSpline(times, values, slopes)
+    pose, twist = np.zeros(6), np.zeros(6)
+    for t in (0.05, 0.12, 0.3, 0.399, 0.405, 0.9, 0.41, 0.15):
+        ivp.desired_into(grid, t, pose, twist)
+        np.testing.assert_allclose(pose, spline(t), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(twist, spline(t, 1), rtol=1e-10, atol=1e-10)
