@@ -283,3 +283,19 @@ def test_kernel_function_unbinds_a_class_attribute():
 
     assert Custom().kernel_function is rule
     assert Custom().value(np.zeros(1), 4, np.zeros(70)) == 4.0
+
+
+def test_exactly_the_rules_with_a_closed_form_between_samples_are_continuous():
+    """zd, etzd, etzd-floor and threshold have a continuous form (J or |e| along the flow); the others do not,
+    and ``simulate_continuous`` refuses them."""
+    continuous = {
+        AlwaysTrigger(): True,
+        LyapunovTrigger(2.0): True,
+        LyapunovFloorTrigger(2.0, 1e-6): True,
+        ThresholdTrigger(1e-6): True,
+        MixedTrigger(0.5, 0.1): False,
+        RelativeTrigger(0.5): False,
+        DynamicTrigger(**DYN): False,
+        Trigger(): False,
+    }
+    assert {type(t).__name__: t.continuous for t in continuous} == {type(t).__name__: v for t, v in continuous.items()}
