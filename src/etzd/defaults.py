@@ -13,3 +13,11 @@ JACOBIAN = "exact"
 ACTUATOR = "zoh"
 #: The paper's own model (plant, Jacobian, actuator), the default of ``etzd reproduce``'s figures.
 PAPER_MODEL = {"plant": "pose", "jacobian": "paper", "actuator": "ideal"}
+
+#: The sensor fields' former command-line and CSV names, to their names now (the :class:`etzd.Sensor` fields):
+#: the command line accepts them with a warning, a stored run's columns are read under the new names.
+FORMER_SENSOR_NAMES = {
+    "noise_position": "position_std",
+    "noise_orientation": "orientation_std",
+    "noise_legs": "leg_length_std",
+}

@@ -19,6 +19,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from ..defaults import FORMER_SENSOR_NAMES
 from ..errors import EtzdError
 
 __all__ = [
@@ -46,7 +47,7 @@ SENSOR_FIELDS = {
     "seed": ("seed", "int | None"),
 }
 #: Former names still accepted (flag, ``--set``, ``--param``), each with a warning naming the new one.
-RENAMED = {"noise_position": "position_std", "noise_orientation": "orientation_std", "noise_legs": "leg_length_std"}
+RENAMED = FORMER_SENSOR_NAMES
 #: Fields that no flag sets directly (``options`` are given by name, ``sensor`` by its fields).
 _COMPOSITE = {"options", "sensor", "task_options"}
 #: ``--set task.NAME=VALUE``: a keyword argument of the task's factory (``RunConfig.task_options``).

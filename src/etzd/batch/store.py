@@ -33,6 +33,7 @@ import numpy as np
 from .._io import atomic_path, atomic_write_text
 from .._validate import read_bounded
 from ..config import RunConfig
+from ..defaults import FORMER_SENSOR_NAMES
 from ..errors import EtzdError
 from ..metrics import compute_metrics
 from ..results import ARRAY_FIELDS, SimulationResult
@@ -51,11 +52,7 @@ RECORD_SCHEMA = {
     "checksum": (str,),
 }
 #: CSV columns a stored record may name by a former name: the run is the same, its columns renamed.
-FORMER_COLUMNS = {
-    "noise_position": "position_std",
-    "noise_orientation": "orientation_std",
-    "noise_legs": "leg_length_std",
-}
+FORMER_COLUMNS = FORMER_SENSOR_NAMES
 #: Element kinds an array of a stored run may have: floats, booleans (``updated``), integers (``flags``).
 _ARRAY_KINDS = "fbiu"
 #: Bound of one stored record's JSON, bytes (a record is about 2 kB).
