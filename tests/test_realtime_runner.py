@@ -149,6 +149,44 @@ def test_a_stalled_clock_wakes_late_once_and_the_runner_catches_up():
         SimulatedClock(stalls={0.05: -1e-3})
 
 
+class StopCounting(SimulatedHexapod):
+    def __init__(self, clock):
+        super().__init__(clock)
+        self.stopped_at = []
+
+    def stop(self, k):
+        self.stopped_at.append(k)
+        super().stop(k)
+
+
+def test_a_stall_longer_than_max_lag_stops_the_run_and_the_drive():
+    # the wait for t_100 = 0.05 s wakes 120 ms late: sample 100 reads the drive's step 340, 240 steps
+    # (120 ms) ahead, past the 100 ms allowed (the in-process hexapod has no watchdog: the default 0.1 s);
+    # the 99 samples recorded whole before it are kept
+    clock = SimulatedClock(stalls={0.05: 0.12})
+    hexapod = StopCounting(clock)
+    with pytest.raises(RealtimeError, match=r"the controller fell 240 steps \(120 ms\) behind the drive "
+                       r"\(max_lag 100 ms\): sample 100 read the drive's step 340") as caught:  # fmt: skip
+        run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), hexapod, duration=0.3, clock=clock)
+    assert len(caught.value.result) == 99 == caught.value.step and hexapod.stopped_at == [99]
+    # allowed 200 ms, or by default a drive's watchdog time of 300 ms, the same stall is ridden out:
+    # the runner catches up and the run completes
+    for max_lag, watchdog in ((0.2, None), (None, 0.3)):
+        clock = SimulatedClock(stalls={0.05: 0.12})
+        hexapod = StopCounting(clock)
+        hexapod.watchdog = watchdog
+        result = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), hexapod, duration=0.3, clock=clock, max_lag=max_lag)
+        assert len(result) == 600 and hexapod.stopped_at == [599]
+
+
+@pytest.mark.parametrize("max_lag", [0.0, -0.1, float("nan"), 11.0, True, "0.1"])
+def test_a_bad_max_lag_is_refused_before_anything_is_sent(max_lag):
+    clock = SimulatedClock()
+    with pytest.raises(EtzdError, match=r"max_lag: expected a time in \(0, 10\] s"):
+        run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), SimulatedHexapod(clock), duration=0.1, clock=clock,
+                     max_lag=max_lag)  # fmt: skip
+
+
 @pytest.mark.parametrize("task", ["rhomboid", "ellipse"])
 def test_the_feedforward_hold_rides_out_a_stall_that_the_zero_order_hold_does_not(task):
     """A 9 ms stall of the controller: with the zero-order hold the legs keep their last velocity for
@@ -218,3 +256,15 @@ def test_a_refused_real_time_policy_is_one_line_naming_the_limit(monkeypatch):
         _scheduling(argparse.Namespace(rt_priority=20, spin=None))
     with pytest.raises(EtzdError, match="--rt-priority: expected 1 to 99, got 120"):
         _scheduling(argparse.Namespace(rt_priority=120, spin=None))
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "20000", "nan"])
+def test_a_bad_max_lag_flag_is_one_line_before_the_key_is_read(tmp_path, capsys, value):
+    from etzd.cli import main
+
+    missing = tmp_path / "no.key"  # never read: the flag is checked first
+    code = main(["control", "--connect", "127.0.0.1:9", "--key", str(missing), "--task", "rhomboid",
+                 "--controller", "zd", "--max-lag", value])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    expected = f"etzd control: error: --max-lag: expected more than 0 and at most 10000 ms, got {value}"
+    assert code == 2 and err == [expected]

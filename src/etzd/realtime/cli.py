@@ -76,6 +76,10 @@ def add_parsers(sub) -> None:
         "--estimator-bias-gain", type=float, default=0.0, metavar="GD", help="kalman: gain on the bias"
     )
     control.add_argument("--integral-gain", type=float, default=0.0, metavar="LI", help="lambda_I, 1/s^2 (default: 0)")
+    control.add_argument(
+        "--max-lag", type=float, default=None, metavar="MS",
+        help="stop (and stop the drive) when this side falls MS ms behind the drive (default: the drive's watchdog)",
+    )  # fmt: skip
     control.add_argument("--out", metavar="DIR", help="write the CSV, JSON, figures and the timing figure here")
     control.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     _rt_options(control)
@@ -156,10 +160,13 @@ def _shut_down_on_signals(server):
 
 def _cmd_control(args: argparse.Namespace) -> int:
     from ..config import RunConfig, load_platform, load_task
+    from ..errors import EtzdError
     from .client import UdpHexapod
     from .keys import read_key
     from .runner import RealtimeError, run_realtime
 
+    if args.max_lag is not None and not 0.0 < args.max_lag <= 1e4:
+        raise EtzdError(f"--max-lag: expected more than 0 and at most 10000 ms, got {args.max_lag:g}")
     key = read_key(args.key)
     hardware = UdpHexapod(args.connect, key)
     config = RunConfig(
@@ -179,12 +186,13 @@ def _cmd_control(args: argparse.Namespace) -> int:
         integral_gain=args.integral_gain,
     )
     clock = _scheduling(args)
+    max_lag = None if args.max_lag is None else args.max_lag * 1e-3
     failure = None
     try:
         result = run_realtime(load_platform(args.platform), load_task(config.task), config.build_controller(),
                               hardware, tau=config.tau, duration=config.duration, actuator=config.actuator,
                               jacobian=config.jacobian, clock=clock, estimator=config.build_estimator(),
-                              integral_gain=config.integral_gain)  # fmt: skip
+                              integral_gain=config.integral_gain, max_lag=max_lag)  # fmt: skip
     except RealtimeError as exc:
         failure, result = exc, exc.result
     finally:

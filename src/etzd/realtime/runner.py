@@ -38,6 +38,9 @@ from .timing import RealtimeResult, RealtimeTiming
 
 __all__ = ["run_realtime", "RealtimeError"]
 
+#: s: how far the runner may fall behind the drive's clock when the interface names no watchdog time
+DEFAULT_MAX_LAG = 0.1
+
 
 class RealtimeError(SimulationError):
     """A real-time run ended early (the drive is gone or stopped); ``result`` keeps its samples.
@@ -51,6 +54,10 @@ class RealtimeError(SimulationError):
     step : int, optional
         The sample at which it stopped.
     """
+
+
+class _FellBehind(HardwareError):
+    """The runner fell more than ``max_lag`` behind the drive: the drive is alive, and told to stop."""
 
 
 class _Record:
@@ -88,6 +95,7 @@ def run_realtime(
     check_task: bool = True,
     estimator=None,
     integral_gain: float = 0.0,
+    max_lag: float | None = None,
 ) -> RealtimeResult:
     """Run the control loop against a drive at a fixed period on a clock.
 
@@ -120,6 +128,12 @@ def run_realtime(
         know when a packet is lost).
     integral_gain : float
         ``lambda_I`` of the integration-enhanced law, 1/s^2 (as :func:`etzd.simulate`).
+    max_lag : float, optional
+        The most the runner may fall behind the drive, s: when the drive's step read at sample ``k`` is
+        more than ``max_lag`` past ``k`` (a runner slower than its clock, still sending, so that the
+        drive's watchdog stays fed), the run stops, STOP is sent and the drive ramps its legs to rest.
+        None: the drive's watchdog time (the interface's ``watchdog``, as the drive's ACK names it for
+        :class:`etzd.realtime.UdpHexapod`), or 0.1 s for an interface without one.
 
     Returns
     -------
@@ -131,12 +145,16 @@ def run_realtime(
     EtzdError
         On bad arguments, before anything is sent.
     RealtimeError
-        When the drive stops answering or stops its legs; ``exc.result`` keeps the samples so far.
+        When the drive stops answering or stops its legs, or the runner fell more than ``max_lag``
+        behind it; ``exc.result`` keeps the samples so far.
     """
     if not isinstance(hardware, HardwareInterface):
         raise EtzdError(f"hardware: expected an etzd.realtime hardware interface, got {hardware!r}")
     if not isinstance(controller, Controller):  # before the actuator's check, which names the run's hold
         raise EtzdError(f"controller: expected an etzd controller (ZD, ETZD, ...), got {controller!r}")
+    if max_lag is not None and (isinstance(max_lag, bool) or not (isinstance(max_lag, (int, float))
+                                                                   and 0.0 < max_lag <= 10.0)):  # fmt: skip
+        raise EtzdError(f"max_lag: expected a time in (0, 10] s, got {max_lag!r}")
     hold = get_actuator(actuator)
     if hold.name not in HOLD_CODES or getattr(hold, "delay", 0) or getattr(hold, "loss", 0.0):
         raise EtzdError(f"actuator: a real-time run takes one of {', '.join(HOLD_CODES)} without a simulated channel")
@@ -183,6 +201,11 @@ def run_realtime(
         log.wake[k + 1] = clock.wait_until(t0 + (k + 1) * tau_ns)
         hardware.read(measurement)
         log.take(measurement, k + 1, out, tau)
+        behind = measurement.step - (k + 1)
+        if behind > lag_steps:
+            raise _FellBehind(f"the controller fell {behind} steps ({behind * tau * 1e3:.4g} ms) behind the drive "
+                              f"(max_lag {allowed * 1e3:g} ms): sample {k + 1} read the drive's step "
+                              f"{measurement.step}; the drive was told to stop")  # fmt: skip
         return L.STATUS_OK
 
     stages = (ensure_compiled(trigger.kernel_function), link, wait_and_read, estimator.kernel)
@@ -200,6 +223,8 @@ def run_realtime(
         sender(act_params, actuator.new_state(), 0, sig, np.zeros(6), True, np.zeros(6))
     hardware.log = DriveLog(n)
     hardware.open(Session(platform, tau, n, actuator.name, leg_rates, kind))
+    allowed = max_lag if max_lag is not None else getattr(hardware, "watchdog", 0.0) or DEFAULT_MAX_LAG
+    lag_steps = max(int(allowed / tau), 1)
     params = plan.params()
     params["plant"] = hardware.plant_name  # the drive names its plant once the session is open
     params["derived"]["hardware"] = hardware.name
@@ -217,6 +242,11 @@ def run_realtime(
             hardware.stop(n - 1)
         except HardwareError as exc:
             rows, failure = int(status[1]), exc
+            if isinstance(exc, _FellBehind):
+                try:
+                    hardware.stop(rows)
+                except HardwareError:
+                    pass  # the drive's watchdog stops the legs
     params["initial_pose"] = out0[L.OUT_POSE : L.OUT_POSE + 6].tolist()
     result = _result(rec[:rows], flags[:rows], pose_d[:rows], twist_d[:rows], tau, params, log, hardware, clock, t0)
     result.platform = platform

@@ -71,6 +71,7 @@ __all__ = ["DriveServer", "MAX_PER_PERIOD"]
 MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
 MAX_PENDING = 64  # updates kept for later steps; steps behind past which the newest applies at once
 OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
+MAX_SLEW = 0.05  # the share of a period by which the clocks' offset may fall in one period
 SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
 _HOLDS = {code: name for name, code in HOLD_CODES.items()}
 
@@ -322,12 +323,12 @@ class DriveServer:
         """This period's packets: the newest update, STOP, the watchdog; the drive's state and the update
         to apply, ``(k, u...)`` (None: none)."""
         pending = session.pending
+        offset = session.stamp_offset
         for packet, _, arrival in self.port.packets():
-            session.last_valid = time.monotonic()
-            session.stamp_offset = min(session.stamp_offset, arrival - round(packet.stamp * 1e9))
             if packet.kind == CORRECTION and not 0.0 <= session.tau * packet.fields[13] < 2.0:
                 self.receiver.refuse("value")  # a decay ratio 1 - tau lambda outside (-1, 1]: it would grow
-            elif packet.kind == session.update_kind and state == DRIVE_RUNNING:
+                continue
+            if packet.kind == session.update_kind and state == DRIVE_RUNNING:
                 pending.append(packet.fields)
                 if len(pending) > MAX_PENDING:
                     del pending[0]
@@ -337,6 +338,13 @@ class DriveServer:
                 state = DRIVE_FINISHED
             elif packet.kind != HEARTBEAT:
                 self.receiver.refuse("state")
+                continue
+            # a packet taken (not one refused) feeds the watchdog and the clocks' offset
+            session.last_valid = time.monotonic()
+            offset = min(offset, arrival - round(packet.stamp * 1e9))
+        # the clocks' offset falls to the least (arrival - stamp) seen, by at most MAX_SLEW of a period
+        # a period: a packet stamped far ahead moves the drive's steps by that much, not by its error
+        session.stamp_offset = max(offset, session.stamp_offset - int(session.tau * 1e9 * MAX_SLEW))
         # the newest update meant for this step or an earlier one; one for a later step (this drive
         # is catching up after a stall) waits for its own step -- unless the drive is more than
         # MAX_PENDING steps behind, when the newest is applied at once
