@@ -18,7 +18,8 @@ depend on the machine's load, printed first.  The cases (tau = 0.5 ms, the rhomb
 7. SIGTERM to ``etzd serve`` mid-run: the legs' ramp to rest, the server's exit.
 
 ``--cases`` picks some; ``--flood-rate`` and ``--flood-processes`` set the flood, ``--fuzz-hold`` the fuzz
-case's hold.
+case's hold; ``--keep DIR`` saves each run's arrays (its error and its offline twin's, the commands, the
+timing) as ``DIR/<case>.npz``, to find out where a run's error came from.
 """
 
 from __future__ import annotations
@@ -117,6 +118,21 @@ def realtime_run(*args, **kwargs):
         return None
 
 
+#: where --keep DIR saves each run's arrays (None: nowhere)
+KEEP: list[Path] = []
+
+
+def keep(name, result, offline) -> None:
+    """The run's arrays, its offline twin's error and its timing, as ``DIR/<name>.npz`` (``--keep``)."""
+    if not KEEP:
+        return
+    stem = "-".join("".join(c if c.isalnum() or c == "." else " " for c in name).split())[:60]
+    t = result.timing
+    np.savez_compressed(KEEP[0] / f"{stem}.npz", error=result.error, offline_error=offline.error, u=result.u,
+                        u_applied=result.u_applied, updated=result.updated, jitter=t.jitter, compute=t.compute,
+                        lag=t.lag)  # fmt: skip
+
+
 def report_run(name, result, summary, offline, cpu):
     if result is None or len(result) < 2:
         print(f"\n{name}: stopped after {0 if result is None else len(result)} periods; no figures")
@@ -126,6 +142,7 @@ def report_run(name, result, summary, offline, cpu):
     # the same configuration simulated offline over the same samples (all of them, unless the run stopped)
     offline = etzd.simulate(PLATFORM, "rhomboid", offline[0], duration=len(result) * result.tau, actuator=offline[1])
     o = offline.metrics
+    keep(name, result, offline)
     print(f"\n{name}: {len(result)} periods of {result.tau * 1e3:g} ms")
     print(
         f"  controller: deadline misses {t['deadline_misses']} ({100 * t['miss_fraction']:.2f}%), wake-up jitter "
@@ -355,7 +372,11 @@ def main() -> None:
     parser.add_argument("--flood-processes", type=int, default=1, help="processes sending the flood (default 1)")
     parser.add_argument("--fuzz-hold", default="zoh", help="the hold of the fuzz case's ZD run (default zoh)")
     parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, of {', '.join(CASES)} (all)")
+    parser.add_argument("--keep", metavar="DIR", help="save each run's arrays (error, u, timing) as DIR/<case>.npz")
     args = parser.parse_args()
+    if args.keep:
+        KEEP.append(Path(args.keep))
+        KEEP[0].mkdir(parents=True, exist_ok=True)
     cases = args.cases.split(",")
     unknown = sorted(set(cases) - set(CASES))
     if unknown:
