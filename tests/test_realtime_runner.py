@@ -268,3 +268,21 @@ def test_a_bad_max_lag_flag_is_one_line_before_the_key_is_read(tmp_path, capsys,
     err = capsys.readouterr().err.strip().splitlines()
     expected = f"etzd control: error: --max-lag: expected more than 0 and at most 10000 ms, got {value}"
     assert code == 2 and err == [expected]
+
+
+def test_the_timing_figure_refuses_a_fifo_and_replaces_a_file(tmp_path):
+    import os
+    import stat
+
+    from etzd.errors import OutputError
+
+    clock = SimulatedClock()
+    result = run_realtime(PLATFORM, "rhomboid", etzd.ZD(50), SimulatedHexapod(clock), duration=0.05, clock=clock)
+    fifo = tmp_path / "timing.png"
+    os.mkfifo(fifo)
+    with pytest.raises(OutputError, match=f"{fifo}: is a FIFO"):
+        result.timing.plot(fifo, result.tau)  # refused before anything opens it (no hang)
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode) and sorted(p.name for p in tmp_path.iterdir()) == ["timing.png"]
+    done = tmp_path / "done.png"
+    done.write_text("old")
+    assert result.timing.plot(done, result.tau) == done and done.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import write_csv
+from .._io import atomic_path, write_csv
 from ..results import SimulationResult
 
 __all__ = ["RealtimeTiming", "RealtimeResult"]
@@ -162,8 +162,11 @@ class RealtimeTiming:
         fig.tight_layout()
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        try:
+            with atomic_path(path) as tmp, open(tmp, "wb") as handle:
+                fig.savefig(handle, format="png", dpi=110)
+        finally:
+            plt.close(fig)
         return path
 
 
