@@ -35,6 +35,8 @@ from etzd.cli import main
 from etzd.errors import EtzdError
 
 distributed = pytest.importorskip("dask.distributed")
+#: with pytest -n: one worker, so that the module's fixtures (a Dask cluster, a sweep) are made once
+pytestmark = pytest.mark.xdist_group("batch")
 
 DURATION = 0.05
 NOISE = Sensor(1e-6, 1e-6, "difference", 0)

@@ -16,13 +16,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import etzd
 from _fuzz_kinds import covered
 from etzd import RunConfig
 from etzd.batch import Runner
 from etzd.batch.store import RunStore, StoredRunError
 from etzd.cli import main
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+#: the folder the tested etzd is imported from: the sweeps' processes import that same package, and
+#: load its kernels from the same numba cache as this process
+PACKAGE_ROOT = Path(etzd.__file__).resolve().parents[1]
+#: with pytest -n: one worker, so that the module's fixtures (two sweeps) are computed once
+pytestmark = pytest.mark.xdist_group("faults")
 #: 120 runs of 0.4 s (2 x 10^4 samples each), two local workers: about 3 s of runs after 1.3 s of
 #: start-up (warm numba cache), then about 1.3 s of plotting -- long enough that the pool is still
 #: computing when the kill comes (at most KILL_WINDOW_S after the first stored run).
@@ -37,7 +42,7 @@ WAIT_S = 300  # a hang guard on a whole sweep (the suite may share the cores wit
 
 
 def _etzd(args: list[str]) -> subprocess.Popen:
-    env = {**os.environ, "PYTHONPATH": str(SRC)}
+    env = {**os.environ, "PYTHONPATH": str(PACKAGE_ROOT)}
     # SIGINT as a terminal gives it, also when pytest was started in the background (which ignores it)
     return subprocess.Popen([sys.executable, "-m", "etzd", *args], env=env, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_default_sigint)  # fmt: skip

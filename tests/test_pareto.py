@@ -20,6 +20,8 @@ from etzd.studies.pareto import (
 )
 
 TINY = ["--points", "1", "--duration", "0.2", "--workers", "2", "--quiet"]
+#: with pytest -n: one worker, so that the module's fixture (a small Pareto study) is computed once
+pytestmark = pytest.mark.xdist_group("pareto")
 
 
 def test_front_of_a_hand_made_set():
