@@ -19,7 +19,7 @@ import sys
 
 #: modules of ``etzd._core`` whose kernels make up the first share; every other module, the second
 CONTINUOUS_MODULES = ("events", "ivp")
-#: a few samples of a run on each plant (rk45 and the continuous-time runs are the first share's)
+#: a few samples of a run on each of these plants (the rk45 plant's kernel is declared, in the first share)
 SAMPLED_PLANTS = ("legs", "pose", "mujoco")
 
 
