@@ -23,20 +23,16 @@ M6 = np.array(
 )  # fmt: skip
 
 
-def _scratch():
-    return np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6)
-
-
 # ----------------------------------------------------------------------------- norms
 
 
 def test_frobenius_norms():
     assert W.frobenius(M6) == pytest.approx(math.sqrt(np.sum(M6**2)), rel=1e-15)
     assert W.frobenius(np.diag([3.0, 4.0, 0.0, 0.0, 0.0, 0.0])) == 5.0
-    assert W.inverse_frobenius(M6, *_scratch()) == pytest.approx(np.linalg.norm(np.linalg.inv(M6)), rel=1e-12)
+    assert W.inverse_frobenius(M6) == pytest.approx(np.linalg.norm(np.linalg.inv(M6)), rel=1e-12)
     d = np.array([1.0, 2.0, 4.0, 0.5, 0.25, 8.0])
-    assert W.inverse_frobenius(np.diag(d), *_scratch()) == pytest.approx(math.sqrt(np.sum(1 / d**2)), rel=1e-15)
-    assert W.inverse_frobenius(np.zeros((6, 6)), *_scratch()) == math.inf
+    assert W.inverse_frobenius(np.diag(d)) == pytest.approx(math.sqrt(np.sum(1 / d**2)), rel=1e-15)
+    assert W.inverse_frobenius(np.zeros((6, 6))) == math.inf
 
 
 def test_bound_margin():
@@ -44,13 +40,11 @@ def test_bound_margin():
     assert W.bound_margin(1e4) == pytest.approx(1.0 - 1e-9 - 1e-9, rel=0, abs=1e-16)
 
 
-def test_new_reference_copies_and_bounds_the_smallest_singular_value():
-    A_ref = np.zeros((6, 6))
-    s = W.new_reference(M6, A_ref, *_scratch())
-    np.testing.assert_array_equal(A_ref, M6)
+def test_reference_bound_is_a_lower_bound_of_the_smallest_singular_value():
+    s = W.reference_bound(M6)
     assert s == pytest.approx(1.0 / np.linalg.norm(np.linalg.inv(M6)), rel=1e-12)
     assert s <= np.linalg.svd(M6, compute_uv=False).min()
-    assert W.new_reference(np.zeros((6, 6)), A_ref, *_scratch()) == 0.0
+    assert W.reference_bound(np.zeros((6, 6))) == 0.0
 
 
 def test_near_reference_is_weyls_bound():

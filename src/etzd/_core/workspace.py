@@ -1,18 +1,16 @@
-"""Compiled workspace kernels: the path check (stroke, conditioning, leg speed) and leg clearance.
+"""The workspace's array functions: the path check (stroke, conditioning, leg speed) and leg clearance.
 
-Like ``etzd._core.kinematics`` these trust their inputs and write into caller-provided
-arrays; :mod:`etzd.kinematics` validates and delegates here.  The check codes below belong
-with the other status codes in ``etzd._core.layout`` and should move there.
+Vectorised numpy, not compiled: each runs once per path or platform (before a simulation, when a
+platform is built), where compiling a kernel would cost seconds and the array code costs
+milliseconds.  The legs come from ``etzd._core.legs_numpy``, bit for bit the loop's.  Like the
+kernels these trust their inputs and write their results into caller-provided arrays;
+:mod:`etzd.kinematics` validates and delegates here.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .jit import njit
-from .kinematics import legs_into, lu6_into, lu6_solve
 from .layout import (
     CHECK_OK,
     CHECK_SINGULAR,
@@ -24,218 +22,193 @@ from .layout import (
     OFF_LMAX,
     OFF_LMIN,
 )
+from .legs_numpy import legs
+
+#: Consecutive samples that share one reference matrix in the Weyl test of :func:`check_path`.
+REFERENCE_BLOCK = 32
+#: The leg pairs ``(i, j)``, ``i < j``, in the order a tie between two of them is broken (the first wins).
+LEG_PAIRS = np.array([(i, j) for i in range(6) for j in range(i + 1, 6)])
 
 
-@njit()
-def inverse_frobenius(A, LU, piv, x, e):
-    """``||A^-1||_F`` of a 6x6 ``A`` via LU with partial pivoting; ``inf`` when a pivot vanishes.
-
-    ``LU`` (6, 6), ``piv``, ``x``, ``e`` (6,) are scratch.
-    """
-    if lu6_into(A, LU, piv) != 0:
-        return math.inf
-    total = 0.0
-    for j in range(6):  # column j of A^-1
-        for i in range(6):
-            e[i] = 0.0
-        e[j] = 1.0
-        lu6_solve(LU, piv, e, x)
-        for i in range(6):
-            total += x[i] * x[i]
-    return math.sqrt(total)
+def frobenius(A: np.ndarray) -> np.ndarray:
+    """``||A||_F`` of 6x6 matrices ``A`` (..., 6, 6); shape (...)."""
+    return np.sqrt(np.sum(A * A, axis=(-2, -1)))
 
 
-@njit()
-def frobenius(A):
-    """``||A||_F`` of a 6x6 ``A``."""
-    total = 0.0
-    for i in range(6):
-        for j in range(6):
-            total += A[i, j] * A[i, j]
-    return math.sqrt(total)
+def inverse_frobenius(A: np.ndarray) -> np.ndarray:
+    """``||A^-1||_F`` of 6x6 matrices ``A`` (..., 6, 6); ``inf`` for a matrix LAPACK finds singular."""
+    A = np.asarray(A, dtype=float)
+    flat = A.reshape(-1, 6, 6)
+    with np.errstate(all="ignore"):
+        try:
+            norms = frobenius(np.linalg.inv(flat))
+        except np.linalg.LinAlgError:  # one singular matrix fails the whole stack: one at a time
+            norms = np.array([_one_inverse_frobenius(M) for M in flat])
+    norms[~np.isfinite(norms)] = np.inf
+    return norms.reshape(A.shape[:-2])
 
 
-@njit()
-def bound_margin(max_condition):
+def _one_inverse_frobenius(A: np.ndarray) -> float:
+    try:
+        return float(frobenius(np.linalg.inv(A)))
+    except np.linalg.LinAlgError:
+        return np.inf
+
+
+def bound_margin(max_condition: float) -> float:
     """Factor the bound must stay under ``max_condition`` by: covers the rounding of ``||A^-1||_F``
     (relative ``~ n eps cond``) and of the Frobenius norms."""
     return 1.0 - 1e-9 - 1e-13 * max_condition
 
 
-@njit()
-def near_reference(A, A_ref, s_ref, limit):
-    """The cheap half of the sufficient test: True if ``cond_2(A) <= limit`` follows from a reference.
+def reference_bound(A: np.ndarray) -> np.ndarray:
+    """``1 / ||A^-1||_F``, a lower bound of the smallest singular value of ``A`` (..., 6, 6); 0 when singular."""
+    return 1.0 / inverse_frobenius(A)
+
+
+def near_reference(A: np.ndarray, A_ref: np.ndarray, s_ref, limit: float) -> np.ndarray:
+    """The cheap half of the sufficient test: True where ``cond_2(A) <= limit`` follows from a reference.
 
     ``sigma_min(A) >= sigma_min(A_ref) - ||A - A_ref||_2`` (Weyl) and ``sigma_max(A) <= ||A||_F``
     give ``cond_2(A) <= ||A||_F / (s_ref - ||A - A_ref||_F)`` for any ``s_ref <= sigma_min(A_ref)``.
+    ``A``, ``A_ref`` (..., 6, 6) and ``s_ref`` (...) broadcast.
     """
-    if not s_ref > 0.0:
-        return False
-    norm = 0.0
-    distance = 0.0
-    for i in range(6):
-        for j in range(6):
-            norm += A[i, j] * A[i, j]
-            d = A[i, j] - A_ref[i, j]
-            distance += d * d
-    gap = s_ref - math.sqrt(distance)
-    return gap > 0.0 and math.sqrt(norm) <= limit * gap
+    with np.errstate(invalid="ignore"):
+        gap = s_ref - frobenius(A - A_ref)
+        return (np.asarray(s_ref) > 0.0) & (gap > 0.0) & (frobenius(A) <= limit * gap)
 
 
-@njit()
-def new_reference(A, A_ref, LU, piv, x, e):
-    """Make ``A`` the reference: copy it into ``A_ref`` and return ``s_ref = 1 / ||A^-1||_F``
-    (a lower bound of its smallest singular value; 0 when LU finds a zero pivot)."""
-    for i in range(6):
-        for j in range(6):
-            A_ref[i, j] = A[i, j]
-    return 1.0 / inverse_frobenius(A, LU, piv, x, e)
+def _cleared(A: np.ndarray, limit: float) -> np.ndarray:
+    """Where ``cond_2(A) <= limit`` is certain, for matrices (M, 6, 6) in path order.
 
-
-@njit()
-def check_path(model_in, poses, twists, max_condition, max_speed, uncertain, result_index, result_value):
-    """Check poses (M, 6) in order; stop at the first one that fails for certain.
-
-    Per sample: the stroke of every leg; gimbal lock; the conditioning of the exact
-    Jacobian by a sufficient test (:func:`near_reference` to the last sample that needed an
-    LU, else the sample's own ``||A||_F ||A^-1||_F``, and that sample becomes the reference);
-    then, if ``twists`` has M rows (pass a (0, 6) array to skip), every feed-forward leg speed
-    ``|A r_dot|_i`` against ``max_speed``.  A sample the sufficient test cannot clear is not a
-    failure: its index is appended to ``uncertain`` (M,) for the caller to decide with the
-    exact condition number, and the sample's speed is still checked.
-
-    ``result_index`` (3,) receives ``[sample, code, leg]`` (code ``CHECK_*``; sample -1 when
-    every sample passes), ``result_value`` (1,) the offending value.  Returns the number of
-    uncertain samples written (all at or before the failing sample).
+    Each block of :data:`REFERENCE_BLOCK` samples is tested against its first sample by Weyl's
+    bound; a sample that fails it gets its own bound ``||A||_F ||A^-1||_F``.
     """
-    model = model_in.copy()  # writable, as the loop's: the kernels it calls compile for one model type
-    R = np.empty((3, 3))
-    lv = np.empty((6, 3))
-    lens = np.empty(6)
-    A = np.empty((6, 6))
-    A_ref = np.empty((6, 6))
-    s_ref = 0.0
-    limit = max_condition * bound_margin(max_condition)
-    LU = np.empty((6, 6))
-    piv = np.empty(6)
-    x = np.empty(6)
-    e = np.empty(6)
-    with_speed = twists.shape[0] == poses.shape[0]
-    n_uncertain = 0
-    result_index[0] = -1
-    result_index[1] = CHECK_OK
-    result_index[2] = -1
+    starts = np.arange(0, A.shape[0], REFERENCE_BLOCK)
+    s_ref = reference_bound(A[starts])
+    block = np.arange(A.shape[0]) // REFERENCE_BLOCK
+    ok = near_reference(A, A[starts][block], s_ref[block], limit)
+    rest = np.flatnonzero(~ok)
+    if rest.size:
+        ok[rest] = frobenius(A[rest]) <= limit * reference_bound(A[rest])
+    return ok
+
+
+def _speeds(A: np.ndarray, twists: np.ndarray) -> np.ndarray:
+    """``A r_dot`` (M, 6) summed in column order, as a per-sample loop sums it."""
+    speed = A[:, :, 0] * twists[:, None, 0]
+    for j in range(1, 6):
+        speed = speed + A[:, :, j] * twists[:, None, j]
+    return speed
+
+
+def check_path(model, poses, twists, max_condition, max_speed, uncertain, result_index, result_value) -> int:
+    """Check poses (M, 6) in order; find the first one that fails for certain.
+
+    Per sample: the stroke of every leg; gimbal lock; the conditioning of the exact Jacobian by a
+    sufficient test (:func:`near_reference` to the first sample of its block, else the sample's own
+    ``||A||_F ||A^-1||_F``); then, if ``twists`` has M rows (pass a (0, 6) array to skip), every
+    feed-forward leg speed ``|A r_dot|_i`` against ``max_speed``.  A sample the sufficient test cannot
+    clear is not a failure: its index is written to ``uncertain`` (M,) for the caller to decide with
+    the exact condition number, and the sample's speed is still checked.
+
+    ``result_index`` (3,) receives ``[sample, code, leg]`` (code ``CHECK_*``; sample -1 when every
+    sample passes), ``result_value`` (1,) the offending value.  Returns the number of uncertain
+    samples written (in order, all at or before the failing sample).
+    """
+    count = poses.shape[0]
+    _, lens, A = legs(model, poses, KIND_EXACT)
+    stroke = ~((model[OFF_LMIN : OFF_LMIN + 6] <= lens) & (lens <= model[OFF_LMAX : OFF_LMAX + 6]))
+    gimbal = np.abs(np.cos(poses[:, 4])) < GIMBAL_COS
+    speeds = _speeds(A, twists) if twists.shape[0] == count else None
+    speeding = ~(np.abs(speeds) <= max_speed) if speeds is not None else np.zeros((count, 6), dtype=bool)
+    failed = stroke.any(axis=1) | gimbal | speeding.any(axis=1)
+    first = int(np.argmax(failed)) if failed.any() else count
+    tested = np.flatnonzero(~(stroke.any(axis=1) | gimbal)[: first + 1])
+    doubtful = tested[~_cleared(A[tested], max_condition * bound_margin(max_condition))]
+    uncertain[: doubtful.size] = doubtful
+    result_index[:] = (-1, CHECK_OK, -1)
     result_value[0] = 0.0
-    for m in range(poses.shape[0]):
-        pose = poses[m]
-        legs_into(model, pose, R, lv, lens, A, np.int64(KIND_EXACT))  # a typed kind: no literal specialisation
-        code = CHECK_OK
-        leg = -1
-        value = 0.0
-        for i in range(6):
-            if not model[OFF_LMIN + i] <= lens[i] <= model[OFF_LMAX + i]:
-                code, leg, value = CHECK_STROKE, i, lens[i]
-                break
-        if code == CHECK_OK and abs(math.cos(pose[4])) < GIMBAL_COS:
-            code, value = CHECK_SINGULAR, math.inf
-        if code == CHECK_OK and not near_reference(A, A_ref, s_ref, limit):
-            # Sufficient test, second chance: A's own bound ||A||_F ||A^-1||_F, and A the new reference.
-            s_ref = new_reference(A, A_ref, LU, piv, x, e)
-            if not frobenius(A) <= limit * s_ref:
-                uncertain[n_uncertain] = m
-                n_uncertain += 1
-        if code == CHECK_OK and with_speed:
-            for i in range(6):  # A is formed already: A r_dot is cheaper than l_i . (c_dot + omega x T b'_i)
-                speed = 0.0
-                for j in range(6):
-                    speed += A[i, j] * twists[m, j]
-                if not abs(speed) <= max_speed:
-                    code, leg, value = CHECK_SPEED, i, speed
-                    break
-        if code != CHECK_OK:
-            result_index[0] = m
-            result_index[1] = code
-            result_index[2] = leg
-            result_value[0] = value
-            return n_uncertain
-    return n_uncertain
+    if first < count:
+        if stroke[first].any():
+            leg = int(np.argmax(stroke[first]))
+            result_index[:] = (first, CHECK_STROKE, leg)
+            result_value[0] = lens[first, leg]
+        elif gimbal[first]:
+            result_index[:] = (first, CHECK_SINGULAR, -1)
+            result_value[0] = np.inf
+        else:
+            leg = int(np.argmax(speeding[first]))
+            result_index[:] = (first, CHECK_SPEED, leg)
+            result_value[0] = speeds[first, leg]
+    return int(doubtful.size)
 
 
 # --------------------------------------------------------------------------- leg clearance
 
 
-@njit()
-def point_segment_squared(x, y, z, q, v):
-    """Squared distance from the point ``(x, y, z)`` to the segment ``q + t v``, ``t`` in [0, 1]."""
-    wx, wy, wz = x - q[0], y - q[1], z - q[2]
-    e = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
-    t = 0.0
-    if e > 0.0:
-        t = min(max((wx * v[0] + wy * v[1] + wz * v[2]) / e, 0.0), 1.0)
-    dx, dy, dz = wx - t * v[0], wy - t * v[1], wz - t * v[2]
-    return dx * dx + dy * dy + dz * dz
+def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1] + u[..., 2] * v[..., 2]
 
 
-@njit()
-def segment_distance(p, u, q, v):
-    """Distance between segments ``p + s u`` and ``q + t v``, ``s, t`` in [0, 1] (all (3,) arrays).
+def _clamp(x: np.ndarray) -> np.ndarray:
+    return np.minimum(np.maximum(x, 0.0), 1.0)
+
+
+def point_segment_squared(x, y, z, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Squared distance from the points ``(x, y, z)`` (each (...)) to the segments ``q + t v``, ``t`` in [0, 1]."""
+    w = np.stack(np.broadcast_arrays(x - q[..., 0], y - q[..., 1], z - q[..., 2]), axis=-1)
+    e = _dot(v, v)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(e > 0.0, _clamp(_dot(w, v) / e), 0.0)
+    d = w - t[..., None] * v
+    return _dot(d, d)
+
+
+def segment_distance(p: np.ndarray, u: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Distance between segments ``p + s u`` and ``q + t v``, ``s, t`` in [0, 1] (arrays (..., 3)).
 
     ``|p + s u - q - t v|^2`` is convex on the unit square, so its minimum is the stationary
     point of the two lines when that lies inside, else on an edge of the square: an end of one
     segment against the other segment.  Taking the least of the (clamped) stationary point and
     the four end-point distances is exact for crossing, skew, parallel and degenerate segments alike.
     """
-    best = min(
-        point_segment_squared(p[0], p[1], p[2], q, v),
-        point_segment_squared(p[0] + u[0], p[1] + u[1], p[2] + u[2], q, v),
-        point_segment_squared(q[0], q[1], q[2], p, u),
-        point_segment_squared(q[0] + v[0], q[1] + v[1], q[2] + v[2], p, u),
+    best = np.minimum(
+        np.minimum(
+            point_segment_squared(p[..., 0], p[..., 1], p[..., 2], q, v),
+            point_segment_squared(p[..., 0] + u[..., 0], p[..., 1] + u[..., 1], p[..., 2] + u[..., 2], q, v),
+        ),
+        np.minimum(
+            point_segment_squared(q[..., 0], q[..., 1], q[..., 2], p, u),
+            point_segment_squared(q[..., 0] + v[..., 0], q[..., 1] + v[..., 1], q[..., 2] + v[..., 2], p, u),
+        ),
     )
-    a = u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
-    b = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
-    e = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    a, b, e = _dot(u, u), _dot(u, v), _dot(v, v)
     denom = a * e - b * b  # a e sin^2(angle between the segments); 0 when parallel
-    if denom > 1e-14 * a * e:
-        wx, wy, wz = p[0] - q[0], p[1] - q[1], p[2] - q[2]
-        c = u[0] * wx + u[1] * wy + u[2] * wz
-        f = v[0] * wx + v[1] * wy + v[2] * wz
-        s = min(max((b * f - c * e) / denom, 0.0), 1.0)
-        t = min(max((a * f - b * c) / denom, 0.0), 1.0)
-        dx = wx + s * u[0] - t * v[0]
-        dy = wy + s * u[1] - t * v[1]
-        dz = wz + s * u[2] - t * v[2]
-        best = min(best, dx * dx + dy * dy + dz * dz)
-    return math.sqrt(best)
+    w = p - q
+    c, f = _dot(u, w), _dot(v, w)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = _clamp((b * f - c * e) / denom)
+        t = _clamp((a * f - b * c) / denom)
+    d = w + s[..., None] * u - t[..., None] * v
+    crossing = np.where(denom > 1e-14 * a * e, _dot(d, d), np.inf)
+    return np.sqrt(np.minimum(best, crossing))
 
 
-@njit()
-def batch_segment_distance(p, u, q, v, out):
+def batch_segment_distance(p, u, q, v, out) -> None:
     """:func:`segment_distance` for rows of (M, 3) arrays into ``out`` (M,)."""
-    for m in range(p.shape[0]):
-        out[m] = segment_distance(p[m], u[m], q[m], v[m])
+    out[:] = segment_distance(p, u, q, v)
 
 
-@njit()
-def batch_leg_clearance(model_in, poses, distance_out, pair_out):
+def batch_leg_clearance(model, poses, distance_out, pair_out) -> None:
     """Minimum distance between any two of the six leg segments ``a_i + s l_i`` for poses (M, 6).
 
     Writes the distance (M,), m, and the two legs (0-based, ``i < j``) that realise it (M, 2).
     """
-    model = model_in.copy()  # writable, as the loop's: the kernels it calls compile for one model type
-    R = np.empty((3, 3))
-    lv = np.empty((6, 3))
-    lens = np.empty(6)
-    A = np.empty((1, 1))
-    a = model[OFF_A : OFF_A + 18].reshape((6, 3))
-    for m in range(poses.shape[0]):
-        legs_into(model, poses[m], R, lv, lens, A, np.int64(-1))
-        best = math.inf
-        best_i, best_j = 0, 1
-        for i in range(6):
-            for j in range(i + 1, 6):
-                d = segment_distance(a[i], lv[i], a[j], lv[j])
-                if d < best:
-                    best, best_i, best_j = d, i, j
-        distance_out[m] = best
-        pair_out[m, 0] = best_i
-        pair_out[m, 1] = best_j
+    lv, _, _ = legs(model, poses, -1)
+    a = model[OFF_A : OFF_A + 18].reshape(6, 3)
+    i, j = LEG_PAIRS[:, 0], LEG_PAIRS[:, 1]
+    distances = segment_distance(a[i], lv[:, i], a[j], lv[:, j])  # (M, 15)
+    nearest = np.argmin(distances, axis=1)
+    distance_out[:] = distances[np.arange(poses.shape[0]), nearest]
+    pair_out[:] = LEG_PAIRS[nearest]

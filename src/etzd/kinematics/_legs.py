@@ -6,6 +6,7 @@ import numpy as np
 
 from .._core import kinematics as K
 from .._core import layout as L
+from .._core.legs_numpy import legs
 from .._validate import MAX_POSITION
 from ..errors import EtzdError, ForwardKinematicsError
 from ._arrays import StewartPlatform, _kind_code, _poses, _where, as_batch
@@ -13,11 +14,7 @@ from ._arrays import StewartPlatform, _kind_code, _poses, _where, as_batch
 
 def _legs(platform: StewartPlatform, pose, kind: int):
     flat, batch = _poses(pose, "pose")
-    m = flat.shape[0]
-    lv = np.empty((m, 6, 3))
-    lens = np.empty((m, 6))
-    A = np.empty((m, 6, 6)) if kind >= 0 else np.empty((m, 1, 1))
-    K.batch_legs(platform.model, flat, kind, lv, lens, A)
+    lv, lens, A = legs(platform.model, flat, kind)  # numpy, bit for bit the loop's kernel: nothing to compile
     return batch, lv, lens, A
 
 
