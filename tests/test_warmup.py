@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
-from etzd.batch import Runner
-from etzd.batch.warmup import kernel_kind, warm_up
+import json
+import time
+
+import pytest
+
+from etzd.batch import Runner, warmup
+from etzd.batch.warmup import CompileAside, compiles_apart, kernel_kind, warm_up
 from etzd.config import RunConfig
 from etzd.sensors import Sensor
 
 
-def _specs(lams, **fields):
-    return [RunConfig("rhomboid", "etzd", lam, 15.0, duration=0.05, **fields).resolved() for lam in lams]
+def _specs(lams, duration=0.05, **fields):
+    return [RunConfig("rhomboid", "etzd", lam, 15.0, duration=duration, **fields).resolved() for lam in lams]
 
 
 def test_runs_of_one_kind_differ_only_in_numbers():
@@ -47,3 +52,61 @@ def test_a_runner_in_with_keeps_one_pool_until_a_new_kind_comes():
     assert runner._pool is None
     want = reference.metrics(first + second + pose)
     assert [r["metrics"] for r in got] == [r["metrics"] for r in want]
+
+
+def test_the_continuous_time_family_compiles_apart():
+    sampled, pose, continuous, dwell, rk45 = (
+        _specs([50.0])[0],
+        _specs([50.0], plant="pose")[0],
+        _specs([50.0], discretisation="continuous", plant="pose", actuator="ideal")[0],
+        _specs([50.0], discretisation="continuous-dwell", plant="pose", actuator="ideal")[0],
+        _specs([50.0], plant="pose-rk45")[0],
+    )
+    assert [compiles_apart(s) for s in (sampled, pose, continuous, dwell, rk45)] == [False, False, True, True, True]
+
+
+def _record_into(path):
+    def record(configs):
+        path.write_text(json.dumps(configs))
+
+    return record
+
+
+aside = pytest.mark.skipif(not CompileAside.available(), reason="no fork or no numba JIT: nothing compiles aside")
+
+
+@aside
+def test_compile_aside_runs_the_warm_up_in_a_forked_process(tmp_path, monkeypatch):
+    marker = tmp_path / "configs.json"
+    monkeypatch.setattr(warmup, "_compile_into_cache", _record_into(marker))
+    specs = _specs([50.0, 60.0], plant="pose-rk45")
+    with CompileAside(specs) as aside:
+        aside.wait()
+    assert json.loads(marker.read_text()) == [s.to_dict() for s in specs]
+
+
+@aside
+def test_compile_aside_left_early_ends_its_process(monkeypatch):
+    monkeypatch.setattr(warmup, "_compile_into_cache", lambda configs: time.sleep(60))
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt), CompileAside(_specs([50.0], plant="pose-rk45")) as aside:
+        process = aside._process
+        assert process.is_alive()
+        raise KeyboardInterrupt
+    assert not process.is_alive() and process.exitcode is not None
+    assert time.monotonic() - start < 30
+
+
+@aside
+def test_a_batch_computes_its_continuous_time_runs_last(monkeypatch):
+    continuous = _specs([50.0, 60.0, 70.0, 80.0], plant="pose-rk45", duration=0.01)
+    sampled = _specs([50.0, 60.0, 70.0, 80.0], plant="pose")
+    saved = []
+    with Runner(None, workers=2, progress=False) as runner:
+        original = runner._save
+        monkeypatch.setattr(runner, "_save", lambda spec, *rest: (saved.append(spec.plant), original(spec, *rest)))
+        got = runner.metrics(continuous + sampled)
+    assert saved == ["pose"] * 4 + ["pose-rk45"] * 4
+    want = Runner(None, workers=1, progress=False).metrics(continuous + sampled)
+    assert [r["metrics"] for r in got] == [r["metrics"] for r in want]
+    assert all(r["error"] is None for r in got)

@@ -11,7 +11,9 @@
 * before a local pool forks, this process runs a few samples of each kind of run in the batch
   (:mod:`etzd.batch.warmup`), so that the workers inherit the compiled kernels; used as a context
   manager (``with Runner(...) as runner:``) the runner keeps one pool for all its batches, forked
-  again only when a batch brings a kind of run its workers have not inherited.
+  again only when a batch brings a kind of run its workers have not inherited;
+* the continuous-time kinds of a batch that also holds other runs are computed last, and compiled
+  in a forked process while the pool computes the others (:class:`~etzd.batch.warmup.CompileAside`).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from .chunks import ChunkStats, run_chunks
 from .executor import LocalPool, executor_workers
 from .progress import progress_bar
 from .store import RunStore, StoredRunError, make_record, result_from_arrays
-from .warmup import kernel_kind, warm_up
+from .warmup import CompileAside, compiles_apart, kernel_kind, warm_up
 from .worker import run_record
 
 __all__ = ["Runner"]
@@ -248,6 +250,18 @@ class Runner:
                 self.seconds += time.perf_counter() - start
 
     def _local(self, specs: list[RunConfig], keep_trace: bool, done) -> None:
+        """Compute on a local pool; the continuous-time kinds not yet warm compile aside, then run last."""
+        later = [s for s in specs if compiles_apart(s) and kernel_kind(s) not in self._warm]
+        if not later or len(later) == len(specs) or not CompileAside.available():
+            self._local_warm(specs, keep_trace, done)
+            return
+        first = [s for s in specs if not (compiles_apart(s) and kernel_kind(s) not in self._warm)]
+        with CompileAside(later) as aside:
+            self._local_warm(first, keep_trace, done)
+            aside.wait()
+        self._local_warm(later, keep_trace, done)  # this process loads them from the disk cache
+
+    def _local_warm(self, specs: list[RunConfig], keep_trace: bool, done) -> None:
         """Compute on a local pool whose workers fork with every kind of run in ``specs`` warm."""
         warm_up(specs, self._warm)
         if not self._keep_pool:

@@ -6,16 +6,27 @@ per pool and per worker (about 0.9 s CPU a worker warm, the whole compile cold).
 simulates, in this process, a few samples of one run of each kind a batch holds that this process
 has not run yet: the kinds are the fields that choose compiled code (:func:`kernel_kind`), so a
 batch of a thousand runs of three kinds costs three runs of four samples.
+
+The continuous-time kinds (:func:`compiles_apart`) compile for about twenty CPU seconds, far longer
+than any other: in a batch that also holds runs of other kinds, :class:`CompileAside` compiles them
+in a forked process into numba's disk cache while the pool computes the other runs, and this
+process then loads them from the cache before the pool forks again for them.
 """
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 from collections.abc import Sequence
 from dataclasses import replace
 
+from .._core.jit import HAVE_NUMBA
 from ..config import RunConfig
 
-__all__ = ["WARM_SAMPLES", "kernel_kind", "warm_up"]
+__all__ = ["WARM_SAMPLES", "kernel_kind", "warm_up", "compiles_apart", "CompileAside"]
+
+#: Plants integrated by the compiled Dormand-Prince of the continuous-time family within each period.
+CONTINUOUS_FAMILY_PLANTS = ("pose-rk45",)
 
 #: Samples of a warm-up run after the channel's delay: enough for every stage of the loop to run once
 #: after the first sample.
@@ -84,3 +95,66 @@ def warm_up(specs: Sequence[RunConfig], warm: set) -> int:
         except Exception:  # an optimisation only: the run itself reports its own failure
             pass
     return added
+
+
+def compiles_apart(spec: RunConfig) -> bool:
+    """Whether the kernels of ``spec``'s kind are the continuous-time family's.
+
+    That is a run of :func:`etzd.simulate_continuous` (a ``discretisation`` other than
+    ``"sampled"``) or on the per-period Dormand-Prince plant (``"pose-rk45"``): the step, the
+    dense output, Brent's root finder and the segment loop compile for about twenty CPU seconds.
+    """
+    return spec.discretisation != "sampled" or spec.plant in CONTINUOUS_FAMILY_PLANTS
+
+
+def _compile_into_cache(configs: list[dict]) -> None:
+    warm_up([RunConfig.from_dict(c) for c in configs], set())
+
+
+class CompileAside:
+    """Warm runs of some kinds in a forked process, so that their kernels reach numba's disk cache.
+
+    A context manager: the process starts on entry; :meth:`wait` waits for it (the body has then
+    overlapped with the compilation); leaving the block early (an error, an interrupt) ends it.
+    Nothing starts when numba is missing or its JIT disabled (no disk cache to fill) or when the
+    platform cannot fork (a spawned process would import and compile everything anew): the runs'
+    kinds are then warmed in this process as any other, before the pool forks for them.
+
+    Parameters
+    ----------
+    specs : sequence of RunConfig
+        Runs of the kinds to compile (:func:`warm_up` runs a few samples of one run of each).
+    """
+
+    def __init__(self, specs: Sequence[RunConfig]) -> None:
+        self._configs = [s.to_dict() for s in specs]
+        self._process = None
+
+    @staticmethod
+    def available() -> bool:
+        """Whether a forked process can fill numba's disk cache here."""
+        if not HAVE_NUMBA or "fork" not in multiprocessing.get_all_start_methods():
+            return False
+        import numba
+
+        return not numba.config.DISABLE_JIT and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
+
+    def __enter__(self) -> CompileAside:
+        if self._configs and self.available():
+            self._process = multiprocessing.get_context("fork").Process(
+                target=_compile_into_cache, args=(self._configs,), name="etzd-compile", daemon=True
+            )
+            self._process.start()
+        return self
+
+    def wait(self) -> None:
+        """Wait until the forked process has finished compiling (at once if none was started)."""
+        if self._process is not None:
+            self._process.join()
+            self._process = None
+
+    def __exit__(self, *exc) -> None:
+        if self._process is not None:  # left before wait(): the compilation is no longer wanted
+            self._process.terminate()
+            self._process.join()
+            self._process = None
