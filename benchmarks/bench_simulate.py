@@ -6,14 +6,19 @@ Run: ``python benchmarks/bench_simulate.py`` (after ``pip install .``).  Prints 
   with a new task object every call (what a user's script does): sampling the path, its
   workspace check (skipped when the same path was checked before), the loop and the result;
 * ``same task, no check``: one task object, ``check_task=False``: the loop and the result;
-* ``check``: the compiled workspace check of the path alone;
+* ``check``: the workspace check of the path alone (numpy);
 * the ratio to the simplest per-sample numpy loop (tests/_reference.py), measured in the same run;
-* the first call in a fresh process (numba cache load or compilation) and ``etzd run`` end to end.
+* the first call in a fresh process (numba cache load or compilation) and ``etzd run`` end to end;
+* a cold ``etzd run --task rhomboid --controller etzd --gamma 15 --lambda 50 --json`` (each plant) into
+  an empty numba cache: the process's CPU time, numba's compile CPU time and the kernels that take
+  most of it (each kernel's own time, without the kernels it calls; from numba's compile events).
 """
 
 from __future__ import annotations
 
+import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -64,6 +69,44 @@ def cli_seconds() -> float:
     return time.perf_counter() - start
 
 
+_COMPILE_EVENTS = """
+import json, runpy, sys, time
+from numba.core import event
+stack, own = [], {}
+class Listener(event.Listener):
+    def on_start(self, ev):
+        stack.append([time.process_time(), 0.0])
+    def on_end(self, ev):
+        start, inner = stack.pop()
+        spent = time.process_time() - start
+        name = ev.data["dispatcher"].py_func.__qualname__
+        own[name] = own.get(name, 0.0) + spent - inner
+        if stack:
+            stack[-1][1] += spent
+event.register("numba:compile", Listener())
+sys.argv = ["etzd", *sys.argv[1:]]
+try:
+    runpy.run_module("etzd", run_name="__main__")
+except SystemExit:
+    pass
+sys.stderr.write(json.dumps(own) + "\\n")
+"""
+
+
+def cold_run_compile(plant: str) -> tuple[float, float, list[tuple[str, float]]]:
+    """A cold ``etzd run`` of ``plant`` in a fresh process: its CPU s, numba's compile CPU s, the top kernels."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp(prefix="etzd-numba-"))
+    args = ["run", "--task", "rhomboid", "--controller", "etzd", "--gamma", "15", "--lambda", "50", "--json"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    proc = subprocess.run(
+        [sys.executable, "-c", _COMPILE_EVENTS, *args, "--plant", plant], capture_output=True, text=True, env=env
+    )
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+    own = json.loads(proc.stderr.strip().splitlines()[-1])
+    return cpu, sum(own.values()), sorted(own.items(), key=lambda item: -item[1])[:6]
+
+
 def main() -> None:
     platform = etzd.StewartPlatform.default()
     task = etzd.tasks.get("rhomboid")
@@ -72,6 +115,11 @@ def main() -> None:
     print(f"etzd {etzd.__version__}: one 8 s run, 16 000 samples, rhomboid; medians")
     print(f"  first call, empty numba cache (compiles):  {first_call_seconds(True):.2f} s  (target <= 10 s)")
     print(f"  first call, warm numba cache (loads):      {first_call_seconds(False):.2f} s")
+    for plant in ("legs", "pose"):
+        cpu, compiled, top = cold_run_compile(plant)
+        kernels = ", ".join(f"{name} {seconds:.2f}" for name, seconds in top)
+        print(f"  cold etzd run --plant {plant}: {cpu:.2f} s CPU, numba compiling {compiled:.2f} s CPU (target <= 6 s)")
+        print(f"    most of it (s CPU, each kernel's own): {kernels}")
     platform.check_path(pose_d, twist_d, t)
     check = median_ms(lambda: platform.check_path(pose_d, twist_d, t), 15)
     print(f"  workspace check of the path (16 000 poses): {check:6.2f} ms")
