@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import time
 
 import pytest
@@ -85,12 +87,25 @@ def test_compile_aside_runs_the_warm_up_in_a_forked_process(tmp_path, monkeypatc
     assert json.loads(marker.read_text()) == [s.to_dict() for s in specs]
 
 
+def _start_then_sleep(marker):
+    def compile_slowly(configs):
+        marker.write_text("compiling")
+        time.sleep(60)
+
+    return compile_slowly
+
+
 @aside
-def test_compile_aside_left_early_ends_its_process(monkeypatch):
-    monkeypatch.setattr(warmup, "_compile_into_cache", lambda configs: time.sleep(60))
+def test_compile_aside_ignores_ctrl_c_and_ends_when_left_early(tmp_path, monkeypatch):
+    marker = tmp_path / "started"
+    monkeypatch.setattr(warmup, "_compile_into_cache", _start_then_sleep(marker))
     start = time.monotonic()
     with pytest.raises(KeyboardInterrupt), CompileAside(_specs([50.0], plant="pose-rk45")) as aside:
         process = aside._process
+        while not marker.exists() and time.monotonic() - start < 30:
+            time.sleep(0.01)
+        os.kill(process.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group: the parent's to handle
+        time.sleep(0.3)
         assert process.is_alive()
         raise KeyboardInterrupt
     assert not process.is_alive() and process.exitcode is not None

@@ -1,9 +1,9 @@
 """Compiled single-pose kinematics kernels (Appendix, eq. 6-9) and their batch loops.
 
-These are the only implementation of the kinematics: the public, validated,
-vectorised functions in :mod:`etzd.kinematics` and the simulation loop both
-call them.  They trust their inputs and write into caller-provided arrays so
-that the simulation's inner loop allocates nothing.
+The simulation loop and the forward kinematics of :mod:`etzd.kinematics` call them; the legs of a
+batch of poses are ``etzd._core.legs_numpy``, numpy formed to agree with :func:`legs_into` bit for bit.
+They trust their inputs and write into caller-provided arrays so that the simulation's inner loop
+allocates nothing.
 
 The platform is passed as a flat ``model`` vector; its layout is in ``etzd._core.layout``.
 """

@@ -22,6 +22,7 @@ from dataclasses import replace
 
 from .._core.jit import HAVE_NUMBA
 from ..config import RunConfig
+from .executor import _init_worker
 
 __all__ = ["WARM_SAMPLES", "kernel_kind", "warm_up", "compiles_apart", "CompileAside"]
 
@@ -111,11 +112,17 @@ def _compile_into_cache(configs: list[dict]) -> None:
     warm_up([RunConfig.from_dict(c) for c in configs], set())
 
 
+def _compile_aside(parent: int, configs: list[dict]) -> None:
+    _init_worker(parent)  # as a pool's worker: Ctrl-C is the parent's to handle, and it ends with the parent
+    _compile_into_cache(configs)
+
+
 class CompileAside:
     """Warm runs of some kinds in a forked process, so that their kernels reach numba's disk cache.
 
     A context manager: the process starts on entry; :meth:`wait` waits for it (the body has then
-    overlapped with the compilation); leaving the block early (an error, an interrupt) ends it.
+    overlapped with the compilation); leaving the block early (an error, an interrupt) ends it.  The
+    process ignores Ctrl-C and ends with this one, as a pool's worker does.
     Nothing starts when numba is missing or its JIT disabled (no disk cache to fill) or when the
     platform cannot fork (a spawned process would import and compile everything anew): the runs'
     kinds are then warmed in this process as any other, before the pool forks for them.
@@ -137,12 +144,12 @@ class CompileAside:
             return False
         import numba
 
-        return not numba.config.DISABLE_JIT and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
+        return not numba.config.DISABLE_JIT
 
     def __enter__(self) -> CompileAside:
         if self._configs and self.available():
             self._process = multiprocessing.get_context("fork").Process(
-                target=_compile_into_cache, args=(self._configs,), name="etzd-compile", daemon=True
+                target=_compile_aside, args=(os.getpid(), self._configs), name="etzd-compile", daemon=True
             )
             self._process.start()
         return self

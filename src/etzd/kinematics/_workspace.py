@@ -70,9 +70,9 @@ def check_path(
     ``[min_leg_length, max_leg_length]``; gimbal lock (``|cos theta| < 1e-6``);
     the exact Jacobian's 2-norm condition number against ``max_condition``; and,
     when ``twists`` are given, every feed-forward leg speed ``|A_exact(r) r_dot|_i``
-    against ``platform.max_leg_speed``.  Compiled: a cheap sufficient test clears
-    the conditioning of almost every sample (``||A||_F ||A^-1||_F``, or a Weyl bound
-    from a nearby sample's LU); only samples it cannot clear get the exact SVD.
+    against ``platform.max_leg_speed``.  A cheap sufficient test clears
+    the conditioning of almost every sample (a Weyl bound from a nearby sample's inverse,
+    or ``||A||_F ||A^-1||_F``); only samples it cannot clear get the exact SVD.
 
     Parameters
     ----------
