@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._core.jit import ensure_compiled
 from ._core.layout import FLAG_SPEED, FLAG_STROKE
+from ._core.summary import maxima_into
 
 __all__ = ["AXES", "compute_metrics"]
 
@@ -61,6 +63,7 @@ def compute_metrics(
         (updates sent, lost ones included).
     """
     abs_e = np.abs(error)
+    maxima = _maxima(abs_e, u, u if command is None else command)
     events = np.flatnonzero(updated)
     gaps = np.diff(events) * tau
     count = int(events.size) if update_count is None else int(update_count)
@@ -68,23 +71,38 @@ def compute_metrics(
         "update_count": count,
         "samples": int(error.shape[0]),
         "update_ratio": float(count / error.shape[0]) if error.shape[0] else 0.0,
-        "MAPE": float(abs_e[:, :3].max()),
+        "MAPE": float(maxima[:3].max()),
         "AAPE": float(abs_e[:, :3].mean()),
-        "MAOE": float(abs_e[:, 3:].max()),
+        "MAOE": float(maxima[3:6].max()),
         "AAOE": float(abs_e[:, 3:].mean()),
     }
     for i, axis in enumerate(AXES):
-        out[f"max_abs_e_{axis}"] = float(abs_e[:, i].max())
+        out[f"max_abs_e_{axis}"] = float(maxima[i])
     out["min_inter_event_time"] = float(gaps.min()) if gaps.size else None
     out["mean_inter_event_time"] = float(gaps.mean()) if gaps.size else None
     out["final_position_error"] = float(abs_e[-1, :3].max())
     out["final_orientation_error"] = float(abs_e[-1, 3:].max())
-    out["max_leg_speed"] = float(np.abs(u).max())
-    out["max_command_speed"] = float(np.abs(u if command is None else command).max())
+    out["max_leg_speed"] = float(maxima[6])
+    out["max_command_speed"] = float(maxima[7])
     bits = np.zeros(error.shape[0], dtype=np.int64) if flags is None else flags
     out["saturated_samples"] = int(np.count_nonzero(bits & FLAG_SPEED))
     out["stroke_limited_samples"] = int(np.count_nonzero(bits & FLAG_STROKE))
     out["bytes_per_update"] = int(bytes_per_update)
     out["upload_bytes"] = int(upload_bytes)
     out["bytes_sent"] = count * int(bytes_per_update) + int(upload_bytes)
+    return out
+
+
+def _maxima(abs_e: np.ndarray, u: np.ndarray, command: np.ndarray) -> np.ndarray:
+    """The column maxima of ``abs_e`` (N, 6), then the largest ``|u|`` and ``|command|``: (8,).
+
+    One compiled pass (:func:`etzd._core.summary.maxima_into`) over arrays of shape (N, 6), N >= 1;
+    numpy's own reductions for any other shape (the same maxima).
+    """
+    arrays = [np.asarray(a, dtype=float) for a in (abs_e, u, command)]
+    if any(a.ndim != 2 or a.shape[1] != 6 or a.shape[0] == 0 for a in arrays):
+        abs_e, u, command = arrays
+        return np.array([*abs_e.max(axis=0), np.abs(u).max(), np.abs(command).max()])
+    out = np.empty(8)
+    ensure_compiled(maxima_into)(*(a if a.flags.writeable else a.copy() for a in arrays), out)
     return out

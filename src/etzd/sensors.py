@@ -23,6 +23,33 @@ _STD_LIMITS = (
 )
 
 
+#: How many seeded draws :func:`_seeded_draws` keeps (a study reuses a few seeds at one length).
+_DRAWS_KEPT = 8
+_draws: dict[tuple[int, int, bool, bool], tuple[np.ndarray | None, np.ndarray | None]] = {}
+
+
+def _seeded_draws(seed: int, n: int, pose: bool, legs: bool) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The standard normal draws of ``default_rng(seed)``, (n, 6) each: the pose's first (if ``pose``),
+    then the legs' (if ``legs``); read-only, computed once per process for each argument tuple.
+
+    The same draws as a fresh generator gives, so a run's noise is the same bits; the runs of a study
+    share a few seeds, and drawing 2 x 96 000 normals costs more than the rest of a short run's set-up.
+    """
+    key = (seed, n, pose, legs)
+    draws = _draws.get(key)
+    if draws is None:
+        rng = np.random.default_rng(seed)
+        pose_draws = rng.standard_normal((n, 6)) if pose else None
+        leg_draws = rng.standard_normal((n, 6)) if legs else None
+        for array in (pose_draws, leg_draws):
+            if array is not None:
+                array.setflags(write=False)
+        if len(_draws) >= _DRAWS_KEPT:
+            _draws.pop(next(iter(_draws)))
+        draws = _draws[key] = (pose_draws, leg_draws)
+    return draws
+
+
 @dataclass(frozen=True)
 class Sensor:
     """Gaussian noise on the measured pose and leg lengths; the measured twist ideal or differenced.
@@ -107,14 +134,19 @@ class Sensor:
         ndarray, shape (n, 12)
             Position and orientation noise (m, rad), then leg-length noise (m).
         """
-        if rng is None:
-            rng = np.random.default_rng(self.seed)
         out = np.zeros((n, NOISE_SIZE))
         std = np.array([self.position_std] * 3 + [self.orientation_std] * 3)
-        if np.any(std):
-            out[:, NOISE_POSE : NOISE_POSE + 6] = rng.standard_normal((n, 6)) * std
-        if self.leg_length_std > 0:
-            out[:, NOISE_LEGS : NOISE_LEGS + 6] = rng.standard_normal((n, 6)) * self.leg_length_std
+        pose, legs = bool(np.any(std)), self.leg_length_std > 0
+        if rng is None and self.seed is not None:
+            pose_draws, leg_draws = _seeded_draws(self.seed, n, pose, legs)
+        else:
+            rng = np.random.default_rng(self.seed) if rng is None else rng
+            pose_draws = rng.standard_normal((n, 6)) if pose else None
+            leg_draws = rng.standard_normal((n, 6)) if legs else None
+        if pose:
+            np.multiply(pose_draws, std, out=out[:, NOISE_POSE : NOISE_POSE + 6])
+        if legs:
+            np.multiply(leg_draws, self.leg_length_std, out=out[:, NOISE_LEGS : NOISE_LEGS + 6])
         return out
 
     @property
