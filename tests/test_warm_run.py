@@ -85,3 +85,24 @@ def test_metric_maxima_take_the_largest_magnitude():
     assert metrics["MAPE"] == metrics["max_abs_e_y"] == 3.0
     assert metrics["MAOE"] == metrics["max_abs_e_theta"] == 0.5
     assert metrics["max_leg_speed"] == 2.0 and metrics["max_command_speed"] == 1.0
+
+
+def test_record_file_replaces_a_record_and_leaves_no_temporary(tmp_path):
+    from etzd.batch._record_file import write_record
+
+    path = tmp_path / "k.json"
+    write_record(path, "one\n")
+    write_record(path, "two\n")
+    assert path.read_text() == "two\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k.json"]
+
+
+def test_record_file_refuses_what_is_not_a_regular_file(tmp_path):
+    from etzd.batch._record_file import write_record
+    from etzd.errors import OutputError
+
+    folder = tmp_path / "k.json"
+    folder.mkdir()
+    with pytest.raises(OutputError, match="k.json"):
+        write_record(folder, "one\n")
+    assert folder.is_dir()

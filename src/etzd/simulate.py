@@ -172,8 +172,9 @@ def _run(plan: RunPlan, compiled, advance, plant_params, plant_state, out0) -> S
     platform, tau, n = plan.platform, plan.tau, plan.samples
     pose_d, twist_d = plan.pose_desired, plan.twist_desired
     controller.reset()
-    rec = np.zeros((n, L.REC_SIZE))
-    flags = np.zeros(n, dtype=np.int64)
+    # not zeroed: the loop writes every column of each row it completes, and only those rows are read
+    rec = np.empty((n, L.REC_SIZE))
+    flags = np.empty(n, dtype=np.int64)
     status = np.zeros(2, dtype=np.int64)
 
     use_compiled = _stage(plan.compilable, compiled)

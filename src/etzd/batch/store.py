@@ -30,13 +30,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_path, atomic_write_text
+from .._io import atomic_path
 from .._validate import read_bounded
 from ..config import RunConfig
 from ..defaults import FORMER_SENSOR_NAMES
 from ..errors import EtzdError
 from ..metrics import compute_metrics
 from ..results import ARRAY_FIELDS, SimulationResult
+from ._record_file import write_record
 
 __all__ = ["RunStore", "StoredRunError", "make_record", "record_json", "result_from_arrays", "arrays_digest"]
 
@@ -366,7 +367,7 @@ class RunStore:
         if arrays is not None:
             with atomic_path(npz_path) as tmp, open(tmp, "wb") as handle:
                 np.savez(handle, **{name: arrays[name] for name in ARRAY_FIELDS})
-        atomic_write_text(json_path, record_json(record))
+        write_record(json_path, record_json(record))
 
 
 def _check_recomputed(record: dict, result: SimulationResult) -> None:
