@@ -8,7 +8,10 @@ Run: ``python benchmarks/bench_simulate.py`` (after ``pip install .``).  Prints 
 * ``same task, no check``: one task object, ``check_task=False``: the loop and the result;
 * ``check``: the compiled workspace check of the path alone;
 * the ratio to the simplest per-sample numpy loop (tests/_reference.py), measured in the same run;
-* the first call in a fresh process (numba cache load or compilation) and ``etzd run`` end to end.
+* the first call in a fresh process (numba cache load or compilation) and ``etzd run`` end to end;
+* the warm run's parts, CPU time (user + sys of this process) per run: what a batch worker and the
+  store do for one noisy 8 s run of ``paper-mechanism`` (the configuration from its dictionary, the
+  plan with the sensor's draws, the loop and its result, the metrics, the record and its file).
 """
 
 from __future__ import annotations
@@ -64,6 +67,53 @@ def cli_seconds() -> float:
     return time.perf_counter() - start
 
 
+def cpu_ms(fn, repeats: int) -> float:
+    """Median CPU time (user + sys of this process) of ``fn``, ms."""
+    times = []
+    for _ in range(repeats):
+        start = time.process_time()
+        fn()
+        times.append(time.process_time() - start)
+    return 1e3 * statistics.median(times)
+
+
+def warm_parts(repeats: int = 30) -> None:
+    """CPU per part of one noisy 8 s run as a batch computes and stores it (numba cache warm)."""
+    from etzd.batch.store import RunStore, make_record
+    from etzd.batch.worker import run_record
+    from etzd.simulate import run_plan
+
+    sensor = etzd.Sensor(1e-5, 1e-5, "difference", 0)
+    config = etzd.RunConfig(
+        task="rhomboid", controller="etzd", gamma=15.0, lam=50.0, plant="pose", jacobian="paper",
+        actuator="ideal", duration=8.0, sensor=sensor,
+    )  # fmt: skip
+    spec = config.to_dict()
+    record, _ = run_record(etzd.RunConfig.from_dict(spec), False)
+    plan = config.plan()
+    result = run_plan(plan)
+
+    def metrics():
+        result.__dict__.pop("metrics", None)
+        result.__dict__.pop("error", None)
+        return result.metrics
+
+    with tempfile.TemporaryDirectory(prefix="etzd-bench-") as folder:
+        store = RunStore(folder)
+        parts = {
+            "configuration from its dictionary": lambda: etzd.RunConfig.from_dict(spec),
+            "plan (path, sensor draws)": config.plan,
+            "loop and result (run_plan)": lambda: run_plan(plan),
+            "error and metrics": metrics,
+            "worker's whole run (run_record)": lambda: run_record(etzd.RunConfig.from_dict(spec), False),
+            "record (make_record)": lambda: make_record(config, record),
+            "record and its file (make_record, save)": lambda: store.save(make_record(config, record), None),
+        }
+        print(f"  warm run's parts, CPU per run (median of {repeats}), noisy paper-mechanism run of 8 s:")
+        for name, fn in parts.items():
+            print(f"    {name:<36} {cpu_ms(fn, repeats):7.3f} ms")
+
+
 def main() -> None:
     platform = etzd.StewartPlatform.default()
     task = etzd.tasks.get("rhomboid")
@@ -92,6 +142,7 @@ def main() -> None:
         slow = median_ms(lambda p=plant: reference_simulate(platform, task, etzd.ETZD(50, 15), plant=p), 1)
         print(f"  ETZD plant {plant:<4} per-sample numpy loop {slow:8.0f} ms   ratio {slow / compiled:6.0f}x")
     print(f"  etzd run end to end (warm cache): {cli_seconds():.2f} s  (target <= 3 s)")
+    warm_parts()
 
 
 if __name__ == "__main__":
