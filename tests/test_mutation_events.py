@@ -24,10 +24,13 @@ TAU = defaults.TAU
 N = 40
 
 
-def _setup(controller, plant=L.CT_PLANT_POSE, kind=L.KIND_PAPER, n=N, task="rhomboid"):
-    task = tasks.get(task)
+OFFSET = np.array([2e-4, -1e-4, 1.5e-4, 1e-3, -2e-3, 1e-3])
+
+
+def _setup(controller, plant=L.CT_PLANT_POSE, kind=L.KIND_PAPER, n=N, task="rhomboid", offset=OFFSET):
+    task = tasks.get(task) if isinstance(task, str) else task
     pose_d, twist_d = task.sample(np.arange(n) * TAU)
-    pose0 = pose_d[0] + np.array([2e-4, -1e-4, 1.5e-4, 1e-3, -2e-3, 1e-3])  # off the path: errors to zero
+    pose0 = pose_d[0] + offset  # off the path: errors to zero
     controller.reset()
     trigger = controller.trigger
     rule = (np.ascontiguousarray(trigger.params, float), controller.state, np.zeros(L.SIG_SIZE))
@@ -90,6 +93,23 @@ def test_continuous_zd_is_solve_ivps(plant):
     compiled, reference = _both(lambda: etzd.ZD(50), law=True, plant=plant)
     _same(compiled, reference)
     assert compiled.events == reference.events > 1  # every evaluation of the law is a recomputation
+
+
+REST = np.array([0.01, -0.02, 0.03, 0.05, -0.04, 0.03])
+RESTING = tasks.from_function(lambda t: REST, lambda t: np.zeros(6), name="resting", duration=N * TAU)
+
+
+def test_a_nearly_resting_start_takes_scipys_initial_step():
+    # Continuous ZD 1e-9 off a resting pose: its rate lambda e is so small against atol + |y| rtol that
+    # scipy's d1 lies in [1e-5, 1), where the first trial step is 0.01 d0 / d1, not 1e-6.
+    opts = {"rtol": 1e-3, "atol": 1e-6, "max_step": np.inf}
+    offset = 1e-9 * np.array([1.0, -2.0, 1.5, 3.0, -1.0, 2.0])
+    scale = opts["atol"] + np.abs(REST + offset) * opts["rtol"]
+    d1 = np.linalg.norm(50.0 * offset / scale) / 6**0.5  # the paper's A = J: the rate is -lambda offset
+    assert 1e-5 <= d1 < 1.0
+    compiled, reference = _both(lambda: etzd.ZD(50), law=True, opts=opts, task=RESTING, offset=offset)
+    _same(compiled, reference)
+    assert compiled.events == reference.events > 2  # as many evaluations: the same steps
 
 
 def test_the_dense_output_is_scipys():

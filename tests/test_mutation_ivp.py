@@ -71,6 +71,39 @@ def test_rk45_period_is_solve_ivp(kind, name, rtol, atol, tau, speed):
     assert rejected == (sol.nfev - 2 - 6 * accepted) / 6
 
 
+def _scipy_initial_step(pose0, u, name, rtol, atol):
+    """``(h0, d1, d2)`` of scipy's ``select_initial_step`` (Hairer, Norsett & Wanner II.4), written out."""
+    scale = atol + np.abs(pose0) * rtol
+    rate = lambda y: np.linalg.solve(PLATFORM.jacobian(y, kind=name), u)  # noqa: E731
+    f0 = rate(pose0)
+    d0, d1 = np.linalg.norm(pose0 / scale) / 6**0.5, np.linalg.norm(f0 / scale) / 6**0.5
+    h0 = 0.01 * d0 / d1
+    d2 = np.linalg.norm((rate(pose0 + h0 * f0) - f0) / scale) / 6**0.5 / h0
+    return h0, d1, d2
+
+
+@pytest.mark.parametrize(
+    ("speed", "atol", "by_d2", "steps", "rejected"),
+    [
+        (1.0, 1e-9, True, 2, 0),  # the first step is (0.01 / d2)^(1/5), below 100 h0 and the period
+        (3.0, 1e-6, False, 3, 1),  # the second step is rejected, as scipy's is
+    ],
+    ids=["fast-start", "rejected-step"],
+)
+def test_a_fast_rotation_is_solve_ivps_step_by_step(speed, atol, by_d2, steps, rejected):
+    u, tau, rtol = speed * np.array([0.3, -0.5, 0.8, -0.2, 0.6, -0.9]), 0.05, 1e-6
+    h0, d1, d2 = _scipy_initial_step(POSE0, u, "paper", rtol, atol)
+    assert d2 > d1  # the rate changes faster than it is large
+    assert ((0.01 / d2) ** 0.2 < min(100 * h0, tau)) == by_d2  # whether the rule's d2 sets the first step
+    status, out, state = _plant(POSE0, u, L.KIND_PAPER, 0, tau, rtol, atol)
+    assert status == L.STATUS_OK
+    sol = _scipy(POSE0, u, "paper", 0, tau, rtol, atol)
+    np.testing.assert_allclose(out[L.OUT_POSE : L.OUT_POSE + 6], sol.y[:, -1], rtol=0, atol=1e-13)
+    assert state[L.IVP_STEPS] == sol.t.size - 1 == steps
+    assert state[L.IVP_NFEV] == sol.nfev == 2 + 6 * (steps + rejected)  # f(r_k), the initial step's, six per try
+    assert state[L.IVP_REJECTED] == rejected
+
+
 def test_a_zero_input_stays_in_steps_growing_tenfold():
     status, out, state = _plant(POSE0, np.zeros(6), L.KIND_EXACT, 0, TAU, 1e-3, 1e-6)
     assert status == L.STATUS_OK
