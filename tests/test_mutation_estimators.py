@@ -177,6 +177,29 @@ def test_refresh_stale_factors_differ_from_fresh_ones():
     assert np.max(np.abs(fresh - stale)) > 1e-12  # so the refresh cases above tell the factors apart
 
 
+@pytest.mark.parametrize("axis", range(6))
+@pytest.mark.parametrize(("moved", "refactored"), [(1.0, False), (2.0, True)], ids=["by-refresh", "beyond"])
+def test_refresh_refactors_only_beyond_its_distance_in_any_coordinate(axis, moved, refactored):
+    # r_hat moved from the factored pose along one coordinate by exactly refresh (dyadic: no rounding) or by
+    # twice it; "refactored when r_hat moved more than refresh" in that coordinate alone.
+    refresh = 2.0**-10
+    params, state = _params(refresh=refresh), np.zeros(L.ESS_SIZE)
+    work = state[L.ESS_WORK : L.ESS_WORK + 216].reshape((6, 6, 6))
+    first = np.zeros(6)
+    state[L.ESS_POSE : L.ESS_POSE + 6] = first
+    assert E._believed_rate(params, state, 1, MODEL, _sig(1), work) == L.STATUS_OK  # k = 1 always factors
+    np.testing.assert_array_equal(state[L.ESS_FACTORED : L.ESS_FACTORED + 6], first)
+    pose = first.copy()
+    pose[axis] += moved * refresh
+    state[L.ESS_POSE : L.ESS_POSE + 6] = pose
+    state[L.ESS_TWIST_D : L.ESS_TWIST_D + 6] = TWIST_D[1]
+    assert E._believed_rate(params, state, 2, MODEL, _sig(2), work) == L.STATUS_OK
+    factored = pose if refactored else first
+    np.testing.assert_array_equal(state[L.ESS_FACTORED : L.ESS_FACTORED + 6], factored)
+    rate = TWIST_D[1] + np.linalg.solve(PLATFORM.jacobian(factored, kind="exact"), U_HELD[2] - FF[1])
+    np.testing.assert_allclose(work[4, 3], rate, rtol=1e-11, atol=1e-16)
+
+
 def test_a_singular_jacobian_is_reported():
     state = np.zeros(L.ESS_SIZE)
     sig = _sig(0)
