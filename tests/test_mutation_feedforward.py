@@ -157,3 +157,39 @@ def test_a_delay_line_slot_that_nothing_was_sent_in_delivers_nothing():
     expected = [MEAN[0], MEAN[1], MEAN[2] + c0 + p0, MEAN[3] + c0 + RATIO * p0, MEAN[4] + c2 + p2]
     expected.append(MEAN[5] + c2 + RATIO * p2)
     np.testing.assert_allclose(applied, expected, rtol=1e-12, atol=1e-16)
+
+
+def test_the_receiving_end_alone_applies_the_senders_packets():
+    # A drive's half: the packets (c, p) the sender's kernel made, held from their arrival, p decaying by
+    # 1 - tau lambda a sample; the same sum in the same order as the whole kernel's, so the same bits.
+    params = _params(decay=True)
+    commands = [1.0, None, None, 2.0, None, None]
+    sender, whole, packets = _state(), np.full((N, 6), np.nan), np.full((N, 12), np.nan)
+    for k in range(N):
+        fresh = commands[k] is not None
+        F.mean_feedforward(params, sender, k, _sig(k), U * (commands[k] if fresh else np.nan), fresh, whole[k])
+        if fresh:
+            packets[k] = sender[L.AST_PACKET : L.AST_PACKET + 12]
+    receiver, applied = _state(), np.full((N, 6), np.nan)
+    for k in range(N):
+        fresh = commands[k] is not None
+        flags = F.received_mean_feedforward(params, receiver, k, _sig(k), packets[k], fresh, applied[k])
+        assert flags == 0
+    np.testing.assert_array_equal(applied, whole)
+    p0, p3 = _p(0), _p(3)
+    c0, c3 = U - TANGENT[0] - p0, 2 * U - TANGENT[3] - p3
+    expected = [MEAN[0] + c0 + p0, MEAN[1] + c0 + RATIO * p0, MEAN[2] + c0 + RATIO**2 * p0]
+    expected += [MEAN[3] + c3 + p3, MEAN[4] + c3 + RATIO * p3, MEAN[5] + c3 + RATIO**2 * p3]
+    np.testing.assert_allclose(applied, expected, rtol=1e-12, atol=1e-16)
+    assert receiver[L.AST_LINE + L.MST_RX_DECAY] == RATIO * RATIO * RATIO  # three samples' decay since k = 3
+
+
+def test_the_receiving_end_clips_at_the_speed_limit():
+    vmax = 0.012
+    params, receiver, applied = _params(vmax=vmax), _state(), np.full((2, 6), np.nan)
+    packet = np.concatenate([U - TANGENT[0], np.zeros(6)])
+    flags = [F.received_mean_feedforward(params, receiver, k, _sig(k), packet, k == 0, applied[k]) for k in range(2)]
+    raw = MEAN[:2] + U - TANGENT[0]
+    assert np.any(np.abs(raw) > vmax) and np.any(np.abs(raw) < vmax)
+    np.testing.assert_allclose(applied, np.clip(raw, -vmax, vmax), rtol=1e-13, atol=1e-17)
+    assert flags == [L.FLAG_SPEED, L.FLAG_SPEED]
