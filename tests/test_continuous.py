@@ -197,7 +197,10 @@ def test_etzd_events(monkeypatch):
 LEGS = {"plant": "legs", "jacobian": "exact"}
 # (task, controller, options) of the comparisons of the compiled integrator with solve_ivp
 COMPILED_CASES = {
-    "hold, events": (_hold_task(0.3), etzd.ETZD(50, 15), {"initial_pose": np.zeros(6)}),
+    # 50 ms, three events: the error falls from 1e-2 m to 1e-10 m by the fourth event (t = 0.06 s) and to
+    # rounding soon after, where J's zero crossings depend on the last bits of the arithmetic: on a new
+    # machine and installation the two integrators put the fourth 2e-12 s apart and the fifth 3 ms
+    "hold, events": (_hold_task(0.3), etzd.ETZD(50, 15), {"initial_pose": np.zeros(6), "duration": 0.05}),
     "rhomboid, dwell": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4}),
     "ellipse, dwell, lambda 1000": ("ellipse", etzd.ETZD(1000, 25), {"min_dwell": 5e-4}),
     "ellipse, dwell of 2.5 periods": ("ellipse", etzd.ETZD(100, 25), {"min_dwell": 1.25e-3}),
@@ -207,6 +210,8 @@ COMPILED_CASES = {
     "tight tolerances": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, "rtol": 1e-8, "atol": 1e-11}),
     "no maximum step": ("rhomboid", etzd.ETZD(50, 15), {"min_dwell": 5e-4, "max_step": np.inf}),
 }
+#: events at least, per case (every other case: 6)
+_FEW_EVENTS = {"hold, events": 3}
 
 
 @pytest.mark.parametrize("case", sorted(COMPILED_CASES))
@@ -216,8 +221,8 @@ def test_compiled_integrator_is_solve_ivp(case):
     options = {"duration": 0.25} | options
     fast = simulate_continuous(PLATFORM, task, controller, **options)
     ref = simulate_continuous(PLATFORM, task, controller, integrator="scipy", **options)
-    assert len(fast) == len(ref) == 500
-    assert fast.params["derived"]["events"] == ref.params["derived"]["events"] > 5
+    assert len(fast) == len(ref) == round(options["duration"] / 5e-4)
+    assert fast.params["derived"]["events"] == ref.params["derived"]["events"] >= _FEW_EVENTS.get(case, 6)
     assert np.array_equal(fast.updated, ref.updated)
     if fast.event_times is not None or ref.event_times is not None:
         assert np.allclose(fast.event_times, ref.event_times, rtol=0, atol=1e-15)
