@@ -1,12 +1,18 @@
-"""Runs in chunks over an executor: chunk sizing, submission, retries of lost chunks, Ctrl-C.
+"""Runs in chunks over an executor: order, chunk sizing, submission, retries of lost chunks, Ctrl-C.
 
-Chunk size.  A run's cost varies (a 1 s pose-plant run takes about 3 ms, an 8 s legs-plant run
-about 100 ms), so the size is measured, not guessed: the first chunks hold one run each, every
-finished chunk reports its runs' times, and each new chunk holds enough runs to last
-:data:`TARGET_SECONDS` (0.5 s) at the median time per run so far, but no more than a share that
-leaves :data:`CHUNKS_PER_WORKER` (4) chunks per worker, so that the last chunks balance.  At 0.5 s
-a chunk, a scheduler's few milliseconds per task are below 1% of the compute.  At most two chunks
-per worker are in flight, so later chunks are sized by what the first ones measured.
+Order.  A run's cost varies (a 1 s pose-plant run takes about 3 ms, an 8 s legs-plant run about
+20 ms, an 8 s MuJoCo one 0.3 s), so the runs go out longest first (:func:`run_cost`, a prior from
+the plant, the discretisation and the sample count): the last chunks of a batch are short runs,
+and the workers finish together instead of one computing the last MuJoCo runs alone.
+
+Chunk size.  The cost is measured, not guessed: the first chunks hold one run each, every finished
+chunk reports its runs' times, and each new chunk holds enough runs to last :data:`TARGET_SECONDS`
+(0.5 s) at the median time per sample of their class of run so far (the plant and the
+discretisation; a class not measured yet: the prior scaled by what the others measured), but no
+more than a share of the work left that leaves :data:`CHUNKS_PER_WORKER` (4) chunks per worker, so
+that the last chunks balance.  At 0.5 s a chunk, a scheduler's few milliseconds per task are below
+1% of the compute.  At most two chunks per worker are in flight, so later chunks are sized by what
+the first ones measured.
 
 Failures.  A chunk whose future fails (its worker was killed, the pool broke, the connection
 dropped) is resubmitted, at most ``MAX_ATTEMPTS - 1`` times; a broken local pool is replaced
@@ -29,12 +35,45 @@ from ..plugins import loaded
 from ..registry import path_registrations
 from . import worker
 
-__all__ = ["ChunkSizer", "ChunkStats", "run_chunks", "TARGET_SECONDS", "CHUNKS_PER_WORKER", "MAX_ATTEMPTS"]
+__all__ = [
+    "ChunkSizer",
+    "ChunkStats",
+    "run_chunks",
+    "run_cost",
+    "TARGET_SECONDS",
+    "CHUNKS_PER_WORKER",
+    "MAX_ATTEMPTS",
+]
 
 TARGET_SECONDS = 0.5
 CHUNKS_PER_WORKER = 4
 MAX_ATTEMPTS = 4
 IN_FLIGHT_PER_WORKER = 2
+#: A sample's cost by plant, relative to the pose plant's (a prior: measured in a pool of two workers).
+PLANT_COSTS = {"pose": 1.0, "legs": 1.2, "pose-rk45": 2.5, "mujoco": 16.0}
+#: A sample's cost in a continuous-time discretisation, relative to the sampled one's (a prior).
+CONTINUOUS_COST = 5.0
+
+
+def run_cost(spec: RunConfig) -> float:
+    """A run's expected cost, in samples of a sampled pose-plant run (a prior, before any run is timed).
+
+    Parameters
+    ----------
+    spec : RunConfig
+        A run (its duration filled in; one without counts as one sample).
+
+    Returns
+    -------
+    float
+    """
+    samples = spec.duration / spec.tau if spec.duration is not None else 1.0
+    factor = PLANT_COSTS.get(spec.plant, 1.0)
+    return samples * (factor if spec.discretisation == "sampled" else factor * CONTINUOUS_COST)
+
+
+def _cost_class(spec: RunConfig) -> tuple:
+    return spec.plant, spec.discretisation
 
 
 class ChunkSizer:
@@ -71,6 +110,57 @@ class ChunkSizer:
 
     def observe(self, seconds: Sequence[float]) -> None:
         self.times.extend(seconds)
+
+
+class _Plan:
+    """The runs of a batch, longest first, taken chunk by chunk (see the module's docstring)."""
+
+    def __init__(self, specs: Sequence[RunConfig], sizer: ChunkSizer, workers: int) -> None:
+        self.sizer = sizer
+        self.workers = max(1, workers)
+        self.costs = [run_cost(s) for s in specs]
+        self.samples = [s.duration / s.tau if s.duration is not None else 1.0 for s in specs]
+        self.classes = [_cost_class(s) for s in specs]
+        order = sorted(range(len(specs)), key=lambda i: -self.costs[i])  # stable: ties keep their order
+        self.pending = deque(order)
+        self.left = sum(self.costs)  # the prior cost of the runs not taken yet
+        self.per_sample: dict[tuple, list[float]] = {}  # seconds a sample, by class of run
+        self.per_cost: list[float] = []  # seconds per unit of prior cost, every run measured
+
+    def observe(self, indices: Sequence[int], seconds: Sequence[float]) -> None:
+        self.sizer.observe(seconds)
+        for i, spent in zip(indices, seconds, strict=True):
+            self.per_sample.setdefault(self.classes[i], []).append(spent / max(self.samples[i], 1e-9))
+            self.per_cost.append(spent / max(self.costs[i], 1e-9))
+
+    def _estimate(self, i: int, rates: dict, per_cost: float) -> float:
+        rate = rates.get(self.classes[i])
+        if rate is None:
+            values = self.per_sample.get(self.classes[i])
+            rate = rates[self.classes[i]] = statistics.median(values) if values else None
+        return rate * self.samples[i] if rate is not None else per_cost * self.costs[i]
+
+    def take(self) -> list[int]:
+        """The indices of the next chunk (at least one run; none when all are taken)."""
+        if not self.pending:
+            return []
+        if self.sizer.fixed is not None or not self.per_cost:
+            count = min(self.sizer.fixed or 1, len(self.pending))
+            taken = [self.pending.popleft() for _ in range(count)]
+        else:
+            per_cost = statistics.median(self.per_cost)
+            budget = min(TARGET_SECONDS, self.left * per_cost / (CHUNKS_PER_WORKER * self.workers))
+            rates: dict = {}
+            taken = [self.pending.popleft()]
+            spent = self._estimate(taken[0], rates, per_cost)
+            while self.pending:
+                more = self._estimate(self.pending[0], rates, per_cost)
+                if spent + more > budget:
+                    break
+                spent += more
+                taken.append(self.pending.popleft())
+        self.left = max(0.0, self.left - sum(self.costs[i] for i in taken))
+        return taken
 
 
 class _Fixed:
@@ -120,8 +210,8 @@ def run_chunks(
     """
     pool = pool if hasattr(pool, "renew") else _Fixed(pool)
     sizer = ChunkSizer(len(specs), workers, chunk)
+    plan = _Plan(specs, sizer, workers)
     stats = ChunkStats()
-    pending = deque(range(len(specs)))
     futures: dict[cf.Future, tuple[list[int], int, cf.Executor]] = {}
 
     plugins = tuple(loaded())
@@ -142,16 +232,15 @@ def run_chunks(
     def finish(future: cf.Future, indices: list[int]) -> None:
         results = future.result()
         seconds = [s for *_, s in results]
-        sizer.observe(seconds)
+        plan.observe(indices, seconds)
         stats.run_seconds += sum(seconds)
         stats.sizes.append(len(indices))
         on_done([specs[i] for i in indices], [(record, arrays) for record, arrays, _ in results])
 
     try:
-        while pending or futures:
-            while pending and len(futures) < IN_FLIGHT_PER_WORKER * workers:
-                size = min(sizer.size(), len(pending))
-                submit([pending.popleft() for _ in range(size)], 0)
+        while plan.pending or futures:
+            while plan.pending and len(futures) < IN_FLIGHT_PER_WORKER * workers:
+                submit(plan.take(), 0)
             done, _ = cf.wait(list(futures), return_when=cf.FIRST_COMPLETED)
             for future in done:
                 indices, attempt, executor = futures.pop(future)
