@@ -37,7 +37,7 @@ from ..defaults import FORMER_SENSOR_NAMES
 from ..errors import EtzdError
 from ..metrics import compute_metrics
 from ..results import ARRAY_FIELDS, SimulationResult
-from ._record_file import indented_json, write_record
+from ._record_file import write_record
 
 __all__ = ["RunStore", "StoredRunError", "make_record", "record_json", "result_from_arrays", "arrays_digest"]
 
@@ -80,8 +80,8 @@ class StoredRunError(EtzdError):
 
 
 def record_json(record: dict) -> str:
-    """The text of a stored record: ``json.dumps(record, sort_keys=True, allow_nan=False, indent=1)`` and a newline."""
-    return indented_json(record) + "\n"
+    """The text of a stored record (sorted keys, no NaN)."""
+    return json.dumps(record, sort_keys=True, allow_nan=False, indent=1) + "\n"
 
 
 def _checksum(record: dict) -> str:
