@@ -1,6 +1,6 @@
-"""The parent's share of a batch: a stored record's text (the same bytes as ``json.dumps``'s indented
-text, written faster) and the order and sizes of the chunks (longest runs first, chunks of about
-half a second, the last ones small), on a fake executor that simulates nothing."""
+"""The parent's share of a batch: a stored record's text (json's indented text, byte for byte, whatever
+writes it) and the order and sizes of the chunks (longest runs first, chunks of about half a second,
+the last ones small), on a fake executor that simulates nothing."""
 
 from __future__ import annotations
 

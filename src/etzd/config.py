@@ -341,6 +341,13 @@ class RunConfig(RunningMixin, TableMixin):
         task = str(Path(self.task).resolve()) if _is_file_task(self.task) else self.task
         platform = None if self.platform is None else str(Path(self.platform).resolve())
         plant_platform = None if self.plant_platform is None else str(Path(self.plant_platform).resolve())
+        if type(duration) is float and (task, duration, platform, plant_platform) == (
+            self.task,
+            self.duration,
+            self.platform,
+            self.plant_platform,
+        ):
+            return self  # resolved already: a copy would be checked again for nothing (a batch resolves every run)
         return replace(self, task=task, duration=float(duration), platform=platform, plant_platform=plant_platform)
 
     def identity(self) -> dict:
