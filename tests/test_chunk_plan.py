@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ import pytest
 from etzd import RunConfig, Sensor
 from etzd.batch.chunks import TARGET_SECONDS, run_chunks, run_cost
 from etzd.batch.store import make_record, record_json
+from etzd.config import load_task
 from etzd.results import ARRAY_FIELDS
 
 
@@ -42,7 +44,7 @@ def test_record_text_is_jsons_indented_text(arrays):
         {},
         [],
         {"a": {}, "b": [], "c": [{}], "d": [[1, [2, {"e": "f"}]], {"g": None}]},
-        {"é\n\"\\": "ü\t\u2028", "": "", "z": True, "y": False, "x": None, "w": -0.0, "v": 10**30},
+        {'é\n"\\': "ü\t\u2028", "": "", "z": True, "y": False, "x": None, "w": -0.0, "v": 10**30},
         {"scalars": [1, 2.5, "three", None, True], "then": {"nested": [{"a": 1}, {"b": [2, 3]}]}, "a": 0},
         {"b": 1, "a": [2]},
         {"t": (1, 2), "u": {"v": (3, {"w": 4})}},  # tuples: json writes them as lists
@@ -154,3 +156,14 @@ def test_a_fixed_chunk_size_is_kept():
     pool, _, stats = _run(specs, chunk=7)
     assert [len(chunk) for chunk in pool.submitted] == [7] * (len(specs) // 7) + [len(specs) % 7]
     assert sorted(stats.sizes) == sorted(len(chunk) for chunk in pool.submitted)
+
+
+def test_a_resolved_configuration_resolves_to_itself():
+    config = RunConfig("rhomboid", "zd", duration=8)  # an int duration: resolved to a float
+    resolved = config.resolved()
+    assert resolved is not config and type(resolved.duration) is float and resolved == replace(config, duration=8.0)
+    assert resolved.resolved() is resolved
+    assert resolved.key() == config.key() == replace(config, duration=8.0).key()
+    untimed = RunConfig("rhomboid", "zd")
+    assert untimed.resolved().duration == load_task("rhomboid").duration
+    assert untimed.resolved().resolved() == untimed.resolved()
