@@ -159,11 +159,13 @@ def test_a_fixed_chunk_size_is_kept():
 
 
 def test_a_resolved_configuration_resolves_to_itself():
-    config = RunConfig("rhomboid", "zd", duration=8)  # an int duration: resolved to a float
+    config = RunConfig("rhomboid", "zd", duration=8)
     resolved = config.resolved()
-    assert resolved is not config and type(resolved.duration) is float and resolved == replace(config, duration=8.0)
+    assert type(resolved.duration) is float and resolved == replace(config, duration=8.0)
     assert resolved.resolved() is resolved
     assert resolved.key() == config.key() == replace(config, duration=8.0).key()
     untimed = RunConfig("rhomboid", "zd")
+    assert untimed.duration is None and untimed.resolved() is not untimed
     assert untimed.resolved().duration == load_task("rhomboid").duration
-    assert untimed.resolved().resolved() == untimed.resolved()
+    assert untimed.resolved().resolved() is not None and untimed.resolved().resolved() == untimed.resolved()
+    assert untimed.resolved().key() == replace(untimed, duration=load_task("rhomboid").duration).key()
