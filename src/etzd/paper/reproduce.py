@@ -5,6 +5,7 @@ nothing is simulated twice."""
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import json
 import os
 import time
@@ -14,6 +15,7 @@ from pathlib import Path
 
 from .._io import atomic_write_text, check_output_folder
 from ..batch.runner import Runner
+from ._figures import BackgroundFigures
 from .context import Context, make_context
 from .registry import get, names
 from .report import build_report
@@ -174,16 +176,26 @@ def reproduce(
     if runner is None:  # one runner, and one local pool, for every experiment
         with Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor) as own:
             return reproduce(out, chosen, report=report, runner=own, **options)
-    ctx = make_context(out, runner, options)
+    figures = BackgroundFigures() if BackgroundFigures.available() else None
+    ctx = replace(make_context(out, runner, options), figures=figures)
     summaries, seconds = {}, {}
     start = time.perf_counter()
-    # The plotted runs first, together: a sweep that contains one then recalls it.
-    runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")
-    seconds["traces"] = time.perf_counter() - start
-    for name in chosen:
+    try:
+        # The plotted runs first, together: a sweep that contains one then recalls it.
+        runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")
+        seconds["traces"] = time.perf_counter() - start
+        for name in chosen:
+            start = time.perf_counter()
+            summaries[name] = run_one(name, ctx)
+            seconds[name] = time.perf_counter() - start
         start = time.perf_counter()
-        summaries[name] = run_one(name, ctx)
-        seconds[name] = time.perf_counter() - start
+        if figures is not None:
+            figures.wait()  # the last figure, and the error of one that failed
+        seconds["figures"] = time.perf_counter() - start
+    finally:
+        if figures is not None:
+            with contextlib.suppress(Exception):  # an error is on its way already
+                figures.wait()
     report_path = None
     if report:
         start = time.perf_counter()
