@@ -5,7 +5,6 @@ nothing is simulated twice."""
 from __future__ import annotations
 
 import concurrent.futures as cf
-import contextlib
 import json
 import os
 import time
@@ -15,7 +14,6 @@ from pathlib import Path
 
 from .._io import atomic_write_text, check_output_folder
 from ..batch.runner import Runner
-from ._figures import BackgroundFigures
 from .context import Context, make_context
 from .registry import get, names
 from .report import build_report
@@ -176,26 +174,16 @@ def reproduce(
     if runner is None:  # one runner, and one local pool, for every experiment
         with Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor) as own:
             return reproduce(out, chosen, report=report, runner=own, **options)
-    figures = BackgroundFigures() if BackgroundFigures.available() else None
-    ctx = replace(make_context(out, runner, options), figures=figures)
+    ctx = make_context(out, runner, options)
     summaries, seconds = {}, {}
     start = time.perf_counter()
-    try:
-        # The plotted runs first, together: a sweep that contains one then recalls it.
-        runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")
-        seconds["traces"] = time.perf_counter() - start
-        for name in chosen:
-            start = time.perf_counter()
-            summaries[name] = run_one(name, ctx)
-            seconds[name] = time.perf_counter() - start
+    # The plotted runs first, together: a sweep that contains one then recalls it.
+    runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")
+    seconds["traces"] = time.perf_counter() - start
+    for name in chosen:
         start = time.perf_counter()
-        if figures is not None:
-            figures.wait()  # the last figure, and the error of one that failed
-        seconds["figures"] = time.perf_counter() - start
-    finally:
-        if figures is not None:
-            with contextlib.suppress(Exception):  # an error is on its way already
-                figures.wait()
+        summaries[name] = run_one(name, ctx)
+        seconds[name] = time.perf_counter() - start
     report_path = None
     if report:
         start = time.perf_counter()
