@@ -6,7 +6,9 @@ from a clone (the baseline is checked out from its git history into a temporary 
 fresh output folder, in a fresh process: *cold*, numba compiling into an empty cache
 (``NUMBA_CACHE_DIR`` a new folder), then *warm*, with the cache the cold run left.  Printed: per
 experiment and in total, the wall time, the CPU time (user + sys of this process and its worker
-processes) and the runs simulated.  A script, not a test: it never asserts on a time.  The
+processes) and the runs simulated.  The row
+*parent* is the parent process's share: its wall time outside the runner's batches (the pool
+waiting for it) and its own CPU time.  A script, not a test: it never asserts on a time.  The
 targets on a 2-core machine: <= 60 s cold, <= 40 s warm.
 """
 
@@ -36,6 +38,10 @@ def cpu():
     a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
+def own_cpu():
+    a = resource.getrusage(resource.RUSAGE_SELF)
+    return a.ru_utime + a.ru_stime
+
 rows = {}
 
 def timed(name, func):
@@ -50,10 +56,19 @@ def timed(name, func):
 
 R.run_one = timed(lambda args: args[0], R.run_one)
 R.Runner.traces = timed("traces", R.Runner.traces)
-start, c0 = time.perf_counter(), cpu()
+simulating = []
+close = R.Runner.close
+def closed(self):
+    simulating.append(self.seconds)
+    return close(self)
+R.Runner.close = closed
+start, c0, own0 = time.perf_counter(), cpu(), own_cpu()
 workers = None if sys.argv[2] == "all" else int(sys.argv[2])
 rep = R.reproduce(sys.argv[1], workers=workers, progress=False, **json.loads(sys.argv[3]))
 rows["total"] = (time.perf_counter() - start, cpu() - c0, rep.simulated)
+# the parent alone: its wall time outside the runner's batches, its own CPU time (workers excluded)
+outside = rows["total"][0] - simulating[0] if simulating else float("nan")
+rows["parent"] = (outside, own_cpu() - own0, rep.simulated)
 print("ETZD-BENCH " + json.dumps(rows))
 """
 
@@ -87,7 +102,7 @@ def checkout(rev: str, into: Path) -> Path:
 def table(columns: dict[str, dict]) -> str:
     """One line per experiment: wall / CPU / runs of every column."""
     names = list(dict.fromkeys(name for rows in columns.values() for name in rows))
-    names = [n for n in names if n not in ("total", "process")] + ["total", "process"]
+    names = [n for n in names if n not in ("total", "parent", "process")] + ["total", "parent", "process"]
     head = f"{'':<16}" + "".join(f"{label:>30}" for label in columns)
     sub = f"{'experiment':<16}" + "".join(f"{'wall s':>10}{'CPU s':>10}{'runs':>10}" for _ in columns)
     lines = [head, sub]
@@ -125,6 +140,7 @@ def main() -> int:
     scope = f"options {options}" if options else "full resolution"
     print(f"etzd reproduce, {scope}, {os.cpu_count()} cores, workers {args.workers}; load average {load:.1f}")
     print("'process': the whole process, start-up and imports included; CPU: user + sys, workers included")
+    print("'parent': wall time outside the runner's batches (the pool idle), CPU of the parent alone")
     print(table(columns))
     return 0
 
