@@ -8,10 +8,11 @@ import pytest
 import etzd
 from etzd.realtime import codec as C
 from etzd.realtime.keys import new_key, read_key
-from etzd.realtime.server import MAX_SLEW, DriveServer, _Session
+from etzd.realtime.server import ACQUIRE_S, MAX_SLEW, DriveServer, _Session
 
 TAU = 5e-4
 SLEW_NS = round(TAU * 1e9 * MAX_SLEW)  # 25 us at 2 kHz
+STEP = round(ACQUIRE_S / TAU) + 5  # a step past the run's first ACQUIRE_S, when the slew bound holds
 
 
 class ListPort:
@@ -34,19 +35,19 @@ def server(tmp_path_factory):
     drive.close()
 
 
-def take(server, packets, hold="zoh", state=C.DRIVE_RUNNING, offset=1_000_000):
+def take(server, packets, hold="zoh", state=C.DRIVE_RUNNING, offset=1_000_000, step=STEP):
     """The session after one period's intake of ``packets``, and the state and command it returned."""
     session = _Session(1, ("127.0.0.1", 9), TAU, 100, hold)
     session.stamp_offset, session.last_valid = offset, 0.0
     saved, server.port = server.port, ListPort(packets)
     try:
-        state, command = server._take(session, state, 5)
+        state, command = server._take(session, state, step)
     finally:
         server.port = saved
     return session, state, command
 
 
-UPDATE = (5, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+UPDATE = (STEP, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
 
 
 def test_a_packet_a_little_ahead_sets_the_offset_to_its_own(server):
@@ -60,6 +61,17 @@ def test_a_packet_stamped_a_second_ahead_moves_the_offset_by_the_slew_only(serve
     session, _, command = take(server, [(C.UPDATE, UPDATE, 1_000_000 - 1_000_000_000)])
     assert session.stamp_offset == 1_000_000 - SLEW_NS == 975_000
     assert command == UPDATE  # a packet of the key's holder: applied, only its clock reading is bounded
+
+
+@pytest.mark.parametrize("step", [0, 1, round(ACQUIRE_S / TAU) - 1])
+def test_in_the_runs_first_moments_the_offset_falls_to_the_least_at_once(server, step):
+    # START read 18 ms late (the drive busy when it came): the first packets of the run correct it whole
+    update = (step, *UPDATE[1:])
+    session, _, command = take(server, [(C.UPDATE, update, 1_000_000 - 18_000_000)], step=step)
+    assert session.stamp_offset == 1_000_000 - 18_000_000
+    assert command == update
+    session, _, _ = take(server, [(C.UPDATE, update, 1_000_000 - 18_000_000)], step=round(ACQUIRE_S / TAU))
+    assert session.stamp_offset == 1_000_000 - SLEW_NS  # from ACQUIRE_S on, bounded
 
 
 def test_the_least_of_a_period_counts_and_a_later_arrival_never_raises_it(server):

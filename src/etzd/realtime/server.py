@@ -72,6 +72,9 @@ MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
 MAX_PENDING = 64  # updates kept for later steps; steps behind past which the newest applies at once
 OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
 MAX_SLEW = 0.05  # the share of a period by which the clocks' offset may fall in one period
+# s from t'_0 during which the offset falls to the least (arrival - stamp) at once: START's own reading may be
+# late by however long the drive took to read it, and the first packets of the run correct it
+ACQUIRE_S = 0.05
 SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
 _HOLDS = {code: name for name, code in HOLD_CODES.items()}
 
@@ -342,9 +345,12 @@ class DriveServer:
             # a packet taken (not one refused) feeds the watchdog and the clocks' offset
             session.last_valid = time.monotonic()
             offset = min(offset, arrival - round(packet.stamp * 1e9))
-        # the clocks' offset falls to the least (arrival - stamp) seen, by at most MAX_SLEW of a period
-        # a period: a packet stamped far ahead moves the drive's steps by that much, not by its error
-        session.stamp_offset = max(offset, session.stamp_offset - int(session.tau * 1e9 * MAX_SLEW))
+        # the clocks' offset falls to the least (arrival - stamp) seen; after the first ACQUIRE_S of the run by at
+        # most MAX_SLEW of a period a period: a packet stamped far ahead moves the drive's steps by that much,
+        # not by its error
+        if j * session.tau >= ACQUIRE_S:
+            offset = max(offset, session.stamp_offset - int(session.tau * 1e9 * MAX_SLEW))
+        session.stamp_offset = offset
         # the newest update meant for this step or an earlier one; one for a later step (this drive
         # is catching up after a stall) waits for its own step -- unless the drive is more than
         # MAX_PENDING steps behind, when the newest is applied at once
