@@ -111,3 +111,11 @@ def test_legs_and_jacobians_are_the_papers_formulas():
         exact_ref = paper_ref.copy()
         exact_ref[:, 3:] = paper_ref[:, 3:] @ _euler_rate(pose[4], pose[5])
         np.testing.assert_allclose(exact[m], exact_ref, rtol=0.0, atol=1e-14)
+
+
+def test_a_numpy_integer_kind_is_the_same_kind():
+    # a kind read from an array (a configuration's column) is a numpy integer, not a Python int
+    model = _model()
+    for kind in (L.KIND_PAPER, L.KIND_EXACT):
+        want = legs(model, POSES, kind)[2]
+        np.testing.assert_array_equal(legs(model, POSES, np.int64(kind))[2], want)

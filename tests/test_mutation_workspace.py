@@ -231,3 +231,128 @@ def test_leg_clearance_is_the_closest_pair_of_legs():
         i, j = best
         grid = np.linalg.norm((a[i] + s[:, None, None] * legs[i]) - (a[j] + s[None, :, None] * legs[j]), axis=2)
         assert distance[m] <= grid.min() + 1e-12
+
+
+# ------------------------------------------------------- the edges of each test, small scales, long paths
+
+
+def test_near_reference_below_unit_scale():
+    # s_ref and the gap below 1: Weyl's bound holds at any scale
+    A_ref = np.eye(6) * 0.5
+    A = A_ref.copy()
+    A[0, 1] = 0.1  # ||A - A_ref||_F = 0.1, gap 0.4; ||A||_F = sqrt(1.51)
+    bound = math.sqrt(1.51) / 0.4
+    assert W.near_reference(A, A_ref, 0.5, bound * 1.0001)
+    assert not W.near_reference(A, A_ref, 0.5, bound * 0.9999)
+
+
+def test_a_sample_far_from_its_reference_is_cleared_by_its_own_bound():
+    far = np.array([0.05, -0.05, 0.03, 0.3, -0.2, 0.4])
+    A0, A1 = PLATFORM.jacobian(np.zeros(6), kind="exact"), PLATFORM.jacobian(far, kind="exact")
+    assert not W.near_reference(A1, A0, W.reference_bound(A0), 1e3)  # Weyl's bound clears nothing here
+    own = np.linalg.norm(A1) * np.linalg.norm(np.linalg.inv(A1))
+    assert own < 20.0
+    assert _check([np.zeros(6), far], max_condition=1e3) == ([-1, L.CHECK_OK, -1], 0.0, [])
+    assert _check([np.zeros(6), far], max_condition=own * 0.999)[2] == [1]
+
+
+def test_a_bound_within_the_rounding_margin_of_the_limit_is_uncertain():
+    A = PLATFORM.jacobian(POSES[1], kind="exact")
+    own = np.linalg.norm(A) * np.linalg.norm(np.linalg.inv(A))  # the sample's own bound, to rounding
+    assert _check(POSES[1], max_condition=own)[2] == [0]
+    assert _check(POSES[1], max_condition=own * (1 + 1e-10))[2] == [0]  # inside the margin of 1e-9
+    assert _check(POSES[1], max_condition=own * (1 + 1e-8))[2] == []
+
+
+def test_the_failing_sample_is_not_tested_for_conditioning_when_its_stroke_or_pitch_fails():
+    # max_condition 1 clears no sample (||A||_F ||A^-1||_F >= 6), so every tested sample is uncertain
+    up = np.array([0.0, 0.0, 0.2, 0.0, 0.0, 0.0])
+    index, _, uncertain = _check([POSES[1], up], max_condition=1.0)
+    assert index[:2] == [1, L.CHECK_STROKE] and uncertain == [0]
+    wide = np.array(PLATFORM.model)
+    wide[L.OFF_LMIN : L.OFF_LMIN + 6], wide[L.OFF_LMAX : L.OFF_LMAX + 6] = 1e-3, 1e3
+    pitch = np.array([0.0, 0.0, 0.0, 0.0, math.pi / 2 - 1e-7, 0.0])
+    index, _, uncertain = _check([POSES[1], pitch], max_condition=1.0, model=wide)
+    assert index[:2] == [1, L.CHECK_SINGULAR] and uncertain == [0]
+    # a sample failing by its speed only is tested
+    twists = np.array([np.zeros(6), np.full(6, 1.0)])
+    index, _, uncertain = _check([POSES[1], POSES[2]], twists, max_condition=1.0, max_speed=1e-3)
+    assert index[:2] == [1, L.CHECK_SPEED] and uncertain == [0, 1]
+
+
+def test_a_leg_exactly_at_its_stroke_limits_is_within_the_stroke():
+    # inclusive at both ends, as the plants' stroke test (lmin <= l <= lmax)
+    lens = PLATFORM.leg_lengths(POSES[1])
+    at = np.array(PLATFORM.model)
+    at[L.OFF_LMIN : L.OFF_LMIN + 6] = lens
+    assert _check(POSES[1], model=at)[0] == [-1, L.CHECK_OK, -1]
+    at[L.OFF_LMIN : L.OFF_LMIN + 6], at[L.OFF_LMAX : L.OFF_LMAX + 6] = PLATFORM.min_leg_length, lens
+    assert _check(POSES[1], model=at)[0] == [-1, L.CHECK_OK, -1]
+    at[L.OFF_LMAX + 2] = np.nextafter(lens[2], 0.0)
+    assert _check(POSES[1], model=at)[0] == [0, L.CHECK_STROKE, 2]
+
+
+def test_a_speed_exactly_at_the_limit_passes():
+    # one non-zero twist component: each leg speed is one product, exact, whatever the order of the sum
+    twist = np.array([0.0, 0.0, -0.5, 0.0, 0.0, 0.0])
+    speeds = PLATFORM.jacobian(POSES[1], kind="exact")[:, 2] * -0.5
+    exact = np.max(np.abs(speeds))
+    assert _check(POSES[1], twist, max_speed=exact)[0] == [-1, L.CHECK_OK, -1]
+    assert _check(POSES[1], twist, max_speed=np.nextafter(exact, 0.0))[0][1] == L.CHECK_SPEED
+
+
+def test_every_twist_component_counts_in_the_leg_speeds():
+    twist = np.array([0.31, -0.17, 0.23, 0.41, -0.29, 0.37])  # distinct, none zero
+    speeds = PLATFORM.jacobian(POSES[2], kind="exact") @ twist
+    order = np.argsort(np.abs(speeds))
+    limit = 0.5 * (abs(speeds[order[-1]]) + abs(speeds[order[-2]]))  # the fastest leg alone is too fast
+    index, value, _ = _check(POSES, np.vstack([np.zeros((2, 6)), twist]), max_speed=limit)
+    assert index == [2, L.CHECK_SPEED, int(order[-1])]
+    assert value == pytest.approx(speeds[order[-1]], rel=1e-12)
+
+
+def test_a_long_path_is_checked_for_speed():
+    # 300 samples, more than the small integers an interpreter may share, so sizes compare by value
+    poses, twists = np.zeros((300, 6)), np.zeros((300, 6))
+    twists[-1, 2] = -0.5
+    assert _check(poses, twists, max_speed=1e-3)[0] == [299, L.CHECK_SPEED, 0]
+    assert _check(poses, twists, max_speed=1.0) == ([-1, L.CHECK_OK, -1], 0.0, [])
+
+
+def test_point_segment_distance_to_a_short_segment():
+    q, v = _p(0, 0, 0), _p(0.5, 0, 0)  # |v|^2 = 0.25 < 1
+    assert W.point_segment_squared(0.25, 0.3, 0.4, q, v) == pytest.approx(0.25, abs=1e-15)  # above the middle
+
+
+@pytest.mark.parametrize(
+    ("p", "u", "q", "v", "distance"),
+    [
+        ((0, 0, 0), (0.5, 0, 0), (0.25, -0.25, 0.1), (0, 0.5, 0), 0.1),  # short legs crossing over the middles
+        ((-0.0005, 0, 0), (0.001, 0, 0), (-1, -0.05, 0), (2, 0.1, 0), 0.0),  # 1 mm crossing 2 m at 0.05 rad
+        ((0, 0, 0), (1, 0.5, 0), (2, 0, -1), (0, 0, 2), math.sqrt(1.25)),  # from the end p + u (s = 1, t = 1/2)
+        ((1, 0.5, 0), (-1, -0.5, 0), (2, 0, -1), (0, 0, 2), math.sqrt(1.25)),  # from the end p
+    ],
+)
+def test_segment_distance_at_the_scales_of_legs(p, u, q, v, distance):
+    got = W.segment_distance(_p(*p), _p(*u), _p(*q), _p(*v))
+    assert got == pytest.approx(distance, abs=1e-12)
+    assert W.segment_distance(_p(*q), _p(*v), _p(*p), _p(*u)) == pytest.approx(distance, abs=1e-12)
+
+
+def test_leg_clearance_names_a_pair_with_the_last_leg():
+    close = np.array(PLATFORM.model)
+    a = PLATFORM.base_joints
+    close[L.OFF_A + 15 : L.OFF_A + 18] = a[4] + 0.5 * (a[5] - a[4])  # base joint 6 moved halfway to joint 5
+    distance, pairs = np.zeros(1), np.zeros((1, 2), dtype=np.int64)
+    W.batch_leg_clearance(close, np.zeros((1, 6)), distance, pairs)
+    assert pairs[0].tolist() == [4, 5]
+    assert distance[0] == pytest.approx(0.5 * np.linalg.norm(a[5] - a[4]), rel=1e-12)
+
+
+def test_a_sample_whose_own_bound_is_the_limit_itself_is_cleared():
+    A = np.stack([np.eye(6), 3.0 * np.eye(6)])  # the second far from the first: Weyl's bound clears nothing
+    F, f = W.frobenius(A[1]), W.reference_bound(A[1])
+    limit = F / f  # 6 to rounding: ||A||_F ||A^-1||_F of a multiple of the identity
+    assert limit * f == F  # the bound itself, to the bit
+    assert not W.near_reference(A[1], A[0], W.reference_bound(A[0]), limit)
+    assert W._cleared(A, limit).tolist() == [True, True]  # <=, as Weyl's test
