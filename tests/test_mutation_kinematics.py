@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+import etzd
 from etzd._core import kinematics as K
 from etzd._core import layout as L
 
@@ -267,3 +268,23 @@ def test_batch_forward_kinematics():
     np.testing.assert_allclose(out, poses, rtol=0, atol=1e-12)
     assert its[2] == 1 and its[0] > 1 and its[1] > 1
     np.testing.assert_array_equal(guesses, np.zeros((3, 6)))
+
+
+def test_a_pure_heave_converges_in_every_coordinate():
+    # the symmetric default platform heaving from home: every Newton step but z's is zero to rounding
+    # from the first iteration on, so stopping on any one coordinate's step would stop 1e-4 m short
+    platform = etzd.StewartPlatform.default()
+    heave = np.array([0.0, 0.0, 0.02, 0.0, 0.0, 0.0])
+    it, pose = _fk(platform.leg_lengths(heave), np.zeros(6), np.array(platform.model))
+    assert it >= 3
+    np.testing.assert_allclose(pose, heave, rtol=0, atol=1e-12)
+
+
+def test_batch_forward_kinematics_starts_from_the_guesses_whatever_the_output_held():
+    poses = np.array([POSE, -POSE])
+    lengths = np.array([_lengths_ref(p) for p in poses])
+    guesses = poses + np.array([1e-3, -2e-3, 1.5e-3, 2e-3, -1e-3, 3e-3])  # every coordinate off, the yaw too
+    out, its = np.full((2, 6), np.nan), np.zeros(2, dtype=np.int64)
+    K.batch_fk(_model(), lengths, guesses, out, its)
+    np.testing.assert_allclose(out, poses, rtol=0, atol=1e-12)
+    assert its.tolist() == [_fk(lengths[m], guesses[m])[0] for m in range(2)]
