@@ -288,3 +288,23 @@ def test_batch_forward_kinematics_starts_from_the_guesses_whatever_the_output_he
     K.batch_fk(_model(), lengths, guesses, out, its)
     np.testing.assert_allclose(out, poses, rtol=0, atol=1e-12)
     assert its.tolist() == [_fk(lengths[m], guesses[m])[0] for m in range(2)]
+
+
+def test_lu_returns_1_for_a_singular_matrix_and_a_pivot_at_its_threshold():
+    LU, piv = np.zeros((6, 6)), np.zeros(6)
+    assert K.lu6_into(np.zeros((6, 6)), LU, piv) == 1  # no scale at all
+    assert K.lu6_into(np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 1e-14]), LU, piv) == 1  # a pivot of 1e-14 scale: singular
+    assert K.lu6_into(np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 2e-14]), LU, piv) == 0  # just above it: regular
+
+
+@pytest.mark.parametrize("change", ["last entry zero", "a tie of opposite sign"])
+def test_solve_an_irregular_pattern(change):
+    A = M6.copy()
+    if change == "last entry zero":
+        A[5, 5] = 0.0  # the scale is the largest |entry|, wherever it is, not the last one
+    else:
+        A[5, 0] = -4.0  # column 0 is [0, 4, 1, 0, 2, -4]: row 1 pivots, row 5's multiplier is exactly -1
+    b = np.array([1.0, -2.0, 3.0, 0.5, -1.5, 2.0])
+    code, x = _solve(A, b)
+    assert code == 0
+    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-14)
