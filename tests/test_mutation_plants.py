@@ -230,3 +230,45 @@ def test_legs_plant_reports_a_singular_start_and_failed_forward_kinematics():
     state[L.PST_LENGTHS] += 0.45
     state[L.PST_LENGTHS + 3] -= 0.45
     assert _step(P.legs_plant, _params(platform=wide), state, u=np.zeros(6))[0] == L.STATUS_FK
+
+
+# ------------------------------------------------------------------ the edges: bounds, directions, symmetry
+
+
+def test_pose_plant_refactors_when_every_coordinate_decreased():
+    # a rate negative in every coordinate: the new pose is below the factored one in each, and still another pose
+    params, state = _params(), _state()
+    u = PLATFORM.jacobian(POSE0, kind="exact") @ np.full(6, -0.5)  # r_dot = -0.5 in every coordinate
+    assert _step(P.pose_plant, params, state, u=u)[0] == L.STATUS_OK
+    pose1 = POSE0 - 0.5 * TAU
+    np.testing.assert_allclose(state[L.PST_POSE : L.PST_POSE + 6], pose1, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(state[L.PST_LENGTHS : L.PST_LENGTHS + 6], PLATFORM.leg_lengths(pose1), atol=1e-15)
+
+
+def test_lengths_at_a_singular_pose_report_it():
+    work = np.zeros((6, 6, 6))
+    lengths = np.zeros(6)
+    lock = np.array([0.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0])  # gimbal lock: the exact Jacobian is singular
+    assert P._lengths_at(PLATFORM.model, lock, lengths, work, L.KIND_EXACT) == L.STATUS_SINGULAR
+
+
+@pytest.mark.parametrize("far", [1000.0, 1000.5])
+def test_the_runaway_bound_is_1000_itself(far):
+    # at 1000 m and beyond, a runaway: not a stroke exit (999.5 m is one, above)
+    state = _state()
+    state[L.PST_POSE] = far
+    assert _step(P.pose_plant, _params(), state, u=np.zeros(6))[0] == L.STATUS_NONFINITE
+    state = _state()
+    state[L.PST_LENGTHS + 2] = far
+    assert _step(P.legs_plant, _params(), state, u=np.zeros(6))[0] == L.STATUS_NONFINITE
+
+
+def test_legs_plant_heaving_the_symmetric_platform_converges_in_every_coordinate():
+    # equal leg rates from home: every chord step but z's is zero to rounding, so the stop must take the largest
+    params, state = _params(), _state(pose=np.zeros(6))
+    u = np.full(6, 0.5)
+    code, out = _step(P.legs_plant, params, state, u=u)
+    assert code == L.STATUS_OK
+    lengths = PLATFORM.home_leg_lengths + TAU * u
+    np.testing.assert_allclose(PLATFORM.leg_lengths(out[L.OUT_POSE : L.OUT_POSE + 6]), lengths, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out[L.OUT_POSE : L.OUT_POSE + 6], PLATFORM.forward_kinematics(lengths), atol=1e-12)
