@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+import etzd
 from etzd._core import kinematics as K
 from etzd._core import layout as L
 
@@ -267,3 +268,43 @@ def test_batch_forward_kinematics():
     np.testing.assert_allclose(out, poses, rtol=0, atol=1e-12)
     assert its[2] == 1 and its[0] > 1 and its[1] > 1
     np.testing.assert_array_equal(guesses, np.zeros((3, 6)))
+
+
+def test_a_pure_heave_converges_in_every_coordinate():
+    # the symmetric default platform heaving from home: every Newton step but z's is zero to rounding
+    # from the first iteration on, so stopping on any one coordinate's step would stop 1e-4 m short
+    platform = etzd.StewartPlatform.default()
+    heave = np.array([0.0, 0.0, 0.02, 0.0, 0.0, 0.0])
+    it, pose = _fk(platform.leg_lengths(heave), np.zeros(6), np.array(platform.model))
+    assert it >= 3
+    np.testing.assert_allclose(pose, heave, rtol=0, atol=1e-12)
+
+
+def test_batch_forward_kinematics_starts_from_the_guesses_whatever_the_output_held():
+    poses = np.array([POSE, -POSE])
+    lengths = np.array([_lengths_ref(p) for p in poses])
+    guesses = poses + np.array([1e-3, -2e-3, 1.5e-3, 2e-3, -1e-3, 3e-3])  # every coordinate off, the yaw too
+    out, its = np.full((2, 6), np.nan), np.zeros(2, dtype=np.int64)
+    K.batch_fk(_model(), lengths, guesses, out, its)
+    np.testing.assert_allclose(out, poses, rtol=0, atol=1e-12)
+    assert its.tolist() == [_fk(lengths[m], guesses[m])[0] for m in range(2)]
+
+
+def test_lu_returns_1_for_a_singular_matrix_and_a_pivot_at_its_threshold():
+    LU, piv = np.zeros((6, 6)), np.zeros(6)
+    assert K.lu6_into(np.zeros((6, 6)), LU, piv) == 1  # no scale at all
+    assert K.lu6_into(np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 1e-14]), LU, piv) == 1  # a pivot of 1e-14 scale: singular
+    assert K.lu6_into(np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 2e-14]), LU, piv) == 0  # just above it: regular
+
+
+@pytest.mark.parametrize("change", ["last entry zero", "a tie of opposite sign"])
+def test_solve_an_irregular_pattern(change):
+    A = M6.copy()
+    if change == "last entry zero":
+        A[5, 5] = 0.0  # the scale is the largest |entry|, wherever it is, not the last one
+    else:
+        A[5, 0] = -4.0  # column 0 is [0, 4, 1, 0, 2, -4]: row 1 pivots, row 5's multiplier is exactly -1
+    b = np.array([1.0, -2.0, 3.0, 0.5, -1.5, 2.0])
+    code, x = _solve(A, b)
+    assert code == 0
+    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-14)
