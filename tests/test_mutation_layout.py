@@ -9,6 +9,7 @@ fields of one block at the same offset would overwrite each other.
 from __future__ import annotations
 
 from etzd._core import layout as L
+from etzd.stages import STATUS_USER
 
 
 def _fields_apart(fields: dict[str, tuple[int, int]], size: int) -> None:
@@ -37,8 +38,12 @@ def test_the_status_codes_differ_and_each_failure_has_its_message():
         L.STATUS_PLANT,
     ]
     assert L.STATUS_OK == 0 and len(set(failures)) == 7 and L.STATUS_OK not in failures
-    assert sorted(L.STATUS_MESSAGES) == sorted(failures)
-    assert len(set(L.STATUS_MESSAGES.values())) == 7
+    # the built-in codes each have a message; anything else is a code a plant registered, from STATUS_USER up
+    # (the MuJoCo plant's 32-34, once etzd.mujoco is imported in this process)
+    builtin = {code: message for code, message in L.STATUS_MESSAGES.items() if code < STATUS_USER}
+    assert sorted(builtin) == sorted(failures)
+    assert len(set(builtin.values())) == 7
+    assert max(failures) < STATUS_USER
 
 
 def test_the_forward_kinematics_failures_are_negative_and_differ():
