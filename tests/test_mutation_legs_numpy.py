@@ -18,16 +18,8 @@ import pytest
 from etzd._core import kinematics as K
 from etzd._core import layout as L
 from etzd._core.legs_numpy import legs, rotations
+from test_mutation_kinematics import A_JOINTS, B_JOINTS, HOME  # the asymmetric platform of the kernel's tests
 
-A_JOINTS = np.array(
-    [[0.51, 0.12, 0.011], [0.14, 0.53, -0.012], [-0.37, 0.41, 0.013], [-0.52, -0.15, -0.014], [-0.11, -0.49, 0.015],
-     [0.38, -0.36, -0.016]]
-)  # fmt: skip
-B_JOINTS = np.array(
-    [[0.21, 0.07, -0.021], [0.04, 0.23, 0.022], [-0.19, 0.13, -0.023], [-0.22, -0.06, 0.024], [-0.03, -0.18, -0.025],
-     [0.16, -0.17, 0.026]]
-)  # fmt: skip
-HOME = np.array([0.003, -0.004, 0.61])
 #: Seven poses (not 3 or 6, the other axes' sizes), every coordinate non-zero, angles up to about 1 rad.
 POSES = np.array(
     [[0.012, -0.021, 0.017, 0.11, -0.07, 0.13], [-0.031, 0.008, -0.012, -0.42, 0.27, -0.35],
