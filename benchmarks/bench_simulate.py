@@ -39,12 +39,13 @@ from _reference import reference_simulate  # noqa: E402
 TARGETS = {"legs": 20.0, "pose": 10.0}
 
 
-def median_ms(fn, repeats: int) -> float:
+def median_ms(fn, repeats: int, clock=time.perf_counter) -> float:
+    """Median time of ``fn`` on ``clock`` (default: wall), ms."""
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     return 1e3 * statistics.median(times)
 
 
@@ -112,12 +113,7 @@ def cold_run_compile(plant: str) -> tuple[float, float, list[tuple[str, float]]]
 
 def cpu_ms(fn, repeats: int) -> float:
     """Median CPU time (user + sys of this process) of ``fn``, ms."""
-    times = []
-    for _ in range(repeats):
-        start = time.process_time()
-        fn()
-        times.append(time.process_time() - start)
-    return 1e3 * statistics.median(times)
+    return median_ms(fn, repeats, time.process_time)
 
 
 def warm_parts(repeats: int = 30) -> None:
