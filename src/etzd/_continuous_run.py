@@ -7,7 +7,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ._core import ivp as kernels
 from ._core import layout as L
@@ -113,6 +112,8 @@ class _Record:
 
 def _solve(system: _System, t0: float, t1: float, y0: np.ndarray, opts: dict, t_eval=None, event=None):
     """One ``solve_ivp`` call (RK45); a failed integration raises :class:`_Stop`."""
+    from scipy.integrate import solve_ivp  # here, not at import: a sampled run does without its 0.3 s
+
     sol = solve_ivp(system.rate, (t0, t1), y0, method="RK45", t_eval=t_eval, events=event, **opts)
     if sol.status < 0:
         raise _Stop(f"the integrator failed ({sol.message})", float(sol.t[-1]) if sol.t.size else t0)

@@ -10,7 +10,6 @@ import re
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .._validate import MAX_TIME, POSE_COLUMNS, POSE_MAX_ABS, POSE_UNITS, env_limit, file_limit, read_bounded
 from ..errors import EtzdError, TaskError
@@ -76,6 +75,8 @@ def from_csv(path: str | os.PathLike, name: str | None = None, duration: float |
     times, poses = _csv_rows(lines[1:], columns, label)
     if times.size < _CSV_MIN_ROWS:
         raise TaskError(f"{label}: need at least {_CSV_MIN_ROWS} data rows, got {times.size}")
+    from scipy.interpolate import CubicSpline  # here, not at import: it costs a built-in task's run 0.3-0.5 s
+
     spline = CubicSpline(times, poses, axis=0, bc_type="not-a-knot")
     if not np.all(np.isfinite(spline.c)):  # unreachable within the limits above; never a silent inf
         raise TaskError(f"{label}: the spline through the samples overflows (samples too close or too large)")
