@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
+import secrets
 import statistics
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -211,6 +212,7 @@ def run_chunks(
     pool = pool if hasattr(pool, "renew") else _Fixed(pool)
     sizer = ChunkSizer(len(specs), workers, chunk)
     plan = _Plan(specs, sizer, workers)
+    batch = secrets.token_hex(8)  # in every chunk's arguments: no two batches' tasks share a key
     stats = ChunkStats()
     futures: dict[cf.Future, tuple[list[int], int, cf.Executor]] = {}
 
@@ -222,7 +224,7 @@ def run_chunks(
         for _ in range(MAX_ATTEMPTS):
             executor = pool.executor
             try:
-                future = executor.submit(worker.run_chunk, items, attempt, plugins, registrations)
+                future = executor.submit(worker.run_chunk, items, f"{batch}-{attempt}", plugins, registrations)
                 futures[future] = (indices, attempt, executor)
                 return
             except cf.BrokenExecutor:  # a worker died between two chunks: the pool refuses work

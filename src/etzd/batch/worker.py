@@ -34,16 +34,19 @@ def run_record(config: RunConfig, keep_trace: bool) -> tuple[dict, dict | None]:
 
 def run_chunk(
     items: list[tuple[dict, bool]],
-    attempt: int = 0,
+    attempt: int | str = 0,
     plugins: tuple[str, ...] = (),
     registrations: tuple[tuple[str, str, str], ...] = (),
 ) -> list[tuple[dict, dict | None, float]]:
     """Worker entry point: ``(configuration dict, keep arrays)`` pairs in, ``(record, arrays, seconds)`` out.
 
-    ``attempt`` is unused by the work; it makes a resubmitted chunk a new task for executors that
-    name tasks by their arguments (Dask's ``pure=True``).  ``plugins`` (:func:`etzd.plugins.loaded`
-    of the client) are imported first, once per worker process, then the client's registrations by
-    import path (:func:`etzd.registry.path_registrations`) are replayed, so that their names resolve here.
+    ``attempt`` is unused by the work; it makes every submission a new task for executors that name
+    tasks by their arguments (Dask's ``pure=True``): ``etzd.batch.chunks.run_chunks`` passes its
+    batch's own random token and the attempt, so that a batch never reuses the key of another's chunk
+    (after Ctrl-C, a resumed batch would otherwise resubmit a key Dask is still releasing).
+    ``plugins`` (:func:`etzd.plugins.loaded` of the client) are imported first, once per worker
+    process, then the client's registrations by import path (:func:`etzd.registry.path_registrations`)
+    are replayed, so that their names resolve here.
     """
     import_plugins(plugins, "a batch worker")
     replay_registrations(registrations)
