@@ -42,7 +42,6 @@ from .codec import (
     ACK_TAU,
     ACK_UPLOAD,
     CORRECTION,
-    CORRECTION_HOLDS,
     DRIVE_FAULT,
     DRIVE_FINISHED,
     DRIVE_RUNNING,
@@ -58,46 +57,19 @@ from .codec import (
     STOP,
     TELEMETRY,
     TO_DRIVE,
-    UPDATE,
     UPLOAD_HOLDS,
     Codec,
     Receiver,
     platform_digest,
 )
 from .drive import Drive
+from .session import ACQUIRE_S, MAX_PENDING, MAX_SLEW, OFFSET_LEAK, _Session
 
-__all__ = ["DriveServer", "MAX_PER_PERIOD"]
+__all__ = ["DriveServer", "MAX_PER_PERIOD", "ACQUIRE_S", "MAX_SLEW"]
 
 MAX_SAMPLES = 2_000_000  # 1000 s at 2 kHz
-MAX_PENDING = 64  # updates kept for later steps; steps behind past which the newest applies at once
-OFFSET_LEAK = 10  # ns per period (20 ppm at 2 kHz)
-MAX_SLEW = 0.05  # the share of a period by which the clocks' offset may fall in one period
-# s from t'_0 during which the offset falls to the least (arrival - stamp) at once: START's own reading may be
-# late by however long the drive took to read it, and the first packets of the run correct it
-ACQUIRE_S = 0.05
 SETUP_TIMEOUT = 5.0  # s without a valid packet in set-up: back to idle
 _HOLDS = {code: name for name, code in HOLD_CODES.items()}
-
-
-class _Session:
-    """One session's state on the drive."""
-
-    def __init__(self, number: int, peer, tau: float, samples: int, hold: str) -> None:
-        self.number, self.peer, self.tau, self.samples, self.hold = number, peer, tau, samples, hold
-        self.leg_rates = np.zeros(samples * 6) if hold in UPLOAD_HOLDS else None
-        self.chunks = -(-samples // FF_ROWS) if hold in UPLOAD_HOLDS else 0
-        self.have = np.zeros(self.chunks, dtype=bool)
-        self.seq = 0
-        self.updates = 0
-        self.late = 0  # updates of sample k applied at a step after k
-        self.stamp_offset = 0  # ns: this clock minus the controller's, plus the least transit time
-        self.t0 = 0  # the controller's t_0 on the controller's clock, ns
-        self.pending: list[tuple] = []  # updates received for later steps (sample k, u... or c, p, lambda)
-        self.update_kind = CORRECTION if hold in CORRECTION_HOLDS else UPDATE  # the hold's kind of update
-        self.still_at = None  # when the legs stood still after stopping began (time.monotonic)
-        self.still_after = None  # steps from the start of stopping to legs standing still
-        self.drive: Drive | None = None
-        self.last_valid = time.monotonic()
 
 
 class DriveServer:
@@ -345,12 +317,7 @@ class DriveServer:
             # a packet taken (not one refused) feeds the watchdog and the clocks' offset
             session.last_valid = time.monotonic()
             offset = min(offset, arrival - round(packet.stamp * 1e9))
-        # the clocks' offset falls to the least (arrival - stamp) seen; after the first ACQUIRE_S of the run by at
-        # most MAX_SLEW of a period a period: a packet stamped far ahead moves the drive's steps by that much,
-        # not by its error
-        if j * session.tau >= ACQUIRE_S:
-            offset = max(offset, session.stamp_offset - int(session.tau * 1e9 * MAX_SLEW))
-        session.stamp_offset = offset
+        session.offset_falls_to(offset, j)
         # the newest update meant for this step or an earlier one; one for a later step (this drive
         # is catching up after a stall) waits for its own step -- unless the drive is more than
         # MAX_PENDING steps behind, when the newest is applied at once
