@@ -251,11 +251,12 @@ class Runner:
 
     def _local(self, specs: list[RunConfig], keep_trace: bool, done) -> None:
         """Compute on a local pool; the continuous-time kinds not yet warm compile aside, then run last."""
-        later = [s for s in specs if compiles_apart(s) and kernel_kind(s) not in self._warm]
+        apart = [compiles_apart(s) and kernel_kind(s) not in self._warm for s in specs]
+        later = [s for s, aside in zip(specs, apart, strict=True) if aside]
         if not later or len(later) == len(specs) or not CompileAside.available():
             self._local_warm(specs, keep_trace, done)
             return
-        first = [s for s in specs if not (compiles_apart(s) and kernel_kind(s) not in self._warm)]
+        first = [s for s, aside in zip(specs, apart, strict=True) if not aside]
         with CompileAside(later) as aside:
             self._local_warm(first, keep_trace, done)
             aside.wait()
