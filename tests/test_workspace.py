@@ -87,6 +87,20 @@ def test_segment_distance_by_hand(p0, p1, q0, q1, expected):
     assert distance(p1, p0, q1, q0) == pytest.approx(expected, abs=1e-15)  # direction-free
 
 
+@pytest.mark.parametrize("angle", [1e-3, 1e-5, 1e-6, 2e-7, 1.5e-7, 9e-8, 5e-8, 1e-9, 0.0])
+def test_segments_crossing_nearly_parallel_within_the_documented_bound(angle):
+    # a 0.5 m segment tilted out of the plane by ``angle`` about the middle of a 1 m one: they cross there
+    p, u = np.zeros(3), np.array([1.0, 0.0, 0.0])
+    q, v = np.array([0.25, 0.0, -0.25 * angle]), np.array([0.5, 0.0, 0.5 * angle])
+    got = float(W.segment_distance(p, u, q, v))
+    assert got >= 0.0
+    if angle > 1e-7:  # the stationary point is formed: exact but for its rounding, larger as the angle shrinks
+        assert got <= 1e-9
+    else:  # within 1e-7 rad of parallel: an end against the other segment, at most 1e-7 x half of 0.5 m
+        assert got == pytest.approx(0.25 * angle, rel=1e-6, abs=1e-18)
+        assert got <= 1e-7 * 0.25
+
+
 def sampled_distance(p, u, q, v, n=401) -> np.ndarray:
     """Minimum over an n x n grid of (s, t) of |p + s u - q - t v|, for rows of (M, 3) arrays."""
     s = np.linspace(0.0, 1.0, n)[:, None]

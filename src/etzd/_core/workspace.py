@@ -171,7 +171,12 @@ def segment_distance(p: np.ndarray, u: np.ndarray, q: np.ndarray, v: np.ndarray)
     ``|p + s u - q - t v|^2`` is convex on the unit square, so its minimum is the stationary
     point of the two lines when that lies inside, else on an edge of the square: an end of one
     segment against the other segment.  Taking the least of the (clamped) stationary point and
-    the four end-point distances is exact for crossing, skew, parallel and degenerate segments alike.
+    the four end-point distances is exact for crossing, skew, parallel and degenerate segments alike,
+    but for segments within about 1e-7 rad of parallel (the squared sine of their angle at most
+    1e-14): their stationary point is not formed, and the end-point distances can exceed the true
+    one by up to about 1e-7 times half the shorter segment's length (2.5e-8 m for a 0.5 m segment
+    crossing a longer one at its middle, at 1e-7 rad).  Every value returned is the distance of
+    two points of the segments, never less than the true one.
     """
     best = np.minimum(
         np.minimum(
