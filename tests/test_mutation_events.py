@@ -3,7 +3,8 @@
 The mutation target of ``_core/events.py`` (``mutation/core_events.toml``).  The compiled run is
 scipy's algorithm (RK45, terminal upward events by Brent's method on the dense output, ``t_eval``):
 the reference is the same run through ``scipy.integrate.solve_ivp`` (``integrator="scipy"``), which
-must give the same updates at the same times and the same states to rounding.
+must give the same updates at the same times and the same states to rounding.  The tests run cheapest
+first: under ``-x`` a mutant costs the tests up to the first that fails.
 """
 
 from __future__ import annotations
@@ -62,37 +63,25 @@ def _same(compiled, reference, n=N):
     np.testing.assert_allclose(compiled.u_after, reference.u_after, rtol=0, atol=1e-12)
 
 
-def test_events_between_the_samples_are_solve_ivps():
-    compiled, reference = _both(lambda: etzd.ETZD(200, 300), n=24)
-    _same(compiled, reference, n=24)
-    between = [t for t in compiled.event_times if t / TAU % 1.0 > 1e-6]
-    assert len(between) >= 3  # events located inside the periods, not only at the samples
+def test_the_dense_output_is_scipys():
+    K = np.random.default_rng(2).normal(size=(7, 6))
+    Q = np.zeros((6, 4))
+    E._dense_coefficients(K, Q)
+    np.testing.assert_allclose(Q, K.T @ E.RK45_P, rtol=1e-14, atol=1e-15)
+    y_old, out = np.arange(6.0), np.zeros(6)
+    t_old, h = 0.5, 0.01
+    for x in (0.0, 0.3, 1.0):
+        E._dense(Q, y_old, t_old, h, t_old + x * h, out)
+        np.testing.assert_allclose(out, y_old + h * Q @ np.array([x, x**2, x**3, x**4]), rtol=1e-14, atol=1e-15)
 
 
-@pytest.mark.parametrize("setup", [{"kind": L.KIND_EXACT}, {"plant": L.CT_PLANT_LEGS}], ids=["exact", "legs"])
-def test_threshold_updates_are_solve_ivps(setup):
-    compiled, reference = _both(lambda: etzd.ThresholdZD(50, 2e-4), **setup)
-    _same(compiled, reference)
-    assert len(compiled.event_times) >= 3
-
-
-def test_a_dwell_silences_the_event_after_each_update():
-    compiled, reference = _both(lambda: etzd.ThresholdZD(50, 2e-4), min_dwell=2.5 * TAU)
-    _same(compiled, reference)
-    gaps = np.diff(compiled.event_times)
-    assert gaps.size >= 3 and gaps[:-1].min() >= 2.5 * TAU - 1e-15  # the last: the run's end cuts a dwell short
-
-
-def test_a_maximum_step_is_honoured_as_solve_ivps():
-    compiled, reference = _both(lambda: etzd.ETZD(50, 15), opts={"rtol": 1e-3, "atol": 1e-6, "max_step": TAU / 3})
-    _same(compiled, reference)
-
-
-@pytest.mark.parametrize("plant", [L.CT_PLANT_POSE, L.CT_PLANT_LEGS])
-def test_continuous_zd_is_solve_ivps(plant):
-    compiled, reference = _both(lambda: etzd.ZD(50), law=True, plant=plant)
-    _same(compiled, reference)
-    assert compiled.events == reference.events > 1  # every evaluation of the law is a recomputation
+def test_a_failing_kernel_stops_with_its_status_and_time():
+    system, y0, record = _setup(etzd.ETZD(50, 15))
+    y0[4] = np.pi / 2  # gimbal lock: the exact twist's Jacobian is singular
+    system.ctx[L.CT_TWIST_KIND] = L.KIND_EXACT
+    with pytest.raises(_Stop, match="singular"):
+        _run_compiled(system, y0, record, OPTS, 0.0, False)
+    assert record.rows == 1  # the update at t = 0 and its row, then the trigger's twist fails
 
 
 REST = np.array([0.01, -0.02, 0.03, 0.05, -0.04, 0.03])
@@ -112,16 +101,37 @@ def test_a_nearly_resting_start_takes_scipys_initial_step():
     assert compiled.events == reference.events > 2  # as many evaluations: the same steps
 
 
-def test_the_dense_output_is_scipys():
-    K = np.random.default_rng(2).normal(size=(7, 6))
-    Q = np.zeros((6, 4))
-    E._dense_coefficients(K, Q)
-    np.testing.assert_allclose(Q, K.T @ E.RK45_P, rtol=1e-14, atol=1e-15)
-    y_old, out = np.arange(6.0), np.zeros(6)
-    t_old, h = 0.5, 0.01
-    for x in (0.0, 0.3, 1.0):
-        E._dense(Q, y_old, t_old, h, t_old + x * h, out)
-        np.testing.assert_allclose(out, y_old + h * Q @ np.array([x, x**2, x**3, x**4]), rtol=1e-14, atol=1e-15)
+@pytest.mark.parametrize("plant", [L.CT_PLANT_POSE, L.CT_PLANT_LEGS])
+def test_continuous_zd_is_solve_ivps(plant):
+    compiled, reference = _both(lambda: etzd.ZD(50), law=True, plant=plant)
+    _same(compiled, reference)
+    assert compiled.events == reference.events > 1  # every evaluation of the law is a recomputation
+
+
+def test_a_dwell_silences_the_event_after_each_update():
+    compiled, reference = _both(lambda: etzd.ThresholdZD(50, 2e-4), min_dwell=2.5 * TAU)
+    _same(compiled, reference)
+    gaps = np.diff(compiled.event_times)
+    assert gaps.size >= 3 and gaps[:-1].min() >= 2.5 * TAU - 1e-15  # the last: the run's end cuts a dwell short
+
+
+@pytest.mark.parametrize("setup", [{"kind": L.KIND_EXACT}, {"plant": L.CT_PLANT_LEGS}], ids=["exact", "legs"])
+def test_threshold_updates_are_solve_ivps(setup):
+    compiled, reference = _both(lambda: etzd.ThresholdZD(50, 2e-4), **setup)
+    _same(compiled, reference)
+    assert len(compiled.event_times) >= 3
+
+
+def test_a_maximum_step_is_honoured_as_solve_ivps():
+    compiled, reference = _both(lambda: etzd.ETZD(50, 15), opts={"rtol": 1e-3, "atol": 1e-6, "max_step": TAU / 3})
+    _same(compiled, reference)
+
+
+def test_events_between_the_samples_are_solve_ivps():
+    compiled, reference = _both(lambda: etzd.ETZD(200, 300), n=24)
+    _same(compiled, reference, n=24)
+    between = [t for t in compiled.event_times if t / TAU % 1.0 > 1e-6]
+    assert len(between) >= 3  # events located inside the periods, not only at the samples
 
 
 def _events_call(controller, max_per_sample=64, n=N):
@@ -140,12 +150,3 @@ def test_too_many_events_per_sample_is_zeno():
     assert events == 4 * (rows + 1) + 1 and 0.0 < t < N * TAU
     rows, events, status, _ = _events_call(etzd.ETZD(200, 300), n=24)
     assert status == L.STATUS_OK and rows == 24 and events > 3
-
-
-def test_a_failing_kernel_stops_with_its_status_and_time():
-    system, y0, record = _setup(etzd.ETZD(50, 15))
-    y0[4] = np.pi / 2  # gimbal lock: the exact twist's Jacobian is singular
-    system.ctx[L.CT_TWIST_KIND] = L.KIND_EXACT
-    with pytest.raises(_Stop, match="singular"):
-        _run_compiled(system, y0, record, OPTS, 0.0, False)
-    assert record.rows == 1  # the update at t = 0 and its row, then the trigger's twist fails
