@@ -9,6 +9,7 @@ goes into ``sig[SIG_BELIEVED]``, clipped at the speed limit.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -66,10 +67,10 @@ def _run(params, state, commands):
     return np.array(applied), np.array(believed), flags
 
 
-def _p(k):
+def _p(k, platform=PLATFORM):
     """The correction's part the error makes, by hand from the public kinematics."""
-    e_l = LEGS_D[k] - PLATFORM.leg_lengths(POSE)
-    return LAM * e_l + PLATFORM.jacobian(POSE, kind="exact") @ TWIST_D - TANGENT[k]
+    e_l = LEGS_D[k] - platform.leg_lengths(POSE)
+    return LAM * e_l + platform.jacobian(POSE, kind="exact") @ TWIST_D - TANGENT[k]
 
 
 def test_without_decay_the_whole_correction_is_held():
@@ -138,6 +139,18 @@ def test_the_proportional_part_into_its_packet_slots():
     F._proportional_into(params, state, L.AST_LINE, 3, _sig(3), packet)
     np.testing.assert_allclose(packet[6:], _p(3), rtol=1e-12, atol=1e-16)
     np.testing.assert_array_equal(packet[:6], 5.0)
+
+
+def test_the_proportional_part_of_joints_off_the_platforms_plane():
+    # With b'_z != 0 every entry of the rotation enters the leg vectors, its last row included: the
+    # rotation's scratch must not overlap the leg vectors' (written while the rotation is still read).
+    lifted = PLATFORM.platform_joints + np.array([0.0, 0.0, 0.02]) * np.array([1, -1, 1, -1, 1, -1])[:, None]
+    platform = dataclasses.replace(PLATFORM, platform_joints=lifted)
+    params, state = _params(decay=True), _state()
+    params[L.MFF_MODEL : L.MFF_MODEL + L.MODEL_SIZE] = platform.model
+    packet = np.full(12, 5.0)
+    F._proportional_into(params, state, L.AST_LINE, 3, _sig(3), packet)
+    np.testing.assert_allclose(packet[6:], _p(3, platform), rtol=1e-12, atol=1e-16)
 
 
 def test_an_update_every_sample_through_a_delay_of_two():
