@@ -9,8 +9,12 @@ first: under ``-x`` a mutant costs the tests up to the first that fails.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+from scipy.integrate import RK45
+from scipy.optimize import brentq
 
 import etzd
 from etzd import defaults, tasks
@@ -21,6 +25,7 @@ from etzd._core.jit import ensure_compiled
 from etzd.continuous import _grid, _run_compiled
 
 PLATFORM = etzd.StewartPlatform.default()
+EPS = np.finfo(np.float64).eps
 TAU = defaults.TAU
 N = 40
 
@@ -64,6 +69,7 @@ def _same(compiled, reference, n=N):
 
 
 def test_the_dense_output_is_scipys():
+    np.testing.assert_array_equal(E.RK45_P, RK45.P)
     K = np.random.default_rng(2).normal(size=(7, 6))
     Q = np.zeros((6, 4))
     E._dense_coefficients(K, Q)
@@ -73,6 +79,54 @@ def test_the_dense_output_is_scipys():
     for x in (0.0, 0.3, 1.0):
         E._dense(Q, y_old, t_old, h, t_old + x * h, out)
         np.testing.assert_allclose(out, y_old + h * Q @ np.array([x, x**2, x**3, x**4]), rtol=1e-14, atol=1e-15)
+
+
+BRENT_CASES = {
+    "cubic": (lambda t: t**3 - 0.2, 0.0, 1.0),
+    "steep": (lambda t: math.tanh(40.0 * (t - 0.731)), 0.0, 1.0),
+    "flat": (lambda t: t**9 - 1e-4, 0.0, 1.0),
+    "fifth power": (lambda t: t**5 - 0.5, 0.0, 1.0),  # an interpolation step between 3 and 4 half-brackets
+    "downward": (lambda t: 0.4 - t * math.exp(t), 0.0, 1.0),
+    "linear": (lambda t: 1e-3 * (t - 0.25), 0.0, 1.0),
+    "hit": (lambda t: t - 0.5, 0.0, 1.0),
+    "narrow": (lambda t: math.sin(t) - 0.3, 0.3046, 0.3047),
+    "zero at the start": (lambda t: t - 0.2, 0.2, 1.0),
+    "zero at the end": (lambda t: t - 1.0, 0.0, 1.0),
+}
+
+
+def _brentq_calls(monkeypatch, f, xa, xb, fail_at=None):
+    """Brent's method of the module on ``f`` over ``[xa, xb]``: its ``(root, status)`` and every point it tried."""
+    calls = []
+
+    def event_at(t, Q, y_old, t_old, h, ctx, grid, work, y, kernel, rule):
+        calls.append(t)
+        return f(t), (L.STATUS_SINGULAR if len(calls) == fail_at else L.STATUS_OK)
+
+    monkeypatch.setattr(E, "_event_at", event_at)  # the Python function reads the module's name when called
+    brentq = getattr(E._brentq, "py_func", E._brentq)
+    return brentq(xa, xb, None, None, 0.0, 1.0, None, None, None, None, None, None), calls
+
+
+@pytest.mark.parametrize("case", list(BRENT_CASES))
+def test_brents_method_tries_the_points_scipys_brentq_tries(monkeypatch, case):
+    f, xa, xb = BRENT_CASES[case]
+    expected = []
+    root = brentq(lambda t: expected.append(t) or f(t), xa, xb, xtol=4 * EPS, rtol=4 * EPS, maxiter=100)
+    (x, status), calls = _brentq_calls(monkeypatch, f, xa, xb)
+    assert status == L.STATUS_OK and x == root
+    assert calls == expected  # the same iterates, bit for bit: the same steps and tests as brentq.c
+
+
+def test_brents_method_stops_at_a_failing_kernel_or_without_a_sign_change(monkeypatch):
+    f, xa, xb = BRENT_CASES["steep"]
+    for fail_at in (1, 2, 5):
+        (x, status), calls = _brentq_calls(monkeypatch, f, xa, xb, fail_at)
+        assert status == L.STATUS_SINGULAR and len(calls) == fail_at and x == calls[-1]
+    (x, status), calls = _brentq_calls(monkeypatch, lambda t: t + 1.0, 0.0, 1.0)
+    assert status == E.STATUS_ROOT and x == 1.0 and calls == [0.0, 1.0]
+    (x, status), _ = _brentq_calls(monkeypatch, lambda t: -t - 1.0, 0.0, 1.0)
+    assert status == E.STATUS_ROOT
 
 
 def test_a_failing_kernel_stops_with_its_status_and_time():
