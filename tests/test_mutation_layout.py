@@ -67,3 +67,39 @@ def test_the_continuous_runs_parameters_follow_the_model_without_overlap():
     }
     _fields_apart(fields, L.CT_SIZE)
     assert L.CT_PLANT_POSE != L.CT_PLANT_LEGS
+
+
+def test_the_estimators_feed_forward_sources_differ():
+    # the kernel tells the reported velocities from the path's by the code alone
+    assert len({L.EST_FF_NONE, L.EST_FF_PATH, L.EST_FF_REPORTED}) == 3
+
+
+def test_the_feed_forward_holds_state_after_the_delay_line_does_not_overlap():
+    # offsets from the end of the built-in holds' delay line; the sender's own delay line comes last
+    fields = {
+        "received decay": (L.MST_RX_DECAY, 1),
+        "believed decay": (L.MST_TX_DECAY, 1),
+        "rotation": (L.MST_R, 9),
+        "leg vectors": (L.MST_LV, 18),
+        "lengths": (L.MST_LENS, 6),
+        "Jacobian": (L.MST_A, 36),
+        "believed packet": (L.MST_TX_HELD, 12),
+    }
+    _fields_apart(fields, L.MST_TX_LINE)
+    _fields_apart({"occupied": (0, 1), "packet": (1, 12)}, L.AST_SLOT)
+
+
+def test_the_adaptive_plants_state_does_not_overlap():
+    fields = {
+        "pose": (L.PST_POSE, 6),
+        "lengths": (L.PST_LENGTHS, 6),
+        "scratch": (L.PST_WORK, 216),
+        "stages": (L.IVP_K, 42),
+        "trial state": (L.IVP_Y_NEW, 6),
+        "stage state": (L.IVP_Y_STAGE, 6),
+        "steps": (L.IVP_STEPS, 1),
+        "rejected": (L.IVP_REJECTED, 1),
+        "evaluations": (L.IVP_NFEV, 1),
+    }
+    _fields_apart(fields, L.IVP_STATE_SIZE)
+    assert L.PST_WORK + 216 <= L.PST_SIZE <= L.IVP_K
