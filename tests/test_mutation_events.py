@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import RK45
+from scipy.integrate import RK45, solve_ivp
 from scipy.optimize import brentq
 
 import etzd
@@ -127,6 +127,89 @@ def test_brents_method_stops_at_a_failing_kernel_or_without_a_sign_change(monkey
     assert status == E.STATUS_ROOT and x == 1.0 and calls == [0.0, 1.0]
     (x, status), _ = _brentq_calls(monkeypatch, lambda t: -t - 1.0, 0.0, 1.0)
     assert status == E.STATUS_ROOT
+
+
+def _segment_of(monkeypatch, fun, y0, t1, times, tol, event=None, fail_at=None):
+    """The module's ``solve_ivp`` segment on ``y' = fun(t, y)`` (and the upward event ``event(t, y)``).
+
+    Returns ``(status, end, fired)``, the states at ``times``, the end state, the count of evaluations
+    and the times of every evaluation; the evaluation numbered ``fail_at`` fails (``STATUS_SINGULAR``).
+    """
+    calls = []
+
+    def rate(t, y, ctx, grid, work, f):
+        calls.append(t)
+        f[:] = fun(t, y)
+        return L.STATUS_SINGULAR if len(calls) == fail_at else L.STATUS_OK
+
+    monkeypatch.setattr(E, "_rate", rate)
+    monkeypatch.setattr(E, "_trigger", lambda t, y, ctx, grid, work, kernel, rule: event(t, y))
+    for name in ("_initial_step", "_attempt", "_brentq", "_event_at", "_segment"):
+        monkeypatch.setattr(E, name, getattr(getattr(E, name), "py_func", getattr(E, name)))
+    K, Q, vec, y_end, nfev = np.zeros((7, 6)), np.zeros((6, 4)), np.zeros((9, 6)), np.zeros(6), np.zeros(1, int)
+    states, times = np.full((len(times), 6), np.nan), np.asarray(times, float)
+    args = (times, 0, len(times), event is not None, np.asarray(tol, float), np.zeros(L.CT_SIZE), None, None)
+    out = E._segment(0.0, t1, np.asarray(y0, float), *args, K, Q, vec, states, y_end, nfev, None, None)
+    return out, states, y_end, nfev[0], calls
+
+
+BLOW_UPS = {  # y' = |y|^p from y0: it blows up at a finite time, before t = 2
+    "square": (2, [1.0, 0.5, 0.25, -1.0, 0.8, 0.1], 1e-6, [0.1, 0.3, 0.5, 0.7, 0.9, 0.99]),
+    # its last steps fall between 10 and 11 ulp(t) and onto the minimum: the minimum step's factor and test
+    "cube": (3, [1.0, 0.5, 0.25, 0.8, 0.6, 0.3], 1e-8, [0.01, 0.1, 0.3, 0.45]),
+}
+
+
+def _swing(t, y):
+    return np.array([np.cos(3.0 * t), -y[0], 0.1 * y[2], 1.0, -y[4], t])
+
+
+@pytest.mark.parametrize("case", list(BLOW_UPS))
+def test_a_blow_up_stops_where_solve_ivp_stops(monkeypatch, case):
+    # the step falls below 10 ulp(t) just before the blow-up: status -1 in scipy, STATUS_STEP here
+    power, y0, rtol, times = BLOW_UPS[case]
+
+    def blow_up(t, y):
+        return np.abs(y) ** power
+
+    sol = solve_ivp(blow_up, (0.0, 2.0), y0, method="RK45", t_eval=times, rtol=rtol, atol=1e-9)
+    assert sol.status == -1 and sol.t[-1] == times[-1]
+    (status, reached, fired), states, _, nfev, _ = _segment_of(
+        monkeypatch, blow_up, y0, 2.0, times, [rtol, 1e-9, np.inf]
+    )
+    assert status == E.STATUS_STEP and reached == times[-1] and not fired
+    assert nfev == sol.nfev  # the same steps, rejected ones included, to the last
+    np.testing.assert_allclose(states, sol.y.T, rtol=1e-13, atol=0)
+
+
+def test_an_event_and_the_end_of_a_segment_are_solve_ivps(monkeypatch):
+    tol, times = [1e-6, 1e-9, 0.3], np.linspace(0.0, 2.0, 41)[1:]
+
+    def event(t, y):
+        return y[0] - 0.2
+
+    event.terminal, event.direction = True, 1.0
+    sol = solve_ivp(_swing, (0.0, 2.0), np.zeros(6), "RK45", times, events=event, rtol=1e-6, atol=1e-9, max_step=0.3)
+    (status, end, fired), states, y_end, nfev, _ = _segment_of(monkeypatch, _swing, np.zeros(6), 2.0, times, tol, event)
+    assert status == L.STATUS_OK and fired and nfev == sol.nfev
+    np.testing.assert_allclose(end, sol.t_events[0][0], rtol=1e-15, atol=0)
+    np.testing.assert_allclose(y_end, sol.y_events[0][0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(states[: sol.t.size], sol.y.T, rtol=0, atol=1e-15)
+    assert sol.t.size == 4 and np.isnan(states[sol.t.size :]).all()  # nothing written past the event
+    sol = solve_ivp(_swing, (0.0, 2.0), np.zeros(6), "RK45", times, rtol=1e-6, atol=1e-9, max_step=0.3)
+    (status, end, fired), states, y_end, nfev, _ = _segment_of(monkeypatch, _swing, np.zeros(6), 2.0, times, tol)
+    assert status == L.STATUS_OK and end == 2.0 and not fired and nfev == sol.nfev
+    np.testing.assert_allclose(states, sol.y.T, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(y_end, states[-1])  # the last sample is the end
+
+
+def test_a_failing_evaluation_stops_the_segment_at_its_time(monkeypatch):
+    # the first rate, the initial step's, then each stage of the first steps
+    for fail_at in range(1, 16):
+        (status, end, fired), *_, calls = _segment_of(
+            monkeypatch, _swing, np.zeros(6), 2.0, [1.0], [1e-6, 1e-9, 0.3], fail_at=fail_at
+        )
+        assert status == L.STATUS_SINGULAR and len(calls) == fail_at and end == calls[-1]
 
 
 def test_a_failing_kernel_stops_with_its_status_and_time():
