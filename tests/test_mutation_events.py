@@ -238,6 +238,14 @@ def test_a_nearly_resting_start_takes_scipys_initial_step():
     assert compiled.events == reference.events > 2  # as many evaluations: the same steps
 
 
+def test_a_resting_start_takes_scipys_first_step():
+    # on the resting path with no error the law's rate is zero (d1 = 0 < 1e-5): scipy's first trial
+    # step is 1e-6, and with d2 = 0 too the step is max(1e-6, 1e-3 h0)
+    compiled, reference = _both(lambda: etzd.ZD(50), law=True, task=RESTING, offset=np.zeros(6))
+    _same(compiled, reference)
+    assert compiled.events == reference.events > 2  # as many evaluations: the same steps
+
+
 @pytest.mark.parametrize("plant", [L.CT_PLANT_POSE, L.CT_PLANT_LEGS])
 def test_continuous_zd_is_solve_ivps(plant):
     compiled, reference = _both(lambda: etzd.ZD(50), law=True, plant=plant)
