@@ -238,11 +238,22 @@ def test_a_nearly_resting_start_takes_scipys_initial_step():
     assert compiled.events == reference.events > 2  # as many evaluations: the same steps
 
 
-def test_a_resting_start_takes_scipys_first_step():
-    # on the resting path with no error the law's rate is zero (d1 = 0 < 1e-5): scipy's first trial
-    # step is 1e-6, and with d2 = 0 too the step is max(1e-6, 1e-3 h0)
-    compiled, reference = _both(lambda: etzd.ZD(50), law=True, task=RESTING, offset=np.zeros(6))
+def test_a_run_of_one_sample_is_its_start():
+    # no integration at all: the start and the law's command at it
+    compiled, reference = _both(lambda: etzd.ZD(50), law=True, n=1)
+    _same(compiled, reference, n=1)
+    assert compiled.events == reference.events == 1
+
+
+HOME = tasks.from_function(lambda t: np.zeros(6), lambda t: np.zeros(6), name="home", duration=N * TAU)
+
+
+def test_a_start_at_rest_takes_scipys_first_step():
+    # at rest on the home pose the law's rate is exactly zero, at every time (d0 = d1 = d2 = 0): scipy's
+    # first trial step is 1e-6 and its first step max(1e-6, 1e-3 h0)
+    compiled, reference = _both(lambda: etzd.ZD(50), law=True, task=HOME, offset=np.zeros(6))
     _same(compiled, reference)
+    np.testing.assert_array_equal(compiled.states, 0.0)
     assert compiled.events == reference.events > 2  # as many evaluations: the same steps
 
 
