@@ -86,6 +86,7 @@ BRENT_CASES = {
     "steep": (lambda t: math.tanh(40.0 * (t - 0.731)), 0.0, 1.0),
     "flat": (lambda t: t**9 - 1e-4, 0.0, 1.0),
     "fifth power": (lambda t: t**5 - 0.5, 0.0, 1.0),  # an interpolation step between 3 and 4 half-brackets
+    "square root": (lambda t: math.copysign(math.sqrt(abs(t - 0.9)), t - 0.9), 0.0, 1.0),  # ends in steps of -delta
     "downward": (lambda t: 0.4 - t * math.exp(t), 0.0, 1.0),
     "linear": (lambda t: 1e-3 * (t - 0.25), 0.0, 1.0),
     "hit": (lambda t: t - 0.5, 0.0, 1.0),
