@@ -68,6 +68,12 @@ def _same(compiled, reference, n=N):
     np.testing.assert_allclose(compiled.u_after, reference.u_after, rtol=0, atol=1e-12)
 
 
+def test_the_failures_of_the_integration_have_codes_of_their_own():
+    codes = {E.STATUS_STEP, E.STATUS_ZENO, E.STATUS_ROOT}
+    layout = {getattr(L, name) for name in dir(L) if name.startswith("STATUS_") and name != "STATUS_MESSAGES"}
+    assert len(codes) == 3 and codes.isdisjoint(layout)
+
+
 def test_the_dense_output_is_scipys():
     np.testing.assert_array_equal(E.RK45_P, RK45.P)
     K = np.random.default_rng(2).normal(size=(7, 6))
@@ -93,6 +99,8 @@ BRENT_CASES = {
     "narrow": (lambda t: math.sin(t) - 0.3, 0.3046, 0.3047),
     "zero at the start": (lambda t: t - 0.2, 0.2, 1.0),
     "zero at the end": (lambda t: t - 1.0, 0.0, 1.0),
+    "zero at the end, downward": (lambda t: 1.0 - t, 0.0, 1.0),
+    "minus one at the end": (lambda t: 1.0 - 2.0 * t, 0.0, 1.0),
 }
 
 
@@ -197,11 +205,13 @@ def test_an_event_and_the_end_of_a_segment_are_solve_ivps(monkeypatch):
     np.testing.assert_allclose(y_end, sol.y_events[0][0], rtol=0, atol=1e-15)
     np.testing.assert_allclose(states[: sol.t.size], sol.y.T, rtol=0, atol=1e-15)
     assert sol.t.size == 4 and np.isnan(states[sol.t.size :]).all()  # nothing written past the event
-    sol = solve_ivp(_swing, (0.0, 2.0), np.zeros(6), "RK45", times, rtol=1e-6, atol=1e-9, max_step=0.3)
-    (status, end, fired), states, y_end, nfev, _ = _segment_of(monkeypatch, _swing, np.zeros(6), 2.0, times, tol)
-    assert status == L.STATUS_OK and end == 2.0 and not fired and nfev == sol.nfev
-    np.testing.assert_allclose(states, sol.y.T, rtol=0, atol=1e-14)
-    np.testing.assert_array_equal(y_end, states[-1])  # the last sample is the end
+    for max_step in (0.3, 0.01):  # 0.01: shorter than the steps the tolerance allows, at every step
+        sol = solve_ivp(_swing, (0.0, 2.0), np.zeros(6), "RK45", times, rtol=1e-6, atol=1e-9, max_step=max_step)
+        tol[2] = max_step
+        (status, end, fired), states, y_end, nfev, _ = _segment_of(monkeypatch, _swing, np.zeros(6), 2.0, times, tol)
+        assert status == L.STATUS_OK and end == 2.0 and not fired and nfev == sol.nfev
+        np.testing.assert_allclose(states, sol.y.T, rtol=0, atol=1e-14)
+        np.testing.assert_array_equal(y_end, states[-1])  # the last sample is the end
 
 
 def test_a_failing_evaluation_stops_the_segment_at_its_time(monkeypatch):
@@ -249,12 +259,14 @@ def test_a_run_of_one_sample_is_its_start():
 HOME = tasks.from_function(lambda t: np.zeros(6), lambda t: np.zeros(6), name="home", duration=N * TAU)
 
 
-def test_a_start_at_rest_takes_scipys_first_step():
-    # at rest on the home pose the law's rate is exactly zero, at every time (d0 = d1 = d2 = 0): scipy's
-    # first trial step is 1e-6 and its first step max(1e-6, 1e-3 h0)
-    compiled, reference = _both(lambda: etzd.ZD(50), law=True, task=HOME, offset=np.zeros(6))
+@pytest.mark.parametrize("task", [HOME, RESTING], ids=["home", "resting"])
+def test_a_start_at_rest_takes_scipys_first_step(task):
+    # at rest the law's rate is zero at the start (d1 = 0): scipy's first trial step is 1e-6.  On the
+    # home pose it stays exactly zero (d2 = 0 too: the first step is max(1e-6, 1e-3 h0)); on another
+    # pose the path between the samples moves by rounding (d2 > 0: (0.01 / d2)^(1/5))
+    compiled, reference = _both(lambda: etzd.ZD(50), law=True, task=task, offset=np.zeros(6))
     _same(compiled, reference)
-    np.testing.assert_array_equal(compiled.states, 0.0)
+    np.testing.assert_array_equal(compiled.states[:, 0], task.sample(np.zeros(1))[0][0, 0])
     assert compiled.events == reference.events > 2  # as many evaluations: the same steps
 
 
@@ -265,8 +277,13 @@ def test_continuous_zd_is_solve_ivps(plant):
     assert compiled.events == reference.events > 1  # every evaluation of the law is a recomputation
 
 
-def test_a_dwell_silences_the_event_after_each_update():
-    compiled, reference = _both(lambda: etzd.ThresholdZD(50, 2e-4), min_dwell=2.5 * TAU)
+@pytest.mark.parametrize(
+    "make", [lambda: etzd.ThresholdZD(50, 2e-4), lambda: etzd.ETZD(200, 300)], ids=["threshold", "etzd"]
+)
+def test_a_dwell_silences_the_event_after_each_update(make):
+    # ETZD's J falls below zero at an update (the new command), the threshold's does not: only the
+    # first tells a dwell from none right after an update
+    compiled, reference = _both(make, min_dwell=2.5 * TAU)
     _same(compiled, reference)
     gaps = np.diff(compiled.event_times)
     assert gaps.size >= 3 and gaps[:-1].min() >= 2.5 * TAU - 1e-15  # the last: the run's end cuts a dwell short
