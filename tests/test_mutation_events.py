@@ -97,6 +97,7 @@ BRENT_CASES = {
     "linear": (lambda t: 1e-3 * (t - 0.25), 0.0, 1.0),
     "hit": (lambda t: t - 0.5, 0.0, 1.0),
     "narrow": (lambda t: math.sin(t) - 0.3, 0.3046, 0.3047),
+    "away from zero": (lambda t: math.expm1(5.0 * (t - 1.3)), 1.0, 2.0),  # a step xcur - xpre unlike xcur + xpre
     "zero at the start": (lambda t: t - 0.2, 0.2, 1.0),
     "zero at the end": (lambda t: t - 1.0, 0.0, 1.0),
     "zero at the end, downward": (lambda t: 1.0 - t, 0.0, 1.0),
