@@ -233,6 +233,18 @@ def test_a_failing_kernel_stops_with_its_status_and_time():
     assert record.rows == 1  # the update at t = 0 and its row, then the trigger's twist fails
 
 
+def test_a_failing_command_stops_before_its_row():
+    # leg lengths of 1 mm have no pose: the law's command at t = 0 fails in forward kinematics
+    rows = []
+    for run, last in ((_run_compiled, False), (_run_events, 64)):  # not the law; at most 64 events a sample
+        system, _, record = _setup(etzd.ETZD(50, 15), plant=L.CT_PLANT_LEGS)
+        with pytest.raises(_Stop, match="forward kinematics") as stop:
+            run(system, np.full(6, 1e-3), record, dict(OPTS), 0.0, last)
+        assert stop.value.t == 0.0
+        rows.append(record.rows)
+    assert rows == [0, 0]
+
+
 REST = np.array([0.01, -0.02, 0.03, 0.05, -0.04, 0.03])
 RESTING = tasks.from_function(lambda t: REST, lambda t: np.zeros(6), name="resting", duration=N * TAU)
 
