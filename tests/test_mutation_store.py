@@ -184,6 +184,7 @@ FORGERIES = [
     ("error", "boom", "holds both metrics and an error, or neither"),
     ("key", "0" * 20, "holds run '00000000000000000000', not"),
     ("key", "0123456789" * 5, "holds run '0123456789012345678901234567890123456789', not"),
+    ("key", "f" * 20, "holds run 'ffffffffffffffffffff', not"),  # after the key in order, as "0" * 20 is before
     ("config.task", "t" * 50, r"\(field 'task' is t{40}, expected rhomboid\)"),
     ("params", [], "field 'params' is a list"),
     ("bonus", 1, "unknown field 'bonus'"),
@@ -340,6 +341,7 @@ def test_arrays_whose_metrics_are_not_the_records(stored):
         ("u", [N, 6, 1], "<f8", r"array 'u' stated as \(10, 6, 1\)"),
         ("u", [], "<f8", r"array 'u' stated as \(\)"),
         ("J", [N + 1], "<f8", r"array 'J' stated as \(11,\)"),
+        ("J", [N - 1], "<f8", r"array 'J' stated as \(9,\)"),
         ("J", [N], "<c16", r"array 'J' stated as \(10,\) complex128"),
         ("J", [N], "<f16", r"array 'J' stated as \(10,\) float128"),
         ("J", [N], "no-such-dtype", "the record states no shape and dtype for array 'J'"),
@@ -453,3 +455,73 @@ def test_missing_arrays_and_a_corrupt_member(stored):
     _refused(store, record["key"], r"not a complete .npz archive \(Bad CRC-32 for file 'u.npy'\)", arrays=True)
     npz.unlink()
     _refused(store, record["key"], "No such file or directory", arrays=True)
+
+
+def _key_order(value) -> list:
+    """The keys of every JSON object in ``value``, in the order a walk meets them."""
+    if isinstance(value, dict):
+        return [[key, _key_order(item)] for key, item in value.items()]
+    if isinstance(value, list):
+        return [_key_order(item) for item in value]
+    return []
+
+
+def test_a_fresh_record_has_the_key_order_of_a_recalled_one(stored):
+    store, record, _ = stored
+    recalled, _ = store.load(record["key"], config=CONFIG)
+    assert set(record) == set(recalled)  # the checksum is added last to a fresh record, sorted on disk
+    for field in record:
+        assert _key_order(record[field]) == _key_order(recalled[field]), field
+    assert list(record["spec"]) == sorted(CONFIG.columns())  # a row's columns come in this order (record_row)
+
+
+def test_a_configuration_mismatch_quotes_40_characters_of_each_value(tmp_path):
+    pose = (0.0011, 0.0022, 0.0033, 0.011, 0.022, 0.033)
+    config = RunConfig("rhomboid", "zd", duration=0.005, initial_pose=pose).resolved()
+    store = RunStore(tmp_path)
+    record = make_record(config, _result(_arrays()))
+    store.save(record, None)
+    _forge(store, record["key"], _set("config.initial_pose", [0.0] * 6))
+    want = "[0.0011, 0.0022, 0.0033, 0.011, 0.022, 0.033]"[:40]
+    assert len(str(list(pose))) > 41 and want == "[0.0011, 0.0022, 0.0033, 0.011, 0.022, 0"
+    _refused(store, record["key"], re.escape(f"(field 'initial_pose' is {[0.0] * 6}, expected {want})"), config=config)
+
+
+@pytest.mark.parametrize("checksum", ["0" * 64, "f" * 64])
+def test_a_checksum_before_or_after_the_right_one_is_refused(stored, checksum):
+    store, record, _ = stored
+    store.paths(record["key"])[0].write_text(record_json({**record, "checksum": checksum}))
+    _refused(store, record["key"], r"checksum mismatch \(edited or damaged\)")
+
+
+def test_more_rows_or_another_name_are_refused_in_any_order(stored):
+    _, record, arrays = stored
+    with pytest.raises(ValueError, match=r"array 'u' of shape \(11, 6\) and dtype float64, expected 10 rows"):
+        _check_arrays({**arrays, "u": np.zeros((N + 1, 6))}, record)
+    with pytest.raises(ValueError, match=re.escape("array names ['J', 'bonus', 'flags', 'leg_lengths']...")):
+        _check_arrays({**arrays, "bonus": arrays["J"]}, record)  # names sorted before the expected ones
+
+
+def test_an_archive_missing_a_member_is_refused_by_its_members(stored):
+    store, record, arrays = stored
+    members = _members(arrays)
+    del members["J.npy"]  # the members left sort after the expected ones ("J" < "f")
+    _rewrite(store.paths(record["key"])[1], members)
+    match = re.escape("members ['flags.npy', 'leg_lengths.npy', 'pose_actual.npy', 'pose_desired.npy']..., expected")
+    _refused(store, record["key"], match, arrays=True)
+
+
+def test_a_run_of_300_samples_round_trips(tmp_path):
+    config = RunConfig("rhomboid", "zd", duration=0.15).resolved()  # 300 samples: not one of Python's cached ints
+    rng = np.random.default_rng(3)
+    arrays = {name: rng.normal(size=(300, 6)) for name in ARRAY_FIELDS}
+    arrays["updated"] = np.arange(300) % 7 == 0
+    arrays["J"] = rng.normal(size=300)
+    arrays["flags"] = np.zeros(300, dtype=np.int64)
+    metrics = SimulationResult.from_arrays(arrays, config.tau).metrics
+    store = RunStore(tmp_path)
+    record = make_record(config, {"params": None, "metrics": json.loads(json.dumps(metrics)), "error": None}, arrays)
+    store.save(record, arrays)
+    got, loaded = store.load(record["key"], arrays=True, config=config)
+    assert got == record and got["metrics"]["samples"] == 300 and got["metrics"]["update_count"] == 43
+    np.testing.assert_array_equal(loaded["u"], arrays["u"])
