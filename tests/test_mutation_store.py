@@ -7,6 +7,7 @@ forger would; the message says which check caught it.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import os
@@ -162,6 +163,7 @@ FORGERIES = [
     ("metrics.update_count", 11, r"'update_count' is 11, outside \[1, 10\]"),
     ("metrics.update_count", 3.0, "'update_count' is 3.0"),
     ("metrics.saturated_samples", True, "'saturated_samples' is True"),
+    ("metrics.saturated_samples", -1, "'saturated_samples' is -1, expected a whole number >= 0"),
     ("metrics.samples", 10**18, "'samples' is 1000000000000000000, its configuration gives 10"),
     ("metrics.saturated_samples", 11, "'saturated_samples' is 11, more than the 10 samples"),
     ("metrics.stroke_limited_samples", 11, "'stroke_limited_samples' is 11, more than the 10 samples"),
@@ -524,4 +526,35 @@ def test_a_run_of_300_samples_round_trips(tmp_path):
     store.save(record, arrays)
     got, loaded = store.load(record["key"], arrays=True, config=config)
     assert got == record and got["metrics"]["samples"] == 300 and got["metrics"]["update_count"] == 43
+    np.testing.assert_array_equal(loaded["u"], arrays["u"])
+
+
+def test_two_missing_fields_name_the_first(stored):
+    store, record, _ = stored
+    _forge(store, record["key"], lambda r: (r.pop("spec"), r.pop("params")))
+    _refused(store, record["key"], "missing field 'params'")
+
+
+def test_a_nan_in_a_record_is_refused_whatever_its_checksum(stored):
+    store, record, _ = stored
+    forged = {**record, "params": {"lambda": float("nan")}}
+    body = {k: v for k, v in forged.items() if k != "checksum"}
+    forged["checksum"] = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()  # NaN allowed
+    store.paths(record["key"])[0].write_text(json.dumps(forged, sort_keys=True))
+    _refused(store, record["key"], "Out of range float values are not JSON compliant")
+
+
+def test_arrays_whose_metrics_are_not_finite_are_refused(stored):
+    store, record, arrays = stored
+    nan = {**arrays, "pose_actual": np.where(np.eye(N, 6) > 0, np.nan, arrays["pose_actual"])}
+    store.save(make_record(CONFIG, _result(arrays), nan), nan)  # the record's metrics, the NaN arrays' digest
+    _refused(store, record["key"], "Out of range float values are not JSON compliant", arrays=True)
+
+
+def test_big_endian_arrays_round_trip(stored):
+    store, record, arrays = stored
+    swapped = {**arrays, "u": arrays["u"].astype(">f8")}  # a dtype numpy makes anew each time it reads one
+    store.save(make_record(CONFIG, _result(arrays), swapped), swapped)
+    loaded = store.load(record["key"], arrays=True, config=CONFIG)[1]
+    assert loaded["u"].dtype.str == ">f8"
     np.testing.assert_array_equal(loaded["u"], arrays["u"])
