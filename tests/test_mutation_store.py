@@ -170,6 +170,8 @@ FORGERIES = [
     ("metrics.bytes_sent", 145, "'bytes_sent' is not update_count"),
     ("metrics.upload_bytes", 1, "'bytes_sent' is not update_count"),
     ("metrics.update_ratio", 0.4, "'update_ratio' is not update_count / samples"),
+    ("metrics.update_ratio", 0.2, "'update_ratio' is not update_count / samples"),
+    ("metrics.samples", 9, "'samples' is 9, its configuration gives 10"),
     ("metrics.MAPE", -1.0, "'MAPE' is -1.0, expected a finite number >= 0"),
     ("metrics.AAPE", "1", "'AAPE' is '1'"),
     ("metrics.AAOE", False, "'AAOE' is False"),
@@ -558,3 +560,39 @@ def test_big_endian_arrays_round_trip(stored):
     loaded = store.load(record["key"], arrays=True, config=CONFIG)[1]
     assert loaded["u"].dtype.str == ">f8"
     np.testing.assert_array_equal(loaded["u"], arrays["u"])
+
+
+def test_upload_bytes_add_to_the_bytes_sent(stored):
+    store, record, _ = stored
+    count, per_update = record["metrics"]["update_count"], record["metrics"]["bytes_per_update"]
+    _forge(store, record["key"], lambda r: r["metrics"].update(upload_bytes=100, bytes_sent=count * per_update + 100))
+    assert store.load(record["key"])[0]["metrics"]["bytes_sent"] == 3 * per_update + 100
+
+
+def test_the_checksum_covers_the_arrays_digest(stored):
+    store, record, _ = stored
+    path = store.paths(record["key"])[0]
+    edited = json.loads(path.read_text())
+    edited["arrays"]["sha256"] = "0" * 64  # "arrays" sorts before "checksum"
+    path.write_text(record_json(edited))
+    _refused(store, record["key"], r"checksum mismatch \(edited or damaged\)")
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "match"),
+    [
+        ("J", np.zeros(N + 1), r"member J.npy holds \(11,\) float64, expected \(10,\) float64"),
+        ("flags", np.zeros(N), r"member flags.npy holds \(10,\) float64, expected \(10,\) int64"),
+    ],
+)
+def test_a_member_of_more_rows_or_another_kind_is_refused_by_its_header(stored, name, value, match):
+    store, record, arrays = stored
+    _rewrite(store.paths(record["key"])[1], {**_members(arrays), f"{name}.npy": _npy(value)})
+    _refused(store, record["key"], match, arrays=True)
+
+
+def test_arrays_whose_errors_are_smaller_than_the_records_are_refused(stored):
+    store, record, arrays = stored
+    exact = {**arrays, "pose_actual": arrays["pose_desired"]}  # no error: every error metric below the record's
+    store.save(make_record(CONFIG, _result(arrays), exact), exact)
+    _refused(store, record["key"], "metric 'AAOE' is not the one its arrays give", arrays=True)
