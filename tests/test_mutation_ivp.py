@@ -334,3 +334,25 @@ def test_the_interpolant_is_scipys_cubic_hermite_spline_on_an_uneven_grid():
         ivp.desired_into(grid, t, pose, twist)
         np.testing.assert_allclose(pose, spline(t), rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(twist, spline(t, 1), rtol=1e-10, atol=1e-10)
+
+
+def test_a_zero_input_period_ending_within_the_fourth_step_takes_five():
+    # steps 1e-6, 1e-5, 1e-4, 1e-3 end at 1.111e-3, before the period's end: a fifth step ends it, as scipy's does
+    tau = 1.1115e-3
+    status, out, state = _plant(POSE0, np.zeros(6), L.KIND_EXACT, 0, tau, 1e-3, 1e-6)
+    assert status == L.STATUS_OK
+    sol = _scipy(POSE0, np.zeros(6), "exact", 0, tau, 1e-3, 1e-6)
+    np.testing.assert_allclose(np.diff(sol.t)[:4], [1e-6, 1e-5, 1e-4, 1e-3], rtol=1e-12)
+    assert state[L.IVP_STEPS] == sol.t.size - 1 == 5 and state[L.IVP_NFEV] == sol.nfev == 1 + 1 + 5 * 6
+
+
+def test_a_start_near_home_takes_scipys_initial_step():
+    pose0, u, rtol, atol, tau = 0.02 * POSE0, 0.05 * np.array([0.3, -0.5, 0.8, -0.2, 0.6, -0.9]), 1e-3, 1e-3, 5e-4
+    d0 = np.linalg.norm(pose0 / (atol + np.abs(pose0) * rtol)) / 6**0.5
+    h0, d1, _ = _scipy_initial_step(pose0, u, "exact", rtol, atol)
+    assert 1e-5 <= d0 < 1.0 and d1 >= 1e-5 and 100 * h0 > tau  # scipy's h0 = 0.01 d0 / d1: one step of the period
+    status, out, state = _plant(pose0, u, L.KIND_EXACT, 0, tau, rtol, atol)
+    assert status == L.STATUS_OK
+    sol = _scipy(pose0, u, "exact", 0, tau, rtol, atol)
+    np.testing.assert_allclose(out[L.OUT_POSE : L.OUT_POSE + 6], sol.y[:, -1], rtol=0, atol=1e-13)
+    assert state[L.IVP_STEPS] == sol.t.size - 1 == 1 and state[L.IVP_NFEV] == sol.nfev == 8
