@@ -347,7 +347,7 @@ def test_a_zero_input_period_ending_within_the_fourth_step_takes_five():
 
 
 def test_a_start_near_home_takes_scipys_initial_step():
-    pose0, u, rtol, atol, tau = 0.02 * POSE0, 0.05 * np.array([0.3, -0.5, 0.8, -0.2, 0.6, -0.9]), 1e-3, 1e-3, 5e-4
+    pose0, u, rtol, atol, tau = 0.01 * POSE0, 0.05 * np.array([0.3, -0.5, 0.8, -0.2, 0.6, -0.9]), 1e-3, 1e-3, 5e-4
     d0 = np.linalg.norm(pose0 / (atol + np.abs(pose0) * rtol)) / 6**0.5
     h0, d1, _ = _scipy_initial_step(pose0, u, "exact", rtol, atol)
     assert 1e-5 <= d0 < 1.0 and d1 >= 1e-5 and 100 * h0 > tau  # scipy's h0 = 0.01 d0 / d1: one step of the period
