@@ -356,3 +356,16 @@ def test_a_start_near_home_takes_scipys_initial_step():
     sol = _scipy(pose0, u, "exact", 0, tau, rtol, atol)
     np.testing.assert_allclose(out[L.OUT_POSE : L.OUT_POSE + 6], sol.y[:, -1], rtol=0, atol=1e-13)
     assert state[L.IVP_STEPS] == sol.t.size - 1 == 1 and state[L.IVP_NFEV] == sol.nfev == 8
+
+
+def test_the_law_leaves_no_stale_factors_for_the_trigger():
+    # the law writes A(r) and the leg lengths at its pose into the scratch the trigger's factors were cached with
+    ctx, work, rule = _ctx(kind=L.KIND_EXACT), np.zeros((6, 6, 6)), _rule()
+    other = POSE0 * 0.5
+    TRIGGER_VALUE(0.02, POSE0, ctx, GRID, work, _spy, rule)  # factors at POSE0
+    assert ivp.command_into(0.02, other, ctx, GRID, work) == L.STATUS_OK  # the law at another pose
+    TRIGGER_VALUE(0.02, POSE0, ctx, GRID, work, _spy, rule)
+    sig = rule[2]
+    np.testing.assert_allclose(sig[L.SIG_LENGTHS : L.SIG_LENGTHS + 6], PLATFORM.leg_lengths(POSE0), atol=1e-12)
+    twist = np.linalg.solve(PLATFORM.jacobian(POSE0, kind="exact"), ctx[L.CT_U : L.CT_U + 6])
+    np.testing.assert_allclose(sig[L.SIG_TWIST : L.SIG_TWIST + 6], twist, rtol=1e-9, atol=1e-14)
