@@ -369,3 +369,35 @@ def test_the_law_leaves_no_stale_factors_for_the_trigger():
     np.testing.assert_allclose(sig[L.SIG_LENGTHS : L.SIG_LENGTHS + 6], PLATFORM.leg_lengths(POSE0), atol=1e-12)
     twist = np.linalg.solve(PLATFORM.jacobian(POSE0, kind="exact"), ctx[L.CT_U : L.CT_U + 6])
     np.testing.assert_allclose(sig[L.SIG_TWIST : L.SIG_TWIST + 6], twist, rtol=1e-9, atol=1e-14)
+
+
+def test_a_grid_whose_first_spacing_is_the_longest_walks_forward():
+    from scipy.interpolate import CubicHermiteSpline
+
+    times = np.array([0.0, 0.5, 0.6, 0.7, 0.8, 0.9])  # the guess from the first spacing is low: the walk goes up
+    rng = np.random.default_rng(5)
+    values, slopes = rng.normal(size=(6, 6)), rng.normal(size=(6, 6))
+    grid = np.zeros((6, L.GRID_SIZE))
+    grid[:, L.GRID_T] = times
+    grid[:, L.GRID_POSE : L.GRID_POSE + 6], grid[:, L.GRID_TWIST : L.GRID_TWIST + 6] = values, slopes
+    spline = CubicHermiteSpline(times, values, slopes)
+    pose, twist = np.zeros(6), np.zeros(6)
+    for t in (0.55, 0.65, 0.75, 0.85, 0.7, 0.25):
+        ivp.desired_into(grid, t, pose, twist)
+        np.testing.assert_allclose(pose, spline(t), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(twist, spline(t, 1), rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    ("pose0", "scale"),
+    [(np.zeros(6), 0.05), (POSE0, 1e-12)],
+    ids=["at-home", "tiny-input"],  # d0 = 0 (scipy's h0 = 1e-6); d1 < 1e-5 with d2 < 1e-15 but d1 > 1e-15
+)
+def test_a_start_at_home_or_a_tiny_input_is_solve_ivps_step_by_step(pose0, scale):
+    u, rtol, atol, tau = scale * np.array([0.3, -0.5, 0.8, -0.2, 0.6, -0.9]), 1e-3, 1e-6, TAU
+    status, out, state = _plant(pose0, u, L.KIND_EXACT, 0, tau, rtol, atol)
+    assert status == L.STATUS_OK
+    sol = _scipy(pose0, u, "exact", 0, tau, rtol, atol)
+    np.testing.assert_allclose(out[L.OUT_POSE : L.OUT_POSE + 6], sol.y[:, -1], rtol=0, atol=1e-13)
+    assert state[L.IVP_STEPS] == sol.t.size - 1 and state[L.IVP_NFEV] == sol.nfev
+    assert state[L.IVP_REJECTED] == (sol.nfev - 2 - 6 * (sol.t.size - 1)) / 6
