@@ -364,11 +364,12 @@ def test_the_law_leaves_no_stale_factors_for_the_trigger():
     other = POSE0 * 0.5
     TRIGGER_VALUE(0.02, POSE0, ctx, GRID, work, _spy, rule)  # factors at POSE0
     assert ivp.command_into(0.02, other, ctx, GRID, work) == L.STATUS_OK  # the law at another pose
-    TRIGGER_VALUE(0.02, POSE0, ctx, GRID, work, _spy, rule)
-    sig = rule[2]
-    np.testing.assert_allclose(sig[L.SIG_LENGTHS : L.SIG_LENGTHS + 6], PLATFORM.leg_lengths(POSE0), atol=1e-12)
     twist = np.linalg.solve(PLATFORM.jacobian(POSE0, kind="exact"), ctx[L.CT_U : L.CT_U + 6])
-    np.testing.assert_allclose(sig[L.SIG_TWIST : L.SIG_TWIST + 6], twist, rtol=1e-9, atol=1e-14)
+    for _ in range(2):  # the second at the same pose reuses the factors: the first left them intact
+        TRIGGER_VALUE(0.02, POSE0, ctx, GRID, work, _spy, rule)
+        sig = rule[2]
+        np.testing.assert_allclose(sig[L.SIG_LENGTHS : L.SIG_LENGTHS + 6], PLATFORM.leg_lengths(POSE0), atol=1e-12)
+        np.testing.assert_allclose(sig[L.SIG_TWIST : L.SIG_TWIST + 6], twist, rtol=1e-9, atol=1e-14)
 
 
 def test_a_grid_whose_first_spacing_is_the_longest_walks_forward():
@@ -382,7 +383,7 @@ def test_a_grid_whose_first_spacing_is_the_longest_walks_forward():
     grid[:, L.GRID_POSE : L.GRID_POSE + 6], grid[:, L.GRID_TWIST : L.GRID_TWIST + 6] = values, slopes
     spline = CubicHermiteSpline(times, values, slopes)
     pose, twist = np.zeros(6), np.zeros(6)
-    for t in (0.55, 0.65, 0.75, 0.85, 0.7, 0.25):
+    for t in (0.55, 0.65, 0.75, 0.85, 0.7, 0.25, -0.1, -0.6):  # and before the start: the first interval's cubic
         ivp.desired_into(grid, t, pose, twist)
         np.testing.assert_allclose(pose, spline(t), rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(twist, spline(t, 1), rtol=1e-10, atol=1e-10)
@@ -401,3 +402,14 @@ def test_a_start_at_home_or_a_tiny_input_is_solve_ivps_step_by_step(pose0, scale
     np.testing.assert_allclose(out[L.OUT_POSE : L.OUT_POSE + 6], sol.y[:, -1], rtol=0, atol=1e-13)
     assert state[L.IVP_STEPS] == sol.t.size - 1 and state[L.IVP_NFEV] == sol.nfev
     assert state[L.IVP_REJECTED] == (sol.nfev - 2 - 6 * (sol.t.size - 1)) / 6
+
+
+def test_a_forward_kinematics_failure_of_the_law_and_a_stroke_failure_of_the_period():
+    ctx = _ctx(plant=L.CT_PLANT_LEGS)
+    assert ivp.command_into(0.0, np.full(6, np.nan), ctx, GRID, np.zeros((6, 6, 6))) == L.STATUS_FK
+    assert ctx[L.CT_STATUS] == L.STATUS_FK
+    far = np.array([0.0, 0.0, 0.4, 0.0, 0.0, 0.0])  # 0.4 m up: every leg beyond its stroke
+    lengths = PLATFORM.leg_lengths(far)
+    assert np.all(lengths > PLATFORM.model[L.OFF_LMAX : L.OFF_LMAX + 6])
+    status, _, _ = _plant(far, 1e-3 * np.ones(6), L.KIND_EXACT, 0, TAU, 1e-3, 1e-6)
+    assert status == L.STATUS_STROKE
