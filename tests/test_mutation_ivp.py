@@ -413,3 +413,11 @@ def test_a_forward_kinematics_failure_of_the_law_and_a_stroke_failure_of_the_per
     assert np.all(lengths > PLATFORM.model[L.OFF_LMAX : L.OFF_LMAX + 6])
     status, _, _ = _plant(far, 1e-3 * np.ones(6), L.KIND_EXACT, 0, TAU, 1e-3, 1e-6)
     assert status == L.STATUS_STROKE
+
+
+def test_a_300_point_grid_at_its_last_time():
+    grid = _grid(np.arange(300) * 0.01, _cubic, _cubic_rate)  # indices beyond 256: not Python's cached ints
+    pose, twist = np.zeros(6), np.zeros(6)
+    for t in (2.99, 3.5, 1.234):
+        ivp.desired_into(grid, t, pose, twist)
+        np.testing.assert_allclose(pose, _cubic(t), rtol=1e-9)  # values of up to 200: rounding near 1e-11
