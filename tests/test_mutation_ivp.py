@@ -421,3 +421,10 @@ def test_a_300_point_grid_at_its_last_time():
     for t in (2.99, 3.5, 1.234):
         ivp.desired_into(grid, t, pose, twist)
         np.testing.assert_allclose(pose, _cubic(t), rtol=1e-9)  # values of up to 200: rounding near 1e-11
+
+
+def test_a_nan_input_fails_at_the_initial_steps_trial_evaluation():
+    status, _, state = _plant(POSE0, np.full(6, np.nan), L.KIND_EXACT, 0, TAU, 1e-3, 1e-6)
+    # f(r_k) is NaN, so is h0 and the trial pose r_k + h0 f: singular there, before any step is tried
+    assert status == L.STATUS_SINGULAR
+    assert state[L.IVP_NFEV] == 2 and state[L.IVP_STEPS] == 0 and state[L.IVP_REJECTED] == 0
