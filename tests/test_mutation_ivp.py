@@ -391,8 +391,9 @@ def test_a_grid_whose_first_spacing_is_the_longest_walks_forward():
 
 @pytest.mark.parametrize(
     ("pose0", "scale"),
-    [(np.zeros(6), 0.05), (POSE0, 1e-12)],
-    ids=["at-home", "tiny-input"],  # d0 = 0 (scipy's h0 = 1e-6); d1 < 1e-5 with d2 < 1e-15 but d1 > 1e-15
+    [(np.zeros(6), 0.05), (POSE0, 1e-12), (POSE0, 1e-6)],
+    # d0 = 0 (scipy's h0 = 1e-6); d1 < 1e-5 with d2 < 1e-15 but d1 > 1e-15; 1e-5 < d1 < 1 (h0 = 0.01 d0 / d1)
+    ids=["at-home", "tiny-input", "slow-input"],
 )
 def test_a_start_at_home_or_a_tiny_input_is_solve_ivps_step_by_step(pose0, scale):
     u, rtol, atol, tau = scale * np.array([0.3, -0.5, 0.8, -0.2, 0.6, -0.9]), 1e-3, 1e-6, TAU
