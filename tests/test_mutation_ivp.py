@@ -212,8 +212,10 @@ def _u_law(pose, t, kind):
 @pytest.mark.parametrize(("kind", "name"), [(L.KIND_PAPER, "paper"), (L.KIND_EXACT, "exact")])
 def test_the_pose_plants_rate_is_the_held_input_through_A(kind, name):
     ctx = _ctx(kind=kind)
+    u = ctx[L.CT_U : L.CT_U + 6].copy()
     f = ivp.rhs(0.013, POSE0, ctx, GRID, np.zeros((6, 6, 6)))
-    np.testing.assert_allclose(f, np.linalg.solve(PLATFORM.jacobian(POSE0, kind=name), ctx[L.CT_U : L.CT_U + 6]))
+    np.testing.assert_allclose(f, np.linalg.solve(PLATFORM.jacobian(POSE0, kind=name), u))
+    np.testing.assert_array_equal(ctx[L.CT_U : L.CT_U + 6], u)  # held: no law without the law's flag
     assert ctx[L.CT_STATUS] == 0.0
 
 
