@@ -212,8 +212,10 @@ def _u_law(pose, t, kind):
 @pytest.mark.parametrize(("kind", "name"), [(L.KIND_PAPER, "paper"), (L.KIND_EXACT, "exact")])
 def test_the_pose_plants_rate_is_the_held_input_through_A(kind, name):
     ctx = _ctx(kind=kind)
+    u = ctx[L.CT_U : L.CT_U + 6].copy()
     f = ivp.rhs(0.013, POSE0, ctx, GRID, np.zeros((6, 6, 6)))
-    np.testing.assert_allclose(f, np.linalg.solve(PLATFORM.jacobian(POSE0, kind=name), ctx[L.CT_U : L.CT_U + 6]))
+    np.testing.assert_allclose(f, np.linalg.solve(PLATFORM.jacobian(POSE0, kind=name), u))
+    np.testing.assert_array_equal(ctx[L.CT_U : L.CT_U + 6], u)  # held: no law without the law's flag
     assert ctx[L.CT_STATUS] == 0.0
 
 
@@ -334,3 +336,98 @@ def test_the_interpolant_is_scipys_cubic_hermite_spline_on_an_uneven_grid():
         ivp.desired_into(grid, t, pose, twist)
         np.testing.assert_allclose(pose, spline(t), rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(twist, spline(t, 1), rtol=1e-10, atol=1e-10)
+
+
+def test_a_zero_input_period_ending_within_the_fourth_step_takes_five():
+    # steps 1e-6, 1e-5, 1e-4, 1e-3 end at 1.111e-3, before the period's end: a fifth step ends it, as scipy's does
+    tau = 1.1115e-3
+    status, out, state = _plant(POSE0, np.zeros(6), L.KIND_EXACT, 0, tau, 1e-3, 1e-6)
+    assert status == L.STATUS_OK
+    sol = _scipy(POSE0, np.zeros(6), "exact", 0, tau, 1e-3, 1e-6)
+    np.testing.assert_allclose(np.diff(sol.t)[:4], [1e-6, 1e-5, 1e-4, 1e-3], rtol=1e-12)
+    assert state[L.IVP_STEPS] == sol.t.size - 1 == 5 and state[L.IVP_NFEV] == sol.nfev == 1 + 1 + 5 * 6
+
+
+def test_a_start_near_home_takes_scipys_initial_step():
+    pose0, u, rtol, atol, tau = 0.01 * POSE0, 0.05 * np.array([0.3, -0.5, 0.8, -0.2, 0.6, -0.9]), 1e-3, 1e-3, 5e-4
+    d0 = np.linalg.norm(pose0 / (atol + np.abs(pose0) * rtol)) / 6**0.5
+    h0, d1, _ = _scipy_initial_step(pose0, u, "exact", rtol, atol)
+    assert 1e-5 <= d0 < 1.0 and d1 >= 1e-5 and 100 * h0 > tau  # scipy's h0 = 0.01 d0 / d1: one step of the period
+    status, out, state = _plant(pose0, u, L.KIND_EXACT, 0, tau, rtol, atol)
+    assert status == L.STATUS_OK
+    sol = _scipy(pose0, u, "exact", 0, tau, rtol, atol)
+    np.testing.assert_allclose(out[L.OUT_POSE : L.OUT_POSE + 6], sol.y[:, -1], rtol=0, atol=1e-13)
+    assert state[L.IVP_STEPS] == sol.t.size - 1 == 1 and state[L.IVP_NFEV] == sol.nfev == 8
+
+
+def test_the_law_leaves_no_stale_factors_for_the_trigger():
+    # the law writes A(r) and the leg lengths at its pose into the scratch the trigger's factors were cached with
+    ctx, work, rule = _ctx(kind=L.KIND_EXACT), np.zeros((6, 6, 6)), _rule()
+    other = POSE0 * 0.5
+    TRIGGER_VALUE(0.02, POSE0, ctx, GRID, work, _spy, rule)  # factors at POSE0
+    assert ivp.command_into(0.02, other, ctx, GRID, work) == L.STATUS_OK  # the law at another pose
+    twist = np.linalg.solve(PLATFORM.jacobian(POSE0, kind="exact"), ctx[L.CT_U : L.CT_U + 6])
+    for _ in range(2):  # the second at the same pose reuses the factors: the first left them intact
+        TRIGGER_VALUE(0.02, POSE0, ctx, GRID, work, _spy, rule)
+        sig = rule[2]
+        np.testing.assert_allclose(sig[L.SIG_LENGTHS : L.SIG_LENGTHS + 6], PLATFORM.leg_lengths(POSE0), atol=1e-12)
+        np.testing.assert_allclose(sig[L.SIG_TWIST : L.SIG_TWIST + 6], twist, rtol=1e-9, atol=1e-14)
+
+
+def test_a_grid_whose_first_spacing_is_the_longest_walks_forward():
+    from scipy.interpolate import CubicHermiteSpline
+
+    times = np.array([0.0, 0.5, 0.6, 0.7, 0.8, 0.9])  # the guess from the first spacing is low: the walk goes up
+    rng = np.random.default_rng(5)
+    values, slopes = rng.normal(size=(6, 6)), rng.normal(size=(6, 6))
+    grid = np.zeros((6, L.GRID_SIZE))
+    grid[:, L.GRID_T] = times
+    grid[:, L.GRID_POSE : L.GRID_POSE + 6], grid[:, L.GRID_TWIST : L.GRID_TWIST + 6] = values, slopes
+    spline = CubicHermiteSpline(times, values, slopes)
+    pose, twist = np.zeros(6), np.zeros(6)
+    for t in (0.55, 0.65, 0.75, 0.85, 0.7, 0.25, -0.1, -0.6):  # and before the start: the first interval's cubic
+        ivp.desired_into(grid, t, pose, twist)
+        np.testing.assert_allclose(pose, spline(t), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(twist, spline(t, 1), rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    ("pose0", "scale"),
+    [(np.zeros(6), 0.05), (POSE0, 1e-12), (POSE0, 1e-6)],
+    # d0 = 0 (scipy's h0 = 1e-6); d1 < 1e-5 with d2 < 1e-15 but d1 > 1e-15; 1e-5 < d1 < 1 (h0 = 0.01 d0 / d1)
+    ids=["at-home", "tiny-input", "slow-input"],
+)
+def test_a_start_at_home_or_a_tiny_input_is_solve_ivps_step_by_step(pose0, scale):
+    u, rtol, atol, tau = scale * np.array([0.3, -0.5, 0.8, -0.2, 0.6, -0.9]), 1e-3, 1e-6, TAU
+    status, out, state = _plant(pose0, u, L.KIND_EXACT, 0, tau, rtol, atol)
+    assert status == L.STATUS_OK
+    sol = _scipy(pose0, u, "exact", 0, tau, rtol, atol)
+    np.testing.assert_allclose(out[L.OUT_POSE : L.OUT_POSE + 6], sol.y[:, -1], rtol=0, atol=1e-13)
+    assert state[L.IVP_STEPS] == sol.t.size - 1 and state[L.IVP_NFEV] == sol.nfev
+    assert state[L.IVP_REJECTED] == (sol.nfev - 2 - 6 * (sol.t.size - 1)) / 6
+
+
+def test_a_forward_kinematics_failure_of_the_law_and_a_stroke_failure_of_the_period():
+    ctx = _ctx(plant=L.CT_PLANT_LEGS)
+    assert ivp.command_into(0.0, np.full(6, np.nan), ctx, GRID, np.zeros((6, 6, 6))) == L.STATUS_FK
+    assert ctx[L.CT_STATUS] == L.STATUS_FK
+    far = np.array([0.0, 0.0, 0.4, 0.0, 0.0, 0.0])  # 0.4 m up: every leg beyond its stroke
+    lengths = PLATFORM.leg_lengths(far)
+    assert np.all(lengths > PLATFORM.model[L.OFF_LMAX : L.OFF_LMAX + 6])
+    status, _, _ = _plant(far, 1e-3 * np.ones(6), L.KIND_EXACT, 0, TAU, 1e-3, 1e-6)
+    assert status == L.STATUS_STROKE
+
+
+def test_a_300_point_grid_at_its_last_time():
+    grid = _grid(np.arange(300) * 0.01, _cubic, _cubic_rate)  # indices beyond 256: not Python's cached ints
+    pose, twist = np.zeros(6), np.zeros(6)
+    for t in (2.99, 3.5, 1.234):
+        ivp.desired_into(grid, t, pose, twist)
+        np.testing.assert_allclose(pose, _cubic(t), rtol=1e-9)  # values of up to 200: rounding near 1e-11
+
+
+def test_a_nan_input_fails_at_the_initial_steps_trial_evaluation():
+    status, _, state = _plant(POSE0, np.full(6, np.nan), L.KIND_EXACT, 0, TAU, 1e-3, 1e-6)
+    # f(r_k) is NaN, so is h0 and the trial pose r_k + h0 f: singular there, before any step is tried
+    assert status == L.STATUS_SINGULAR
+    assert state[L.IVP_NFEV] == 2 and state[L.IVP_STEPS] == 0 and state[L.IVP_REJECTED] == 0
