@@ -85,7 +85,7 @@ def mean_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> tu
     if x.size == 1:
         return mean, math.nan, math.nan, math.nan
     std = float(np.std(x, ddof=1))
-    from scipy import stats  # imported here: it takes about a second, and importing the batch package needs none of it
+    from scipy import stats  # imported here: about half a second, which importing the batch package does not need
 
     half = float(stats.t.ppf(0.5 + confidence / 2.0, x.size - 1)) * std / math.sqrt(x.size)
     return mean, std, mean - half, mean + half
