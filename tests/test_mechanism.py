@@ -104,3 +104,24 @@ def test_the_experiment_is_deterministic_and_resumable(mechanism_run, tmp_path):
     resumed = paper.reproduce(tmp_path, only=["paper-mechanism"], workers=1, progress=False, resume=True, **OPTIONS)
     assert again.simulated > 0 and resumed.simulated == 0
     assert (tmp_path / "paper-mechanism.csv").read_bytes() == (out / "paper-mechanism.csv").read_bytes()
+
+
+def test_the_slow_compiling_kinds_it_declares_are_those_its_first_batch_brings(tmp_path):
+    """A reproduction compiles them ahead (``kinds``); a kind missing there would compile twice."""
+    from etzd.batch import Runner
+    from etzd.batch.warmup import compiles_apart, kernel_kind
+    from etzd.paper.context import make_context
+    from etzd.paper.mechanism import run as mechanism_run
+    from etzd.paper.registry import get
+
+    ctx = make_context(tmp_path, Runner(None, workers=1, progress=False), dict(OPTIONS))
+    first = [M.cross_variants(), M._fixed_variants(mujoco=mechanism_run._mujoco_available())]
+    brought = {
+        kernel_kind(s.resolved())
+        for group in first
+        for v in group
+        for s in mechanism_run._specs(ctx, v)
+        if compiles_apart(s.resolved())
+    }
+    declared = {kernel_kind(s.resolved()) for s in get("paper-mechanism").kinds(ctx)}
+    assert brought and brought <= declared

@@ -125,3 +125,55 @@ def test_a_batch_computes_its_continuous_time_runs_last(monkeypatch):
     want = Runner(None, workers=1, progress=False).metrics(continuous + sampled)
     assert [r["metrics"] for r in got] == [r["metrics"] for r in want]
     assert all(r["error"] is None for r in got)
+
+
+class _CountingAside(CompileAside):
+    """A :class:`CompileAside` that records the kinds of each one started, and compiles nothing."""
+
+    started: list = []
+
+    def __init__(self, specs):
+        super().__init__(specs)
+        _CountingAside.started.append(sorted(str(kernel_kind(s)) for s in specs))
+
+
+@aside
+def test_compile_ahead_starts_one_process_that_the_batch_needing_it_waits_for(tmp_path, monkeypatch):
+    marker = tmp_path / "configs.json"
+    monkeypatch.setattr(warmup, "_compile_into_cache", _record_into(marker))
+    monkeypatch.setattr("etzd.batch.runner.CompileAside", _CountingAside)
+    _CountingAside.started = []
+    continuous = _specs([50.0, 60.0, 70.0, 80.0], plant="pose-rk45", duration=0.01)
+    sampled = _specs([50.0, 60.0, 70.0, 80.0], plant="pose")
+    with Runner(None, workers=2, progress=False) as runner:
+        assert runner.compile_ahead(sampled + continuous)  # one process, for the continuous kind only
+        assert not runner.compile_ahead(continuous)  # one at a time
+        assert runner._ahead_kinds == {kernel_kind(continuous[0])}
+        got = runner.metrics(sampled)  # no continuous run: the process goes on
+        assert runner._ahead is not None
+        got += runner.metrics(continuous + _specs([90.0], plant="pose"))
+        assert runner._ahead is None  # waited for, not started again
+    assert _CountingAside.started == [[str(kernel_kind(continuous[0]))]]
+    assert [c["plant"] for c in json.loads(marker.read_text())] == ["pose-rk45"]
+    want = Runner(None, workers=1, progress=False).metrics(sampled + continuous + _specs([90.0], plant="pose"))
+    assert [r["metrics"] for r in got] == [r["metrics"] for r in want]
+
+
+@aside
+def test_compile_ahead_is_ended_by_close_and_skipped_where_it_cannot_help(tmp_path, monkeypatch):
+    marker = tmp_path / "started"
+    monkeypatch.setattr(warmup, "_compile_into_cache", _start_then_sleep(marker))
+    continuous = _specs([50.0], plant="pose-rk45")
+    runner = Runner(None, workers=2, progress=False)
+    assert runner.compile_ahead(continuous)
+    process = runner._ahead._process
+    start = time.monotonic()
+    while not marker.exists() and time.monotonic() - start < 30:
+        time.sleep(0.01)
+    runner.close()
+    assert not process.is_alive() and runner._ahead is None
+    assert not Runner(None, workers=1, progress=False).compile_ahead(continuous)  # one worker: this process only
+    assert not Runner(None, workers=2, progress=False).compile_ahead(_specs([50.0], plant="pose"))  # not slow
+    warm = Runner(None, workers=2, progress=False)
+    warm._warm.add(kernel_kind(continuous[0]))
+    assert not warm.compile_ahead(continuous)  # already compiled here

@@ -13,7 +13,9 @@
   manager (``with Runner(...) as runner:``) the runner keeps one pool for all its batches, forked
   again only when a batch brings a kind of run its workers have not inherited;
 * the continuous-time kinds of a batch that also holds other runs are computed last, and compiled
-  in a forked process while the pool computes the others (:class:`~etzd.batch.warmup.CompileAside`).
+  in a forked process while the pool computes the others (:class:`~etzd.batch.warmup.CompileAside`);
+  :meth:`Runner.compile_ahead` starts that compilation before the batch that needs it, so that it
+  overlaps earlier batches (a reproduction starts it for its later experiments' kinds).
 """
 
 from __future__ import annotations
@@ -89,6 +91,8 @@ class Runner:
         self._keep_pool = False  # inside ``with``: one local pool for every batch
         self._pool: LocalPool | None = None
         self._pool_kinds: frozenset = frozenset()  # the kinds warm in this process when the pool forked
+        self._ahead: CompileAside | None = None  # compile_ahead's process, until a batch waits for it
+        self._ahead_kinds: frozenset = frozenset()  # the kinds it compiles
 
     def __enter__(self) -> Runner:
         self._keep_pool = True
@@ -98,9 +102,16 @@ class Runner:
         self.close()
 
     def close(self) -> None:
-        """Shut down the runner's local pool (if any) and stop keeping one."""
+        """Shut down the runner's local pool (if any) and stop keeping one; end a compilation ahead."""
         self._keep_pool = False
         self._close_pool()
+        self._end_ahead()
+
+    def _end_ahead(self) -> None:
+        if self._ahead is not None:
+            ahead, self._ahead = self._ahead, None
+            self._ahead_kinds = frozenset()
+            ahead.__exit__(None, None, None)  # ends the process if it still runs
 
     def _close_pool(self) -> None:
         if self._pool is not None:
@@ -188,6 +199,39 @@ class Runner:
             raise EtzdError(f"{spec.task} {spec.label}: {record['error']}")
         return self._traces[key]
 
+    def compile_ahead(self, specs: Sequence[RunConfig]) -> bool:
+        """Start compiling the continuous-time kinds of ``specs`` into numba's disk cache, in a forked process.
+
+        For runs a later batch will bring: the compilation (about twenty CPU seconds cold) then
+        overlaps this runner's earlier batches, and the batch that brings those kinds waits for it
+        instead of compiling them itself.  Nothing starts without a local pool of two or more
+        workers (an executor's workers have caches of their own), when no such kind is cold here,
+        when a compilation ahead is already running, or where :class:`CompileAside` is not available.
+
+        Parameters
+        ----------
+        specs : sequence of RunConfig
+            Runs of the kinds to compile (one of each kind is enough).
+
+        Returns
+        -------
+        bool
+            Whether a process started.
+        """
+        if self.executor is not None or self.workers == 1 or self._ahead is not None or not CompileAside.available():
+            return False
+        chosen: dict[tuple, RunConfig] = {}
+        for spec in specs:
+            spec = spec.resolved()
+            kind = kernel_kind(spec)
+            if compiles_apart(spec) and kind not in self._warm and kind not in chosen:
+                chosen[kind] = spec
+        if not chosen:
+            return False
+        self._ahead = CompileAside(list(chosen.values())).__enter__()
+        self._ahead_kinds = frozenset(chosen)
+        return True
+
     # -------------------------------------------------------------- storage
 
     def _recall(self, key: str, spec: RunConfig, trace: bool) -> bool:
@@ -253,10 +297,17 @@ class Runner:
         """Compute on a local pool; the continuous-time kinds not yet warm compile aside, then run last."""
         apart = [compiles_apart(s) and kernel_kind(s) not in self._warm for s in specs]
         later = [s for s, aside in zip(specs, apart, strict=True) if aside]
+        first = [s for s, aside in zip(specs, apart, strict=True) if not aside]
+        if later and self._ahead is not None and {kernel_kind(s) for s in later} <= self._ahead_kinds:
+            if first:  # compiled ahead: the others first, then wait for it (done by now, as a rule)
+                self._local_warm(first, keep_trace, done)
+            self._ahead.wait()
+            self._end_ahead()
+            self._local_warm(later, keep_trace, done)  # this process loads them from the disk cache
+            return
         if not later or len(later) == len(specs) or not CompileAside.available():
             self._local_warm(specs, keep_trace, done)
             return
-        first = [s for s, aside in zip(specs, apart, strict=True) if not aside]
         with CompileAside(later) as aside:
             self._local_warm(first, keep_trace, done)
             aside.wait()

@@ -22,7 +22,9 @@ class Experiment:
     """A registered experiment.
 
     ``func(ctx) -> summary`` computes and writes it; ``traces(ctx)`` names the runs whose per-sample
-    arrays it plots (computed first, so that no sweep simulates them twice); ``render(summary) -> str``
+    arrays it plots (computed first, so that no sweep simulates them twice); ``kinds(ctx)``, if any,
+    gives runs of the kinds of compiled code it computes, so that a reproduction compiles the slow ones
+    while earlier experiments run (:meth:`etzd.batch.Runner.compile_ahead`); ``render(summary) -> str``
     is its section of ``report.md``; ``preamble(summaries) -> str``, if any, goes before all sections.
 
     Parameters
@@ -41,6 +43,8 @@ class Experiment:
         ``traces(ctx) -> list of RunConfig``.
     preamble : callable, optional
         ``preamble(summaries) -> str``.
+    kinds : callable, optional
+        ``kinds(ctx) -> list of RunConfig``: one run (or more) of each kind of compiled code it computes.
     """
 
     name: str
@@ -50,6 +54,7 @@ class Experiment:
     render: Callable[[dict], str]
     traces: Callable[[Context], list[RunConfig]] | None = None
     preamble: Callable[[dict[str, dict]], str] | None = None
+    kinds: Callable[[Context], list[RunConfig]] | None = None
 
 
 EXPERIMENTS: dict[str, Experiment] = {}
@@ -57,7 +62,7 @@ EXPERIMENTS: dict[str, Experiment] = {}
 
 def experiment(name: str, section: str, description: str, render: Callable[[dict], str], **extra: Any) -> Callable:
     """Register ``func`` as the experiment ``name`` reproducing paper ``section`` (``extra``: ``traces``,
-    ``preamble``; see :class:`Experiment`)."""
+    ``preamble``, ``kinds``; see :class:`Experiment`)."""
 
     def register(func: Callable[[Context], dict]) -> Callable[[Context], dict]:
         EXPERIMENTS[name] = Experiment(name, section, description, func, render, **extra)

@@ -179,6 +179,8 @@ def reproduce(
     start = time.perf_counter()
     # The plotted runs first, together: a sweep that contains one then recalls it.
     runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")
+    # The slow-compiling kinds of the later experiments compile now, beside the first experiments.
+    runner.compile_ahead([spec for name in chosen for spec in (get(name).kinds or (lambda _: []))(ctx)])
     seconds["traces"] = time.perf_counter() - start
     for name in chosen:
         start = time.perf_counter()

@@ -122,11 +122,17 @@ def _entry(variant: Variant, numbers: dict) -> dict:
     }
 
 
+def _kinds(ctx: Context) -> list[RunConfig]:
+    """Runs of the kinds of compiled code the fixed variants bring (the continuous-time ones among them)."""
+    return [spec for v in _fixed_variants(_mujoco_available()) for spec in _specs(ctx, v, sweeps=False)]
+
+
 @experiment(
     "paper-mechanism",
     "§3.1-3.2",
     "which plausible implementation of the paper's equations reproduces its update counts (not in the paper)",
     lambda summary: render_mechanism(summary),
+    kinds=_kinds,
 )
 def mechanism(ctx: Context) -> dict:
     mujoco = _mujoco_available()
