@@ -146,16 +146,18 @@ def test_compile_ahead_starts_one_process_that_the_batch_needing_it_waits_for(tm
     continuous = _specs([50.0, 60.0, 70.0, 80.0], plant="pose-rk45", duration=0.01)
     sampled = _specs([50.0, 60.0, 70.0, 80.0], plant="pose")
     with Runner(None, workers=2, progress=False) as runner:
-        assert runner.compile_ahead(sampled + continuous)  # one process, for the continuous kind only
+        got = runner.metrics(sampled)  # the pose plant's kind warm here
+        assert runner.compile_ahead(sampled + continuous)  # one process, for the kind not warm only
         assert not runner.compile_ahead(continuous)  # one at a time
         assert runner._ahead_kinds == {kernel_kind(continuous[0])}
-        got = runner.metrics(sampled)  # no continuous run: the process goes on
+        got += runner.metrics(_specs([91.0, 92.0, 93.0, 94.0], plant="pose"))  # no continuous run: it goes on
         assert runner._ahead is not None
         got += runner.metrics(continuous + _specs([90.0], plant="pose"))
         assert runner._ahead is None  # waited for, not started again
     assert _CountingAside.started == [[str(kernel_kind(continuous[0]))]]
     assert [c["plant"] for c in json.loads(marker.read_text())] == ["pose-rk45"]
-    want = Runner(None, workers=1, progress=False).metrics(sampled + continuous + _specs([90.0], plant="pose"))
+    others = _specs([91.0, 92.0, 93.0, 94.0], plant="pose")
+    want = Runner(None, workers=1, progress=False).metrics(sampled + others + continuous + _specs([90.0], plant="pose"))
     assert [r["metrics"] for r in got] == [r["metrics"] for r in want]
 
 
@@ -173,7 +175,6 @@ def test_compile_ahead_is_ended_by_close_and_skipped_where_it_cannot_help(tmp_pa
     runner.close()
     assert not process.is_alive() and runner._ahead is None
     assert not Runner(None, workers=1, progress=False).compile_ahead(continuous)  # one worker: this process only
-    assert not Runner(None, workers=2, progress=False).compile_ahead(_specs([50.0], plant="pose"))  # not slow
     warm = Runner(None, workers=2, progress=False)
     warm._warm.add(kernel_kind(continuous[0]))
     assert not warm.compile_ahead(continuous)  # already compiled here

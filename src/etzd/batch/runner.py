@@ -14,8 +14,8 @@
   again only when a batch brings a kind of run its workers have not inherited;
 * the continuous-time kinds of a batch that also holds other runs are computed last, and compiled
   in a forked process while the pool computes the others (:class:`~etzd.batch.warmup.CompileAside`);
-  :meth:`Runner.compile_ahead` starts that compilation before the batch that needs it, so that it
-  overlaps earlier batches (a reproduction starts it for its later experiments' kinds).
+  :meth:`Runner.compile_ahead` compiles kinds before the batches that need them, so that it overlaps
+  earlier batches (a reproduction starts it for the kinds its later experiments declare).
 """
 
 from __future__ import annotations
@@ -200,18 +200,21 @@ class Runner:
         return self._traces[key]
 
     def compile_ahead(self, specs: Sequence[RunConfig]) -> bool:
-        """Start compiling the continuous-time kinds of ``specs`` into numba's disk cache, in a forked process.
+        """Start compiling the kinds of ``specs`` not warm here into numba's disk cache, in a forked process.
 
-        For runs a later batch will bring: the compilation (about twenty CPU seconds cold) then
-        overlaps this runner's earlier batches, and the batch that brings those kinds waits for it
-        instead of compiling them itself.  Nothing starts without a local pool of two or more
-        workers (an executor's workers have caches of their own), when no such kind is cold here,
-        when a compilation ahead is already running, or where :class:`CompileAside` is not available.
+        For runs later batches will bring: the compilation (about twenty CPU seconds cold for the
+        continuous-time family, a second or two for a MuJoCo or an estimator's kind) then overlaps
+        this runner's earlier batches.  A batch that brings continuous-time kinds it compiles waits
+        for it instead of compiling them itself; any other kind is loaded from the cache if the
+        process has compiled it by then (else this process compiles it too, as without it).  Nothing
+        starts without a local pool of two or more workers (an executor's workers have caches of their
+        own), when every kind is warm here, when a compilation ahead is already running, or where
+        :class:`CompileAside` is not available.
 
         Parameters
         ----------
         specs : sequence of RunConfig
-            Runs of the kinds to compile (one of each kind is enough).
+            Runs of the kinds to compile (one of each kind is enough), in the order they are needed.
 
         Returns
         -------
@@ -224,7 +227,7 @@ class Runner:
         for spec in specs:
             spec = spec.resolved()
             kind = kernel_kind(spec)
-            if compiles_apart(spec) and kind not in self._warm and kind not in chosen:
+            if kind not in self._warm and kind not in chosen:
                 chosen[kind] = spec
         if not chosen:
             return False

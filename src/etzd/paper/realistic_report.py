@@ -74,22 +74,34 @@ def render_realistic(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def _plan() -> list[tuple[str, str]]:
+    """The (task, condition) pairs the experiment studies (without the MuJoCo extra, none on MuJoCo)."""
+    from .mechanism import _mujoco_available
+
+    conditions = [c for c in STUDY_CONDITIONS if _mujoco_available() or CONDITIONS[c]["plant"] != "mujoco"]
+    return [(task, condition) for condition in conditions for task in LAMBDAS]
+
+
+def _configs(ctx: Context) -> list:
+    """Every run of the experiment (each study's ZD runs, then its triggered ones)."""
+    configs = []
+    for task, condition in _plan():
+        zd, triggered = study_configs(task, condition, REPRODUCE_GRIDS[condition], ctx.tau, ctx.duration)
+        configs += [*zd, *triggered]
+    return configs
+
+
 @experiment(
     "realistic",
     "Beyond the paper",
     "event-triggering under sensor noise, the MuJoCo plant, calibration error and a lossy channel (reduced grid)",
     render_realistic,
+    kinds=_configs,
 )
 def realistic(ctx: Context) -> dict:
-    from .mechanism import _mujoco_available
-
-    conditions = [c for c in STUDY_CONDITIONS if _mujoco_available() or CONDITIONS[c]["plant"] != "mujoco"]
-    plan = [(task, condition) for condition in conditions for task in LAMBDAS]
-    configs = []
-    for task, condition in plan:
-        zd, triggered = study_configs(task, condition, REPRODUCE_GRIDS[condition], ctx.tau, ctx.duration)
-        configs += [*zd, *triggered]
-    ctx.runner.metrics(configs, label="realistic")  # one batch; the studies recall them
+    plan = _plan()
+    conditions = list(dict.fromkeys(condition for _, condition in plan))
+    ctx.runner.metrics(_configs(ctx), label="realistic")  # one batch; the studies recall them
     studies = []
     for task, condition in plan:
         study = realistic_study(task, condition, ctx.out, ctx.runner, REPRODUCE_GRIDS[condition], ctx.tau, ctx.duration)
