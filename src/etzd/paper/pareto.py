@@ -145,22 +145,33 @@ def render_pareto(summary: dict) -> str:
     return "\n".join(lines)
 
 
-@experiment(
-    "pareto",
-    "Beyond the paper",
-    "every trigger x hold at λ=50: update count and bytes vs MAPE, Pareto fronts, best per target",
-    render_pareto,
-)
-def pareto(ctx: Context) -> dict:
+def _variants(ctx: Context) -> list[tuple]:
+    """The studies' (task, sensor, points): each task noise-free and with the noisy sensor."""
     variants = [
         (task, sensor, REPRODUCE_POINTS["noise-free" if sensor is None else "noisy"])
         for task in ("rhomboid", "ellipse")
         for sensor in (None, NOISE_SENSOR)
     ]
-    variants = [(t, s, p if ctx.points is None else min(ctx.points, p)) for t, s, p in variants]
+    return [(t, s, p if ctx.points is None else min(ctx.points, p)) for t, s, p in variants]
+
+
+def _configs(ctx: Context) -> list:
+    """Every grid's runs, in the studies' order."""
     model = {"duration": ctx.duration, "tau": ctx.tau, **({} if ctx.platform is None else {"platform": ctx.platform})}
+    return [c for t, s, p in _variants(ctx) for c in pareto_configs(t, p, sensor=s, **model)]
+
+
+@experiment(
+    "pareto",
+    "Beyond the paper",
+    "every trigger x hold at λ=50: update count and bytes vs MAPE, Pareto fronts, best per target",
+    render_pareto,
+    kinds=_configs,
+)
+def pareto(ctx: Context) -> dict:
+    variants = _variants(ctx)
     # Every grid in one batch (one pool, no idle tail between grids); the studies then recall them.
-    ctx.runner.metrics([c for t, s, p in variants for c in pareto_configs(t, p, sensor=s, **model)], label="pareto")
+    ctx.runner.metrics(_configs(ctx), label="pareto")
     studies = []
     for task, sensor, points in variants:
         extra = {} if ctx.platform is None else {"platform": ctx.platform}
