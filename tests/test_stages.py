@@ -158,6 +158,32 @@ def test_a_python_plant_tracks_like_the_legs_plant():
     assert np.array_equal(mine.updated, builtin.updated)
 
 
+class LegsCompiled(LegsByPython):
+    """The same plant offering the built-in legs kernel as its compiled step (or a bad one)."""
+
+    def __init__(self, platform, pose0, jacobian, bad=False):
+        super().__init__(platform, pose0, jacobian)
+        self.bad = bad
+
+    def compiled_step(self, tau):
+        if self.bad:
+            return self.step, np.zeros(1), np.zeros(1)
+        legs = etzd.PLANTS["legs"]
+        params, state, _ = legs.init(self.platform, self.pose, 1)
+        return legs.advance, params, state
+
+
+def test_a_python_plant_with_a_compiled_step_runs_the_compiled_loop():
+    legs = etzd.simulate(PLATFORM, "rhomboid", etzd.ETZD(50.0, 1.0), duration=0.3, plant="legs")
+    mine = etzd.simulate(PLATFORM, "rhomboid", etzd.ETZD(50.0, 1.0), duration=0.3,
+                         plant=stages.python_plant(LegsCompiled, "legs-compiled"))  # fmt: skip
+    assert np.array_equal(mine.pose_actual, legs.pose_actual) and STARTED[-1].closed  # the kernel's, bit for bit
+    bad = stages.python_plant(LegsCompiled, "bad-kernel", bad=True)
+    with pytest.raises(EtzdError, match=r"^LegsCompiled.compiled_step: expected \(numba kernel"):
+        etzd.simulate(PLATFORM, "rhomboid", etzd.ZD(50.0), duration=0.1, plant=bad)
+    assert STARTED[-1].closed
+
+
 def test_a_registered_status_stops_the_run_with_its_message():
     code = stages.register_status(90, "the test rig's interlock opened")
     assert stages.register_status(90, "the test rig's interlock opened") == 90  # the same again: fine

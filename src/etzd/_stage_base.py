@@ -118,6 +118,25 @@ class PythonPlant:
         """
         raise NotImplementedError(f"{type(self).__name__}.step")
 
+    def compiled_step(self, tau: float):
+        """Optionally, :meth:`step` as a compiled plant kernel, so that the run takes the compiled loop.
+
+        Called once before a run that may be compiled; the default offers none (``None``): the
+        loop's Python definition then calls :meth:`advance` every period.
+
+        Parameters
+        ----------
+        tau : float
+            The run's control period, s.
+
+        Returns
+        -------
+        tuple or None
+            ``(kernel, params, state)``: a numba function of the loop's plant signature that does
+            what :meth:`step` does, bit for bit, and its float arrays; or ``None``.
+        """
+        return None
+
     def close(self) -> None:
         """Release what the run held (called once after the run, also when it fails): ``closed`` is then True."""
         self.closed = True

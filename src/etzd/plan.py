@@ -225,9 +225,14 @@ class RunPlan:
     @property
     def compilable(self) -> bool:
         """Whether every stage is a numba function (the loop can then run compiled)."""
+        return self.control_compilable and self.plant.compiled
+
+    @property
+    def control_compilable(self) -> bool:
+        """Whether the trigger, the actuator and the estimator are numba functions (the plant aside)."""
         from ._core.jit import HAVE_NUMBA
 
-        stages = (self.controller.trigger, self.actuator, self.plant, self.estimator)
+        stages = (self.controller.trigger, self.actuator, self.estimator)
         return HAVE_NUMBA and all(stage.compiled for stage in stages)
 
     def options(self) -> np.ndarray:

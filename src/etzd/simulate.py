@@ -3,9 +3,11 @@
 There is one loop, ``etzd._core.loop.run_loop``, in three stages: the trigger (a
 :class:`etzd.Trigger` of the controller), the actuator (:mod:`etzd.actuators`) and the plant
 (:mod:`etzd.plants`), with an optional estimator (:class:`etzd.Estimator`) before the trigger.
-When all of them are numba functions the loop runs compiled (and cached on disk); when the plant
-is plain Python (a physics engine stepped from Python) the loop's Python definition runs with
-the compiled control step; otherwise everything runs uncompiled -- the very same steps, slower.
+When all of them are numba functions the loop runs compiled (and cached on disk) -- also for a plant
+with Python state that offers its period as a numba kernel (``PythonPlant.compiled_step``: the MuJoCo
+plant calls ``mj_step`` from one); when the plant is plain Python (a physics engine stepped from
+Python) the loop's Python definition runs with the compiled control step; otherwise everything runs
+uncompiled -- the very same steps, slower.
 """
 
 from __future__ import annotations
@@ -82,7 +84,9 @@ def simulate(
         limit first.
     compiled : bool, optional
         Force (True) or refuse (False) the compiled loop; by default compiled whenever the
-        trigger, the actuator and the plant are numba functions.
+        trigger, the actuator and the plant are numba functions (a plant with Python state counts
+        when it offers its step as one, :meth:`etzd.stages.PythonPlant.compiled_step`, as the
+        ``"mujoco"`` plant does; ``False`` then steps it from Python).
     actuator : {"zoh", "ideal", "foh", "feedforward"} or Actuator
         What the legs do with the transmitted command (:mod:`etzd.actuators`): ``"zoh"`` holds
         it within the platform's speed and stroke limits (the default), ``"ideal"`` holds it
@@ -151,6 +155,7 @@ def run_plan(plan: RunPlan, compiled: bool | None = None) -> SimulationResult:
     if not isinstance(plan, RunPlan):
         raise EtzdError(f"plan: expected an etzd RunPlan (etzd.plan_run), got {type(plan).__name__}")
     plant = plan.plant
+    compilable = plan.compilable
     if plant.start is None:
         plant_params, plant_state, out0 = plant.init(plan.plant_platform, plan.initial_pose, plan.kind)
         advance, instance = plant.advance, None
@@ -160,13 +165,28 @@ def run_plan(plan: RunPlan, compiled: bool | None = None) -> SimulationResult:
         instance.output(out0)
         advance = instance.advance
     try:
-        return _run(plan, compiled, advance, plant_params, plant_state, out0)
+        if instance is not None and compiled is not False and plan.control_compilable:
+            kernel = _compiled_step(instance, plan.tau)  # the run then takes the compiled loop
+            if kernel is not None:
+                advance, plant_params, plant_state = kernel
+                compilable = True
+        return _run(plan, compiled, compilable, advance, plant_params, plant_state, out0)
     finally:
         if instance is not None:
             instance.close()
 
 
-def _run(plan: RunPlan, compiled, advance, plant_params, plant_state, out0) -> SimulationResult:
+def _compiled_step(instance, tau: float) -> tuple | None:
+    """A Python plant's period as a numba kernel (``PythonPlant.compiled_step``), checked; or None."""
+    kernel = instance.compiled_step(tau)
+    if kernel is None:
+        return None
+    if not (isinstance(kernel, tuple) and len(kernel) == 3 and hasattr(kernel[0], "signatures")):
+        raise EtzdError(f"{type(instance).__name__}.compiled_step: expected (numba kernel, params, state) or None")
+    return kernel
+
+
+def _run(plan: RunPlan, compiled, compilable, advance, plant_params, plant_state, out0) -> SimulationResult:
     controller, actuator, estimator = plan.controller, plan.actuator, plan.estimator
     trigger = controller.trigger
     platform, tau, n = plan.platform, plan.tau, plan.samples
@@ -177,7 +197,7 @@ def _run(plan: RunPlan, compiled, advance, plant_params, plant_state, out0) -> S
     flags = np.empty(n, dtype=np.int64)
     status = np.zeros(2, dtype=np.int64)
 
-    use_compiled = _stage(plan.compilable, compiled)
+    use_compiled = _stage(compilable, compiled)
     kernels = (trigger.kernel_function, actuator.kernel_function, advance, estimator.kernel)
     if use_compiled:
         stages = tuple(ensure_compiled(f) for f in kernels)

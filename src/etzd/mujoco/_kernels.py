@@ -49,7 +49,7 @@ def output_into(qpos, qvel, free_q, free_v, slide_q, home_lengths, home_height, 
     """``out`` (layout ``OUT_*``): pose, pose rate, leg lengths ``home_lengths + qpos[slide_q]``."""
     free_joint_pose_into(qpos[free_q : free_q + 7], qvel[free_v : free_v + 6], home_height, out)
     for i in range(6):
-        out[L.OUT_LENGTHS + i] = home_lengths[i] + qpos[slide_q[i]]
+        out[L.OUT_LENGTHS + i] = home_lengths[i] + qpos[int(slide_q[i])]
 
 
 @njit()
@@ -59,7 +59,7 @@ def max_gap(site_xpos, tips, anchors):
     for i in range(6):
         d2 = 0.0
         for j in range(3):
-            d = site_xpos[tips[i], j] - site_xpos[anchors[i], j]
+            d = site_xpos[int(tips[i]), j] - site_xpos[int(anchors[i]), j]
             d2 += d * d
         if d2 > worst or d2 != d2:  # a NaN gap is the worst, and stays
             worst = d2

@@ -53,6 +53,27 @@ class MujocoRun(PythonPlant):
             self.sim.output(out)
         return status
 
+    def compiled_step(self, tau: float):
+        """:meth:`step` as the compiled kernel of :mod:`etzd.mujoco._compiled` (``mj_step`` called from it).
+
+        Parameters
+        ----------
+        tau : float
+            The run's control period, s (set now, as the first :meth:`step` would).
+
+        Returns
+        -------
+        tuple or None
+            ``(kernel, params, state)``, or ``None`` where MuJoCo's library or numba is not at hand.
+        """
+        from .._core.jit import HAVE_NUMBA
+
+        if not HAVE_NUMBA:
+            return None
+        from ._compiled import step_kernel
+
+        return step_kernel(self.sim, tau)
+
     def close(self) -> None:
         self.sim = None
         super().close()

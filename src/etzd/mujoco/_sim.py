@@ -268,9 +268,8 @@ class HexapodSim:
         if self.status != STATUS_OK:
             return self.status
         m, d = self.model, self.data
-        if tau is not None and tau != self.tau:
-            self.tau = float(tau)
-            m.opt.timestep = self.tau / self.substeps
+        if tau is not None:
+            self.set_period(tau)
         d.ctrl[:] = u
         for _ in range(self.substeps):
             mujoco.mj_step(m, d)
@@ -284,6 +283,18 @@ class HexapodSim:
         else:
             self.status = state_status(d.qpos, d.site_xpos, self._tips, self._anchors, SEPARATION_LIMIT)
         return self.status
+
+    def set_period(self, tau: float) -> None:
+        """Change the control period to ``tau`` s (the MuJoCo step becomes ``tau / substeps``).
+
+        Parameters
+        ----------
+        tau : float
+            s.
+        """
+        if tau != self.tau:
+            self.tau = float(tau)
+            self.model.opt.timestep = self.tau / self.substeps
 
     def output(self, out: np.ndarray | None = None) -> np.ndarray:
         """Pose (6), twist (6) and leg lengths (6) of the current state into ``out`` (18,).
