@@ -1,12 +1,14 @@
 """Speed of the MuJoCo hexapod: the raw engine and the end-to-end ``etzd.simulate(..., plant="mujoco")``.
 
 Raw engine: ``HexapodSim.step`` + ``output`` for 8 s of simulated time at ``tau = 5e-4`` s
-(16000 control periods) with a constant command.  End to end: one 8 s ``etzd.simulate`` run on
-the ellipse with ZD (lambda 100) and ETZD (lambda 100, gamma 25) on the ``"mujoco"`` plant, which
-runs the loop's Python definition (``run_loop.py_func``) around the compiled stages.  Medians of
-several repeats, after one warm-up run; the real-time factor is simulated over wall time (target
->= 10).  ``--profile`` adds where the time of one end-to-end run goes (cProfile, which itself
-slows the run down).  A script that prints figures; it asserts nothing.
+(16000 control periods) with a constant command, and ``mj_step`` alone (``nstep=16000`` in one
+call).  End to end: one 8 s ``etzd.simulate`` run on the ellipse with ZD (lambda 100) and ETZD
+(lambda 100, gamma 25) on the ``"mujoco"`` plant: the compiled loop calling ``mj_step`` from the
+plant's compiled kernel (the default), and ``compiled=False``, the loop's Python definition
+(``run_loop.py_func``) stepping the simulator from Python.  Medians of several repeats, after one
+warm-up run; the real-time factor is simulated over wall time (target >= 10).  ``--profile`` adds
+where the time of one run of the Python path goes (cProfile, which itself slows the run down; the
+compiled run is one call).  A script that prints figures; it asserts nothing.
 
     PYTHONPATH=src python benchmarks/bench_mujoco.py [--repeats 5] [--substeps 1] [--profile]
 """
@@ -19,6 +21,7 @@ import pstats
 import statistics
 import time
 
+import mujoco
 import numpy as np
 
 import etzd
@@ -49,9 +52,11 @@ def run_once(sim: HexapodSim, u: np.ndarray, periods: int) -> tuple[float, float
     return loop, time.perf_counter() - start
 
 
-def simulate_once(platform: StewartPlatform, controller: str, plant) -> float:
+def simulate_once(platform: StewartPlatform, controller: str, plant, compiled: bool | None = None) -> float:
     start = time.perf_counter()
-    etzd.simulate(platform, "ellipse", CONTROLLERS[controller](), tau=TAU, duration=DURATION, plant=plant)
+    etzd.simulate(
+        platform, "ellipse", CONTROLLERS[controller](), tau=TAU, duration=DURATION, plant=plant, compiled=compiled
+    )
     return time.perf_counter() - start
 
 
@@ -70,14 +75,23 @@ def raw_engine(platform: StewartPlatform, repeats: int, substeps: int, periods: 
     print(_line("raw step + output", loop, periods))
     print(_line("raw step only", step, periods))
     print(f"  {'mj_step rate':<22}: {periods * substeps / step:,.0f} MuJoCo steps/s")
+    times = []
+    for _ in range(repeats):
+        sim.reset()
+        sim.data.ctrl[:] = u
+        start = time.perf_counter()
+        mujoco.mj_step(sim.model, sim.data, periods * substeps)
+        times.append(time.perf_counter() - start)
+    print(_line("mj_step alone (in C)", statistics.median(times), periods))
 
 
 def end_to_end(platform: StewartPlatform, repeats: int, plant) -> None:
     periods = round(DURATION / TAU)
-    for controller in CONTROLLERS:
-        simulate_once(platform, controller, plant)  # warm-up: numba caches, first MuJoCo compile
-        wall = statistics.median(simulate_once(platform, controller, plant) for _ in range(repeats))
-        print(_line(f"simulate ellipse {controller}", wall, periods))
+    for compiled, note in ((None, "compiled loop"), (False, "Python path")):
+        for controller in CONTROLLERS:
+            simulate_once(platform, controller, plant, compiled)  # warm-up: numba caches, first MuJoCo compile
+            wall = statistics.median(simulate_once(platform, controller, plant, compiled) for _ in range(repeats))
+            print(_line(f"simulate ellipse {controller}", wall, periods) + f"  ({note})")
     for label, other, note in (("legs", "legs", "compiled loop"), ("no-op", NOOP, "the loop's Python path alone")):
         simulate_once(platform, "ZD", other)
         wall = statistics.median(simulate_once(platform, "ZD", other) for _ in range(repeats))
@@ -99,7 +113,7 @@ _BUCKETS = (
 def profile(platform: StewartPlatform, plant) -> None:
     profiler = cProfile.Profile()
     profiler.enable()
-    simulate_once(platform, "ZD", plant)
+    simulate_once(platform, "ZD", plant, compiled=False)
     profiler.disable()
     stats = pstats.Stats(profiler).stats
     totals = dict.fromkeys([label for label, _ in _BUCKETS] + ["other (numpy, setup, result)"], 0.0)
@@ -107,7 +121,8 @@ def profile(platform: StewartPlatform, plant) -> None:
         label = next((label for label, match in _BUCKETS if match(file, name)), "other (numpy, setup, result)")
         totals[label] += tottime
     whole = sum(totals.values())
-    print(f"Profile of one 8 s ZD run on {plant if isinstance(plant, str) else plant.name} (cProfile, {whole:.3f} s):")
+    name = plant if isinstance(plant, str) else plant.name
+    print(f"Profile of one 8 s ZD run on {name}, compiled=False (cProfile, {whole:.3f} s):")
     for label, seconds in totals.items():
         print(f"  {seconds:6.3f} s {100 * seconds / whole:5.1f} %  {1e6 * seconds / 16000:5.1f} us/period  {label}")
 

@@ -12,6 +12,9 @@ Run: ``python benchmarks/bench_simulate.py`` (after ``pip install .``).  Prints 
 * a cold ``etzd run --task rhomboid --controller etzd --gamma 15 --lambda 50 --json`` (each plant) into
   an empty numba cache: the process's CPU time, numba's compile CPU time and the kernels that take
   most of it (each kernel's own time, without the kernels it calls; from numba's compile events).
+* with MuJoCo installed, one 8 s ETZD run on the ``"mujoco"`` plant, CPU per run: the compiled loop
+  (``mj_step`` called from the plant's compiled kernel, the default) and the Python path
+  (``compiled=False``), and the cold ``etzd run --plant mujoco``;
 * the warm run's parts, CPU time (user + sys of this process) per run: what a batch worker and the
   store do for one noisy 8 s run of ``paper-mechanism`` (the configuration from its dictionary, the
   plan with the sensor's draws, the loop and its result, the metrics, the record and its file).
@@ -153,6 +156,23 @@ def warm_parts(repeats: int = 30) -> None:
             print(f"    {name:<36} {cpu_ms(fn, repeats):7.3f} ms")
 
 
+def mujoco_runs(platform, repeats: int = 5) -> None:
+    """CPU of one 8 s MuJoCo run, compiled and through the Python path, and a cold ``etzd run`` of it."""
+    try:
+        import mujoco  # noqa: F401
+    except ModuleNotFoundError:
+        print("  mujoco plant: MuJoCo not installed")
+        return
+    for compiled, label in ((None, "compiled loop"), (False, "Python path (compiled=False)")):
+        run = lambda c=compiled: etzd.simulate(platform, "rhomboid", etzd.ETZD(50, 15), plant="mujoco", compiled=c)  # noqa: E731
+        run()
+        print(f"  ETZD plant mujoco, {label:<28} {cpu_ms(run, repeats):6.1f} ms CPU per run")
+    cpu, compiled, top = cold_run_compile("mujoco")
+    kernels = ", ".join(f"{name} {seconds:.2f}" for name, seconds in top)
+    print(f"  cold etzd run --plant mujoco: {cpu:.2f} s CPU, numba compiling {compiled:.2f} s CPU")
+    print(f"    most of it (s CPU, each kernel's own): {kernels}")
+
+
 def main() -> None:
     platform = etzd.StewartPlatform.default()
     task = etzd.tasks.get("rhomboid")
@@ -185,6 +205,7 @@ def main() -> None:
         )
         slow = median_ms(lambda p=plant: reference_simulate(platform, task, etzd.ETZD(50, 15), plant=p), 1)
         print(f"  ETZD plant {plant:<4} per-sample numpy loop {slow:8.0f} ms   ratio {slow / compiled:6.0f}x")
+    mujoco_runs(platform)
     print(f"  etzd run end to end (warm cache): {cli_seconds():.2f} s  (target <= 3 s)")
     warm_parts()
 
