@@ -22,7 +22,7 @@ def _python(code: str) -> subprocess.CompletedProcess:
 
 def test_mujoco_is_a_registered_plant():
     assert "mujoco" in etzd.PLANTS
-    assert not etzd.PLANTS["mujoco"].compiled  # a Python plant: the loop's Python definition runs it
+    assert not etzd.PLANTS["mujoco"].compiled  # a Python plant (its run compiles through its compiled_step)
 
 
 def test_import_etzd_does_not_import_mujoco():

@@ -70,7 +70,8 @@ class PythonPlant:
 
     Subclass it and implement :meth:`step` (and :meth:`output`); :func:`python_plant` makes the
     :class:`etzd.Plant` that :func:`etzd.simulate` and the registries take.  The loop then runs its
-    Python definition around the compiled control step.
+    Python definition around the compiled control step, unless :meth:`compiled_step` offers the
+    period as a compiled kernel (the MuJoCo plant's does): then the loop runs compiled.
 
     Parameters
     ----------
