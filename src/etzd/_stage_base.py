@@ -70,7 +70,8 @@ class PythonPlant:
 
     Subclass it and implement :meth:`step` (and :meth:`output`); :func:`python_plant` makes the
     :class:`etzd.Plant` that :func:`etzd.simulate` and the registries take.  The loop then runs its
-    Python definition around the compiled control step.
+    Python definition around the compiled control step, unless :meth:`compiled_step` offers the
+    period as a compiled kernel (the MuJoCo plant's does): then the loop runs compiled.
 
     Parameters
     ----------
@@ -117,6 +118,25 @@ class PythonPlant:
             ``STATUS_OK`` or a code of :func:`register_status`.
         """
         raise NotImplementedError(f"{type(self).__name__}.step")
+
+    def compiled_step(self, tau: float):
+        """Optionally, :meth:`step` as a compiled plant kernel, so that the run takes the compiled loop.
+
+        Called once before a run that may be compiled; the default offers none (``None``): the
+        loop's Python definition then calls :meth:`advance` every period.
+
+        Parameters
+        ----------
+        tau : float
+            The run's control period, s.
+
+        Returns
+        -------
+        tuple or None
+            ``(kernel, params, state)``: a numba function of the loop's plant signature that does
+            what :meth:`step` does, bit for bit, and its float arrays; or ``None``.
+        """
+        return None
 
     def close(self) -> None:
         """Release what the run held (called once after the run, also when it fails): ``closed`` is then True."""
