@@ -5,6 +5,7 @@ nothing is simulated twice."""
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import json
 import os
 import time
@@ -14,6 +15,7 @@ from pathlib import Path
 
 from .._io import atomic_write_text, check_output_folder
 from ..batch.runner import Runner
+from ._figures import DeferredFigures
 from .context import Context, make_context
 from .registry import get, names
 from .report import build_report
@@ -56,6 +58,8 @@ class Reproduction:
 def run_one(name: str, ctx: Context) -> dict:
     """Run the experiment ``name`` in ``ctx``; write its summary to ``<out>/<name>.json``.
 
+    With ``ctx.figures``, the summary is written once the experiment's figures are (it names them).
+
     Parameters
     ----------
     name : str
@@ -81,7 +85,11 @@ def run_one(name: str, ctx: Context) -> dict:
         "files": local.files,
         **body,
     }
-    atomic_write_text(ctx.out / f"{name}.json", json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    text = json.dumps(summary, indent=1, allow_nan=False) + "\n"
+    if ctx.figures is None:
+        atomic_write_text(ctx.out / f"{name}.json", text)
+    else:
+        ctx.figures.then(lambda: atomic_write_text(ctx.out / f"{name}.json", text))
     return summary
 
 
@@ -119,8 +127,11 @@ def run(
     dict
         The experiment's summary.
     """
-    with Runner(Path(out) / "runs", workers=workers, resume=resume, progress=progress, executor=executor) as runner:
-        return run_one(name, make_context(out, runner, options))
+    with (
+        Runner(Path(out) / "runs", workers=workers, resume=resume, progress=progress, executor=executor) as runner,
+        _figures() as figures,  # every figure saved (and the summary written) before this returns
+    ):
+        return run_one(name, replace(make_context(out, runner, options), figures=figures))
 
 
 def reproduce(
@@ -174,16 +185,21 @@ def reproduce(
     if runner is None:  # one runner, and one local pool, for every experiment
         with Runner(out / "runs", workers=workers, resume=resume, progress=progress, executor=executor) as own:
             return reproduce(out, chosen, report=report, runner=own, **options)
-    ctx = make_context(out, runner, options)
     summaries, seconds = {}, {}
-    start = time.perf_counter()
-    # The plotted runs first, together: a sweep that contains one then recalls it.
-    runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")
-    seconds["traces"] = time.perf_counter() - start
-    for name in chosen:
+    with _figures() as figures:  # each figure saved while the next experiment runs; all before the report
+        ctx = replace(make_context(out, runner, options), figures=figures)
         start = time.perf_counter()
-        summaries[name] = run_one(name, ctx)
-        seconds[name] = time.perf_counter() - start
+        # The plotted runs first, together: a sweep that contains one then recalls it.
+        runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")
+        seconds["traces"] = time.perf_counter() - start
+        for name in chosen:
+            start = time.perf_counter()
+            summaries[name] = run_one(name, ctx)
+            seconds[name] = time.perf_counter() - start
+        start = time.perf_counter()
+        if figures is not None:
+            figures.join()
+        seconds["figures"] = time.perf_counter() - start
     report_path = None
     if report:
         start = time.perf_counter()
@@ -194,6 +210,11 @@ def reproduce(
     )
     _write_timings(result, runner)
     return result
+
+
+def _figures() -> contextlib.AbstractContextManager[DeferredFigures | None]:
+    """Forked processes that save the figures, or None where none can fork."""
+    return DeferredFigures() if DeferredFigures.available() else contextlib.nullcontext()
 
 
 def _write_timings(result: Reproduction, runner: Runner) -> None:
