@@ -68,17 +68,19 @@ def _temporaries(folder) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
 
 
-def test_deferred_bytes_are_those_saved_in_place(tmp_path):
+def test_deferred_bytes_are_those_saved_in_place(tmp_path, forked):
     here, there = tmp_path / "here", tmp_path / "there"
     here.mkdir()
     titles = ["one", "two"]
     for title in titles:
         save_figure(_figure(title), here / title, ("png", "svg"))
-    with DeferredFigures() as figures:
+    assert forked == []
+    with DeferredFigures():
         for title in titles:
             fig = _figure(title)
-            assert figures.save(fig, there / title, ("png", "svg")) == [there / f"{title}.png", there / f"{title}.svg"]
+            assert save_figure(fig, there / title, ("png", "svg")) == [there / f"{title}.png", there / f"{title}.svg"]
             _figure("drawn meanwhile").savefig(os.devnull, format="png")  # this process's fonts in use meanwhile
+    assert len(forked) == 2 and DeferredFigures.active() is None
     for title in titles:
         for fmt in ("png", "svg"):
             assert (there / f"{title}.{fmt}").read_bytes() == (here / f"{title}.{fmt}").read_bytes(), (title, fmt)
@@ -112,6 +114,14 @@ def test_a_failed_save_raises_the_in_place_error_and_leaves_nothing(tmp_path):
     assert all(_gone(pid) for pid in pids)
 
 
+def test_without_fork_figures_are_saved_in_place(tmp_path, monkeypatch, forked):
+    monkeypatch.setattr(DeferredFigures, "available", staticmethod(lambda: False))
+    with DeferredFigures():
+        save_figure(_figure("x"), tmp_path / "fig", ("png",))
+        assert (tmp_path / "fig.png").exists()
+    assert forked == []
+
+
 def test_a_target_in_the_way_is_refused_before_any_fork(tmp_path):
     (tmp_path / "fig.png").mkdir()
     with pytest.raises(OutputError) as in_place:
@@ -135,7 +145,7 @@ def test_actions_wait_for_the_figures_before_them_and_not_after_a_failure(tmp_pa
 
 def _slow_save(monkeypatch, seconds: float):
     """The forked process takes ``seconds`` inside the atomic write (its temporary file exists)."""
-    saved = _figures.save_figure
+    saved = _figures._save_here
 
     def slow(fig, stem, formats):
         def savefig(handle, **kwargs):
@@ -149,7 +159,7 @@ def _slow_save(monkeypatch, seconds: float):
             time.sleep(seconds)
         return saved(fig, stem, formats)
 
-    monkeypatch.setattr(_figures, "save_figure", slow)
+    monkeypatch.setattr(_figures, "_save_here", slow)
 
 
 def test_an_interrupt_ends_the_saving_processes_and_their_temporary_files(tmp_path, monkeypatch):

@@ -2,7 +2,8 @@
 
 Saving a figure (PNG and SVG, :func:`etzd.plotting.save_figure`) costs this process about half a
 second, while the pool's workers wait for the next batch.  Inside ``with DeferredFigures() as
-figures:``, :meth:`DeferredFigures.save` checks the targets here (a folder or a FIFO in the way is
+figures:``, :func:`~etzd.plotting.save_figure` in this thread calls :meth:`DeferredFigures.save`,
+which checks the targets here (a folder or a FIFO in the way is
 refused at once, with the usual error), forks a process that saves the figure by the same calls
 (the same bytes), and returns; at most ``limit`` such processes run at once.  The forked process
 only saves and leaves by :func:`os._exit`: it ignores Ctrl-C (the parent's), drops the fonts it
@@ -29,8 +30,7 @@ from pathlib import Path
 
 from .._io import check_output_path
 from ..errors import OutputError
-from ..plotting import save_figure
-from ..plotting._save import _check_formats
+from ..plotting._save import DEFERRED, _check_formats, _save_here
 
 __all__ = ["DeferredFigures"]
 
@@ -71,7 +71,7 @@ def _child(fig, stem: Path, formats: tuple[str, ...], fd: int) -> None:
         try:
             _forget_fonts()
             with warnings.catch_warnings(record=True) as caught:
-                save_figure(fig, stem, formats)
+                _save_here(fig, stem, formats)
             code = 0
         except BaseException as exc:  # every failure goes back to the parent
             error = exc
@@ -151,16 +151,24 @@ class DeferredFigures:
     def __init__(self, limit: int = LIMIT) -> None:
         self._limit = limit
         self._queue: collections.deque = collections.deque()  # _Saving or a callable, in order
+        self._token = None
 
     @staticmethod
     def available() -> bool:
         """Whether figures can be saved by a forked process here."""
         return hasattr(os, "fork") and hasattr(signal, "pthread_sigmask")
 
+    @staticmethod
+    def active() -> DeferredFigures | None:
+        """The one in effect in this thread (the innermost block), or None."""
+        return DEFERRED.get()
+
     def __enter__(self) -> DeferredFigures:
+        self._token = DEFERRED.set(self)
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
+        DEFERRED.reset(self._token)
         if exc_type is None:
             self.join()
         else:
@@ -192,7 +200,7 @@ class DeferredFigures:
             self._reap(block=True, first=True)
         if not self.available():
             self.join()
-            return save_figure(fig, stem, chosen)
+            return _save_here(fig, stem, chosen)
         self._fork(fig, stem, chosen, targets)
         return paths
 

@@ -13,7 +13,6 @@ import os
 from collections.abc import Sequence
 from dataclasses import astuple, dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from .. import defaults
 from .._validate import integer
@@ -24,9 +23,6 @@ from ..config import RunConfig
 from ..errors import EtzdError
 from ..plotting import save_figure
 from ..sensors import Sensor
-
-if TYPE_CHECKING:
-    from ._figures import DeferredFigures
 
 __all__ = ["Context", "GRIDS", "FORMATS", "sensor_dict", "make_context"]
 
@@ -73,9 +69,6 @@ class Context:
         Path of the platform TOML every run uses; None: the default platform.
     files : list of str
         The files an experiment wrote (filled as it writes them).
-    figures : DeferredFigures or None
-        Saves the figures in forked processes while the experiment goes on (a reproduction's, shared
-        by its experiments); None: in this process, before :meth:`figure` returns.
     """
 
     out: Path
@@ -90,7 +83,6 @@ class Context:
     formats: Sequence[str] = FORMATS
     platform: str | None = None
     files: list[str] = field(default_factory=list)
-    figures: DeferredFigures | None = None
 
     def spec(self, task: str, controller: str, lam: float, gamma: float | None = None, **model) -> RunConfig:
         """A run at this context's model and horizon.
@@ -154,8 +146,7 @@ class Context:
         return self.out / name
 
     def figure(self, fig, stem: str) -> None:
-        save = save_figure if self.figures is None else self.figures.save
-        for path in save(fig, self.out / stem, self.formats):
+        for path in save_figure(fig, self.out / stem, self.formats):
             self.files.append(path.name)
 
     def sweep_rows(self, specs: Sequence[RunConfig], label: str) -> list[dict]:

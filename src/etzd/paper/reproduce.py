@@ -58,7 +58,8 @@ class Reproduction:
 def run_one(name: str, ctx: Context) -> dict:
     """Run the experiment ``name`` in ``ctx``; write its summary to ``<out>/<name>.json``.
 
-    With ``ctx.figures``, the summary is written once the experiment's figures are (it names them).
+    Inside a reproduction, whose figures are saved by forked processes, the summary is written once
+    the experiment's figures are (it names them).
 
     Parameters
     ----------
@@ -86,10 +87,11 @@ def run_one(name: str, ctx: Context) -> dict:
         **body,
     }
     text = json.dumps(summary, indent=1, allow_nan=False) + "\n"
-    if ctx.figures is None:
+    deferred = DeferredFigures.active()
+    if deferred is None:
         atomic_write_text(ctx.out / f"{name}.json", text)
     else:
-        ctx.figures.then(lambda: atomic_write_text(ctx.out / f"{name}.json", text))
+        deferred.then(lambda: atomic_write_text(ctx.out / f"{name}.json", text))
     return summary
 
 
@@ -129,9 +131,9 @@ def run(
     """
     with (
         Runner(Path(out) / "runs", workers=workers, resume=resume, progress=progress, executor=executor) as runner,
-        _figures() as figures,  # every figure saved (and the summary written) before this returns
+        _figures(),  # every figure saved (and the summary written) before this returns
     ):
-        return run_one(name, replace(make_context(out, runner, options), figures=figures))
+        return run_one(name, make_context(out, runner, options))
 
 
 def reproduce(
@@ -187,7 +189,7 @@ def reproduce(
             return reproduce(out, chosen, report=report, runner=own, **options)
     summaries, seconds = {}, {}
     with _figures() as figures:  # each figure saved while the next experiment runs; all before the report
-        ctx = replace(make_context(out, runner, options), figures=figures)
+        ctx = make_context(out, runner, options)
         start = time.perf_counter()
         # The plotted runs first, together: a sweep that contains one then recalls it.
         runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")

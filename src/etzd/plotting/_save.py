@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from contextvars import ContextVar
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -13,6 +14,10 @@ from ._style import DPI, FORMATS, _style
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+#: What saves the figures instead of :func:`save_figure` itself, in this thread: a reproduction's
+#: ``etzd.paper._figures.DeferredFigures`` while one runs, else None.
+DEFERRED: ContextVar = ContextVar("etzd_deferred_figures", default=None)
 
 
 def _check_formats(formats: Sequence[str]) -> tuple[str, ...]:
@@ -47,7 +52,9 @@ def _save_all(fig: Figure, stem: Path, formats: Sequence[str]) -> list[Path]:
 def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence[str] = ("png",)) -> list[Path]:
     """Save a figure returned by :func:`plot_run` / :func:`plot_sweep` (``out_path=None``).
 
-    Under the etzd style, atomically, once per format.
+    Under the etzd style, atomically, once per format.  Inside a reproduction
+    (:func:`etzd.paper.reproduce`, :func:`etzd.paper.run`), a forked process writes the files while
+    the reproduction goes on; they are all written when it returns.
 
     Parameters
     ----------
@@ -66,5 +73,13 @@ def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence
     chosen = _check_formats(formats)
     path = Path(out_path)
     stem = path.with_suffix("") if path.suffix.lstrip(".").lower() in FORMATS else path
+    deferred = DEFERRED.get()
+    if deferred is not None:
+        return deferred.save(fig, stem, chosen)
+    return _save_here(fig, stem, chosen)
+
+
+def _save_here(fig: Figure, stem: Path, formats: tuple[str, ...]) -> list[Path]:
+    """:func:`save_figure` in this process, ``formats`` checked."""
     with _style():
-        return _save_all(fig, stem, chosen)
+        return _save_all(fig, stem, formats)
