@@ -29,6 +29,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .._io import check_output_path
+from ..batch.executor import _die_with_parent
 from ..errors import OutputError
 from ..plotting._save import DEFERRED, _check_formats, _save_here
 
@@ -57,13 +58,17 @@ def _terminated(signum, frame) -> None:
     raise SystemExit(128 + signum)  # unwinds the save, which removes its temporary file
 
 
-def _child(fig, stem: Path, formats: tuple[str, ...], fd: int) -> None:
-    """The forked process: save, send ``(error, warnings, printed)`` to the parent, leave by ``os._exit``."""
+def _child(fig, stem: Path, formats: tuple[str, ...], fd: int, parent: int) -> None:
+    """The forked process: save, send ``(error, warnings, printed)`` to the parent, leave by ``os._exit``.
+
+    It ignores Ctrl-C (the parent's to handle) and ends on SIGTERM, which it is sent when the parent
+    ends however it ends (as a pool's worker), removing its temporary file."""
     code = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, _terminated)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)
+        _die_with_parent(parent)
         gc.disable()  # a short life; a collection would copy every page it visits
         printed = io.StringIO()
         sys.stdout = sys.stderr = printed
@@ -228,6 +233,7 @@ class DeferredFigures:
 
     def _fork(self, fig, stem: Path, formats: tuple[str, ...], targets: list[Path]) -> None:
         read_fd, write_fd = os.pipe()
+        parent = os.getpid()
         signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)  # none lands between the fork and the record
         try:
             with warnings.catch_warnings():
@@ -236,7 +242,7 @@ class DeferredFigures:
             if pid == 0:
                 try:
                     os.close(read_fd)
-                    _child(fig, stem, formats, write_fd)
+                    _child(fig, stem, formats, write_fd, parent)
                 finally:
                     os._exit(1)
             os.close(write_fd)
