@@ -43,10 +43,11 @@ def _run_kernel(measurements: np.ndarray, gain: float, bias_gain: float, tau: fl
     state = np.zeros(L.ESS_SIZE)
     sig = np.zeros(L.SIG_SIZE)
     out = np.empty_like(measurements)
+    model = PLATFORM.model.copy()  # writable, as the loop passes it: the kernel's one signature once a run compiled it
     for k in range(n):
         sig[L.SIG_POSE : L.SIG_POSE + 6] = measurements[k]
         sig[L.SIG_SINCE] = k
-        assert kalman_startup(params, state, k, PLATFORM.model, sig) == L.STATUS_OK
+        assert kalman_startup(params, state, k, model, sig) == L.STATUS_OK
         out[k] = sig[L.SIG_POSE : L.SIG_POSE + 6]
     return out
 
