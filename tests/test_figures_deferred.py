@@ -214,3 +214,26 @@ def test_a_failed_experiment_leaves_no_process_and_no_summary(tmp_path, monkeypa
     assert not (tmp_path / "t-figure.json").exists()
     assert _temporaries(tmp_path) == []
     assert len(forked) == 1 and all(_gone(pid) for pid in forked)
+
+
+def test_an_interrupt_while_waiting_at_the_end_ends_the_saving_processes(tmp_path, monkeypatch):
+    import signal
+
+    _slow_save(monkeypatch, 60.0)
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    start = time.perf_counter()
+    try:
+        with pytest.raises(KeyboardInterrupt), DeferredFigures() as figures:
+            figures.save(_figure("x"), tmp_path / "fig", ("png",))
+            pids = _pids(figures)
+            signal.setitimer(signal.ITIMER_REAL, 0.5)  # Ctrl-C while the block's end waits for the figure
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert time.perf_counter() - start < _figures.GRACE
+    assert all(_gone(pid) for pid in pids)
+    assert list(tmp_path.iterdir()) == []

@@ -175,7 +175,11 @@ class DeferredFigures:
     def __exit__(self, exc_type, exc, tb) -> None:
         DEFERRED.reset(self._token)
         if exc_type is None:
-            self.join()
+            try:
+                self.join()
+            except BaseException as exc:  # a figure failed, or an interrupt while waiting
+                self._abandon(kill=not isinstance(exc, Exception))
+                raise
         else:
             self._abandon(kill=not issubclass(exc_type, Exception))
 
