@@ -209,7 +209,7 @@ class Runner:
         process has compiled it by then (else this process compiles it too, as without it).  Nothing
         starts without a local pool of two or more workers (an executor's workers have caches of their
         own), when every kind is warm here, when a compilation ahead is already running, or where
-        :class:`CompileAside` is not available.
+        ``CompileAside`` (``etzd.batch.warmup``) is not available.
 
         Parameters
         ----------
