@@ -49,28 +49,22 @@ P_SLIDE, P_HOME, P_TIPS, P_ANCHORS = 20, 26, 32, 38
 P_SIZE = 44
 
 
+def _pointer_codegen(context, builder, signature, args):
+    """A pointer of the signature's return type to the address ``args[0]`` (a float)."""
+    as_int = builder.fptoui(args[0], cgutils.intp_t)
+    return builder.inttoptr(as_int, context.get_value_type(signature.return_type))
+
+
 @intrinsic
 def _f8_pointer(typingctx, address):
     """The ``double*`` at an address given as a float."""
-    sig = types.CPointer(types.float64)(types.float64)
-
-    def codegen(context, builder, signature, args):
-        as_int = builder.fptoui(args[0], cgutils.intp_t)
-        return builder.inttoptr(as_int, context.get_value_type(signature.return_type))
-
-    return sig, codegen
+    return types.CPointer(types.float64)(types.float64), _pointer_codegen
 
 
 @intrinsic
 def _i4_pointer(typingctx, address):
     """The ``int*`` at an address given as a float."""
-    sig = types.CPointer(types.int32)(types.float64)
-
-    def codegen(context, builder, signature, args):
-        as_int = builder.fptoui(args[0], cgutils.intp_t)
-        return builder.inttoptr(as_int, context.get_value_type(signature.return_type))
-
-    return sig, codegen
+    return types.CPointer(types.int32)(types.float64), _pointer_codegen
 
 
 @intrinsic
