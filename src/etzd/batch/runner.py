@@ -107,10 +107,14 @@ class Runner:
         self._close_pool()
         self._end_ahead()
 
+    def _take_ahead(self) -> CompileAside | None:
+        """The compilation ahead (if any), no longer the runner's to end."""
+        ahead, self._ahead, self._ahead_kinds = self._ahead, None, frozenset()
+        return ahead
+
     def _end_ahead(self) -> None:
-        if self._ahead is not None:
-            ahead, self._ahead = self._ahead, None
-            self._ahead_kinds = frozenset()
+        ahead = self._take_ahead()
+        if ahead is not None:
             ahead.__exit__(None, None, None)  # ends the process if it still runs
 
     def _close_pool(self) -> None:
@@ -301,18 +305,14 @@ class Runner:
         apart = [compiles_apart(s) and kernel_kind(s) not in self._warm for s in specs]
         later = [s for s, aside in zip(specs, apart, strict=True) if aside]
         first = [s for s, aside in zip(specs, apart, strict=True) if not aside]
-        if later and self._ahead is not None and {kernel_kind(s) for s in later} <= self._ahead_kinds:
-            if first:  # compiled ahead: the others first, then wait for it (done by now, as a rule)
-                self._local_warm(first, keep_trace, done)
-            self._ahead.wait()
-            self._end_ahead()
-            self._local_warm(later, keep_trace, done)  # this process loads them from the disk cache
-            return
-        if not later or len(later) == len(specs) or not CompileAside.available():
+        ahead = bool(later) and self._ahead is not None and {kernel_kind(s) for s in later} <= self._ahead_kinds
+        if not ahead and (not later or not first or not CompileAside.available()):
             self._local_warm(specs, keep_trace, done)
             return
-        with CompileAside(later) as aside:
-            self._local_warm(first, keep_trace, done)
+        # compiled ahead (done by now, as a rule) or aside while the pool computes the others
+        with self._take_ahead() if ahead else CompileAside(later) as aside:
+            if first:
+                self._local_warm(first, keep_trace, done)
             aside.wait()
         self._local_warm(later, keep_trace, done)  # this process loads them from the disk cache
 

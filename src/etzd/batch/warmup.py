@@ -136,6 +136,7 @@ class CompileAside:
     def __init__(self, specs: Sequence[RunConfig]) -> None:
         self._configs = [s.to_dict() for s in specs]
         self._process = None
+        self._started = False
 
     @staticmethod
     def available() -> bool:
@@ -147,7 +148,9 @@ class CompileAside:
         return not numba.config.DISABLE_JIT
 
     def __enter__(self) -> CompileAside:
-        if self._configs and self.available():
+        """Start the process (once: entering again, as a runner does with one started ahead, starts none)."""
+        if self._configs and not self._started and self.available():
+            self._started = True
             self._process = multiprocessing.get_context("fork").Process(
                 target=_compile_aside, args=(os.getpid(), self._configs), name="etzd-compile", daemon=True
             )

@@ -192,9 +192,9 @@ def reproduce(
         ctx = make_context(out, runner, options)
         start = time.perf_counter()
         # The plotted runs first, together: a sweep that contains one then recalls it.
-        runner.traces([spec for name in chosen for spec in (get(name).traces or (lambda _: []))(ctx)], label="traces")
+        runner.traces(_declared(chosen, "traces", ctx), label="traces")
         # The slow-compiling kinds of the later experiments compile now, beside the first experiments.
-        runner.compile_ahead([spec for name in chosen for spec in (get(name).kinds or (lambda _: []))(ctx)])
+        runner.compile_ahead(_declared(chosen, "kinds", ctx))
         seconds["traces"] = time.perf_counter() - start
         for name in chosen:
             start = time.perf_counter()
@@ -214,6 +214,11 @@ def reproduce(
     )
     _write_timings(result, runner)
     return result
+
+
+def _declared(chosen: Sequence[str], hook: str, ctx: Context) -> list:
+    """The runs the experiments ``chosen`` declare through ``hook`` (``traces`` or ``kinds``), in order."""
+    return [spec for name in chosen for spec in (getattr(get(name), hook) or (lambda _: []))(ctx)]
 
 
 def _figures() -> contextlib.AbstractContextManager[DeferredFigures | None]:
