@@ -178,6 +178,26 @@ def test_an_interrupt_ends_the_saving_processes_and_their_temporary_files(tmp_pa
     assert list(tmp_path.iterdir()) == []
 
 
+def test_an_interrupt_removes_a_temporary_file_its_process_did_not(tmp_path, monkeypatch):
+    # the temporary file of an atomic write exists a moment before the ``try`` that removes it: a
+    # SIGTERM landing there leaves it, so the parent removes what an ended process left
+    def stray(fig, stem, formats):
+        (stem.parent / f".{stem.name}.png.stray.tmp").write_bytes(b"part")
+        time.sleep(60)
+
+    monkeypatch.setattr(_figures, "_save_here", stray)
+    with pytest.raises(KeyboardInterrupt), DeferredFigures() as figures:
+        figures.save(_figure("x"), tmp_path / "fig", ("png",))
+        pids = _pids(figures)
+        deadline = time.monotonic() + 10
+        while not _temporaries(tmp_path) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert _temporaries(tmp_path)
+        raise KeyboardInterrupt
+    assert all(_gone(pid) for pid in pids)
+    assert list(tmp_path.iterdir()) == []
+
+
 def _experiment(monkeypatch, func):
     monkeypatch.setitem(
         registry.EXPERIMENTS, "t-figure", registry.Experiment("t-figure", "test", "a figure", func, lambda s: "")

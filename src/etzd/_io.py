@@ -154,8 +154,8 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[Path]
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent)
     except OSError as exc:
         raise OSError(exc.errno, exc.strerror, str(path)) from None
-    os.close(fd)
     try:
+        os.close(fd)
         try:
             yield Path(tmp)
             os.chmod(tmp, 0o666 & ~_umask())

@@ -118,9 +118,11 @@ class _Saving:
         return data
 
     def end(self, grace: float | None) -> None:
-        """Wait for it; with ``grace`` (it was sent SIGTERM), at most that long, then kill it and
-        remove its temporary files."""
-        killed = False
+        """Wait for it; with ``grace`` (it was sent SIGTERM), at most that long, then kill it; once it
+        has ended, remove what temporary files it left.
+
+        A process that ends on SIGTERM removes its own as it unwinds, but not one the signal caught
+        between creating it and the ``try`` that removes it, so the parent always looks."""
         if grace is None:
             if self.fd >= 0:
                 self.collect()
@@ -130,14 +132,13 @@ class _Saving:
             if time.monotonic() > deadline:
                 os.kill(self.pid, signal.SIGKILL)
                 os.waitpid(self.pid, 0)
-                self.reaped = killed = True
+                self.reaped = True
             else:
                 time.sleep(0.01)
         if self.fd >= 0:
             os.close(self.fd)
             self.fd = -1
-        if killed:
-            _remove_temporaries(self.targets)
+        _remove_temporaries(self.targets)
 
 
 class DeferredFigures:
