@@ -381,8 +381,9 @@ def run_law(ctx, grid, work, y0, times, tol, states, u_before, u_after, kernel, 
     K, Q, vec, y_end, nfev = _buffers()
     if n > 1:
         ctx[L.CT_LAW] = 1.0
-        status, end, _ = _segment(0.0, times[n - 1], y0, times, 0, n, False, tol, ctx, grid, work, K, Q, vec,
-                                  states, y_end, nfev, kernel, rule)  # fmt: skip
+        # k0 and armed typed, not literal: the one compiled _segment that run_events calls too
+        status, end, _ = _segment(0.0, times[n - 1], y0, times, np.int64(0), n, np.bool_(False), tol, ctx, grid,
+                                  work, K, Q, vec, states, y_end, nfev, kernel, rule)  # fmt: skip
         ctx[L.CT_LAW] = 0.0
         if status != L.STATUS_OK:
             return 0, nfev[0], status, end
