@@ -46,7 +46,19 @@ def _finish(fig: Figure) -> Figure:
 
 
 def _save_all(fig: Figure, stem: Path, formats: Sequence[str]) -> list[Path]:
-    return [_save_atomic(fig, stem.with_name(f"{stem.name}.{fmt}"), fmt) for fmt in formats]
+    """Save ``fig`` once per format.  The first save lays it out; the others keep that layout, since a
+    constrained-layout pass costs about as much as the drawing itself (the figure's engine is back after)."""
+    engine = fig.get_layout_engine()
+    paths = []
+    try:
+        for fmt in formats:
+            paths.append(_save_atomic(fig, stem.with_name(f"{stem.name}.{fmt}"), fmt))
+            if engine is not None:
+                fig.set_layout_engine("none")
+    finally:
+        if engine is not None:
+            fig.set_layout_engine(engine)
+    return paths
 
 
 def save_figure(fig: Figure, out_path: str | os.PathLike[str], formats: Sequence[str] = ("png",)) -> list[Path]:
