@@ -109,6 +109,15 @@ def test_plot_run_svg_when_asked(tmp_path):
     _assert_no_temporaries(tmp_path)
 
 
+def test_one_figure_drawn_twice_gives_the_same_bytes_in_every_format(tmp_path, monkeypatch):
+    # no date and no random element ids: two reproductions' figures compare with cmp
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    first, second = (plot_run(_fake_result(), tmp_path / d / "run", formats=("png", "svg", "pdf")) for d in "ab")
+    assert [p.suffix for p in first] == [".png", ".svg", ".pdf"] * 2
+    for a, b in zip(first, second, strict=True):
+        assert a.read_bytes() == b.read_bytes(), a.name
+
+
 def test_plot_run_returns_figures_without_prefix(tmp_path):
     from matplotlib.figure import Figure
 

@@ -20,6 +20,11 @@ if TYPE_CHECKING:
 DEFERRED: ContextVar = ContextVar("etzd_deferred_figures", default=None)
 
 
+#: No date in the files (matplotlib stamps SVG and PDF with the time of the save), so that one figure
+#: saved twice gives the same bytes.
+_METADATA = {"svg": {"Date": None}, "pdf": {"CreationDate": None}}
+
+
 def _check_formats(formats: Sequence[str]) -> tuple[str, ...]:
     if isinstance(formats, str):
         formats = (formats,)
@@ -33,7 +38,7 @@ def _check_formats(formats: Sequence[str]) -> tuple[str, ...]:
 def _save_atomic(fig: Figure, path: Path, fmt: str) -> Path:
     """Write ``fig`` to ``path`` atomically (:func:`etzd._io.atomic_path`)."""
     with atomic_path(path) as tmp, open(tmp, "wb") as handle:
-        fig.savefig(handle, format=fmt, dpi=DPI)
+        fig.savefig(handle, format=fmt, dpi=DPI, metadata=_METADATA.get(fmt))
     return path
 
 

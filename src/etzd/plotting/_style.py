@@ -43,6 +43,7 @@ def _style():
             "figure.dpi": DPI,
             "savefig.dpi": DPI,
             "svg.fonttype": "none",
+            "svg.hashsalt": "etzd",  # the SVG's element ids the same in every save, not random
         }
     )
 
