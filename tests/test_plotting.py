@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from etzd.errors import EtzdError
-from etzd.plotting import plot_run, plot_sweep
+from etzd.plotting import plot_run, plot_sweep, save_figure
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 N_SAMPLES = 2000
@@ -116,6 +116,17 @@ def test_one_figure_drawn_twice_gives_the_same_bytes_in_every_format(tmp_path, m
     assert [p.suffix for p in first] == [".png", ".svg", ".pdf"] * 2
     for a, b in zip(first, second, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name
+
+
+def test_later_formats_keep_the_first_ones_layout_and_the_figure_its_engine(tmp_path):
+    one, two = (plot_run(_fake_result(), None)["pose"] for _ in range(2))
+    engine = two.get_layout_engine()
+    save_figure(one, tmp_path / "one", ("png",))
+    save_figure(two, tmp_path / "two", ("png", "svg"))  # the SVG drawn without a layout pass of its own
+    assert two.get_layout_engine() is engine
+    for a, b in zip(one.axes, two.axes, strict=True):
+        assert np.array_equal(a.get_position().get_points(), b.get_position().get_points())
+    assert (tmp_path / "one.png").read_bytes() == (tmp_path / "two.png").read_bytes()
 
 
 def test_plot_run_returns_figures_without_prefix(tmp_path):
