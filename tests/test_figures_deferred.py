@@ -162,17 +162,23 @@ def _slow_save(monkeypatch, seconds: float):
     monkeypatch.setattr(_figures, "_save_here", slow)
 
 
+def _interrupt_while_writing(folder) -> list[int]:
+    """Ctrl-C while a forked process is writing a figure into ``folder``; the processes' ids."""
+    with pytest.raises(KeyboardInterrupt), DeferredFigures() as figures:
+        figures.save(_figure("x"), folder / "fig", ("png",))
+        pids = _pids(figures)
+        deadline = time.monotonic() + 10
+        while not _temporaries(folder) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert _temporaries(folder)  # the child is writing
+        raise KeyboardInterrupt
+    return pids
+
+
 def test_an_interrupt_ends_the_saving_processes_and_their_temporary_files(tmp_path, monkeypatch):
     _slow_save(monkeypatch, 60.0)
     start = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt), DeferredFigures() as figures:
-        figures.save(_figure("x"), tmp_path / "fig", ("png",))
-        pids = _pids(figures)
-        deadline = time.monotonic() + 10
-        while not _temporaries(tmp_path) and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert _temporaries(tmp_path)  # the child is writing
-        raise KeyboardInterrupt
+    pids = _interrupt_while_writing(tmp_path)
     assert time.perf_counter() - start < _figures.GRACE
     assert all(_gone(pid) for pid in pids)
     assert list(tmp_path.iterdir()) == []
@@ -186,14 +192,7 @@ def test_an_interrupt_removes_a_temporary_file_its_process_did_not(tmp_path, mon
         time.sleep(60)
 
     monkeypatch.setattr(_figures, "_save_here", stray)
-    with pytest.raises(KeyboardInterrupt), DeferredFigures() as figures:
-        figures.save(_figure("x"), tmp_path / "fig", ("png",))
-        pids = _pids(figures)
-        deadline = time.monotonic() + 10
-        while not _temporaries(tmp_path) and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert _temporaries(tmp_path)
-        raise KeyboardInterrupt
+    pids = _interrupt_while_writing(tmp_path)
     assert all(_gone(pid) for pid in pids)
     assert list(tmp_path.iterdir()) == []
 
