@@ -152,6 +152,9 @@ class HexapodSim:
         tips = [self.model.site(f"tip{i}").id for i in range(6)]
         anchors = [self.model.site(f"anchor{i}").id for i in range(6)]
         self._tips, self._anchors = np.array(tips, dtype=np.int64), np.array(anchors, dtype=np.int64)
+        # the kernels' indices as float64, the type the compiled plant passes them in: one compiled version each
+        self._kernel_sites = (self._tips.astype(float), self._anchors.astype(float))
+        self._kernel_slide_q = self._slide_q.astype(float)
         self._warnings = self.data.warning.number  # a live view
         self.reset()
 
@@ -239,7 +242,7 @@ class HexapodSim:
         float
             m.
         """
-        return max_gap(self.data.site_xpos, self._tips, self._anchors)
+        return max_gap(self.data.site_xpos, *self._kernel_sites)
 
     # ------------------------------------------------------------------ one period
 
@@ -281,7 +284,7 @@ class HexapodSim:
         elif warn[_WARN_CTRL]:
             self.status = STATUS_NONFINITE
         else:
-            self.status = state_status(d.qpos, d.site_xpos, self._tips, self._anchors, SEPARATION_LIMIT)
+            self.status = state_status(d.qpos, d.site_xpos, *self._kernel_sites, SEPARATION_LIMIT)
         return self.status
 
     def set_period(self, tau: float) -> None:
@@ -316,7 +319,8 @@ class HexapodSim:
         if out is None:
             out = np.empty(OUTPUT_SIZE)
         d = self.data
-        output_into(d.qpos, d.qvel, self._free_q, self._free_v, self._slide_q, self.home_lengths, self._height, out)
+        slide_q = self._kernel_slide_q
+        output_into(d.qpos, d.qvel, self._free_q, self._free_v, slide_q, self.home_lengths, self._height, out)
         return out
 
     @property
