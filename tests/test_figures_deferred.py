@@ -12,6 +12,7 @@ from etzd.errors import OutputError
 from etzd.paper import _figures, registry
 from etzd.paper._figures import DeferredFigures
 from etzd.plotting import save_figure
+from etzd.plotting._save import _finish
 from etzd.plotting._style import _new_figure, _style
 
 pytestmark = pytest.mark.skipif(not DeferredFigures.available(), reason="no fork here")
@@ -34,6 +35,7 @@ def _figure(title: str):
         ax.set_xlabel(r"$\gamma$ in 1/s")
         ax.set_title(title)
         ax.legend()
+        _finish(fig)  # as etzd's plotting functions end: inside a reproduction, the saving process lays it out
     return fig
 
 
@@ -78,6 +80,7 @@ def test_deferred_bytes_are_those_saved_in_place(tmp_path, forked):
     with DeferredFigures():
         for title in titles:
             fig = _figure(title)
+            assert fig._etzd_layout_pending  # laid out by the process that saves it, not by this one
             assert save_figure(fig, there / title, ("png", "svg")) == [there / f"{title}.png", there / f"{title}.svg"]
             _figure("drawn meanwhile").savefig(os.devnull, format="png")  # this process's fonts in use meanwhile
     assert len(forked) == 2 and DeferredFigures.active() is None

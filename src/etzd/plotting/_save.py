@@ -43,17 +43,27 @@ def _save_atomic(fig: Figure, path: Path, fmt: str) -> Path:
 
 
 def _finish(fig: Figure) -> Figure:
-    """Lay ``fig`` out under the style, so its ticks exist and are styled even if saved outside it."""
+    """Lay ``fig`` out under the style, so its ticks exist and are styled even if saved outside it.
+
+    Inside a reproduction (``DEFERRED`` set) it only marks ``fig``: the forked process that saves it
+    lays it out first (:func:`_save_all`), and this one goes on to the next experiment."""
     # The first constrained-layout pass sizes margins for the tick labels of the axes before
     # they are resized; the pass of the next draw or save then settles, so no label is clipped.
+    if DEFERRED.get() is not None:  # inside a reproduction: the process that saves it lays it out
+        fig._etzd_layout_pending = True
+        return fig
     fig.get_layout_engine().execute(fig)
     return fig
 
 
 def _save_all(fig: Figure, stem: Path, formats: Sequence[str]) -> list[Path]:
-    """Save ``fig`` once per format.  The first save lays it out; the others keep that layout, since a
-    constrained-layout pass costs about as much as the drawing itself (the figure's engine is back after)."""
+    """Save ``fig`` once per format, after the layout :func:`_finish` left pending, if any.  The first save
+    lays it out; the others keep that layout, since a constrained-layout pass costs about as much as the
+    drawing itself (the figure's engine is back after)."""
     engine = fig.get_layout_engine()
+    if getattr(fig, "_etzd_layout_pending", False):
+        fig._etzd_layout_pending = False
+        engine.execute(fig)
     paths = []
     try:
         for fmt in formats:
