@@ -374,14 +374,13 @@ def run_events(
 
 @njit(CT_LAW_SIG, lazy=True)
 def run_law(ctx, grid, work, y0, times, tol, states, u_before, u_after, kernel, rule):
-    """Continuous ZD: the law inside the right-hand side, then its input at each sample (``kernel``,
-    ZD's trigger, never evaluated).  Returns ``(rows, evaluations, status, t)``."""
+    """Continuous ZD: the law inside the right-hand side, then its input at each sample (``kernel``, ZD's
+    trigger, never evaluated; ``_segment`` typed as run_events calls it). Returns ``(rows, evaluations, status, t)``."""
     n = times.shape[0]
     u = ctx[L.CT_U : L.CT_U + 6]
     K, Q, vec, y_end, nfev = _buffers()
     if n > 1:
         ctx[L.CT_LAW] = 1.0
-        # k0 and armed typed, not literal: the one compiled _segment that run_events calls too
         status, end, _ = _segment(0.0, times[n - 1], y0, times, np.int64(0), n, np.bool_(False), tol, ctx, grid,
                                   work, K, Q, vec, states, y_end, nfev, kernel, rule)  # fmt: skip
         ctx[L.CT_LAW] = 0.0
