@@ -251,6 +251,8 @@ class RunPlan:
         options[L.OPT_MAX_INTERVAL] = trigger.max_interval
         options[L.OPT_LEG_NOISE] = self.sensor is not None and self.sensor.leg_noise
         options[L.OPT_ESTIMATOR] = self.estimator.active
+        same = np.array_equal(self.plant_platform.model, self.platform.model)  # no calibration error
+        options[L.OPT_PLANT_FACTORS] = self.plant.keeps_jacobian and same
         return options
 
     def law(self) -> np.ndarray:

@@ -114,8 +114,15 @@ class Plant:
     def compiled(self) -> bool:
         return self.start is None and hasattr(self.advance, "signatures") and hasattr(self.advance, "py_func")
 
+    @property
+    def keeps_jacobian(self) -> bool:
+        """Whether the state keeps ``A(r)`` at the output pose as the ``pose`` and ``legs`` plants do
+        (``etzd._core.plants._factor``), which the loop's law then reuses at that pose."""
+        return self.start is None and self.init is kinematic_init and self.advance in _KEEPS_JACOBIAN
+
 
 PLANTS: Registry[Plant] = Registry("plant")
+_KEEPS_JACOBIAN = (kernels.pose_plant, kernels.legs_plant)
 PLANTS.add("pose", Plant("pose", "the paper's model: forward Euler of r_dot = A^-1(r) u", kernels.pose_plant))
 PLANTS.add(
     "legs",

@@ -104,7 +104,8 @@ OPT_MAX_INTERVAL = 3  # an update at least every this many samples (0: none)
 OPT_LEG_NOISE = 4  # measured pose by forward kinematics of the noisy leg lengths
 OPT_TRIGGER_NEW = 5  # the trigger sees the twist of the command just computed, not of the held one
 OPT_ESTIMATOR = 6  # call the estimator stage after the measurement (0: the measurement is the estimate)
-OPT_SIZE = 7
+OPT_PLANT_FACTORS = 7  # the plant's state keeps A(r) as the built-in kinematic plants do, on the law's platform
+OPT_SIZE = 8
 
 # Measured twist (``options[OPT_TWIST]``): what the applied input produces at the plant's state; the
 # backward difference of the measured poses; that difference through a first-order low-pass filter

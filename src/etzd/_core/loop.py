@@ -51,18 +51,41 @@ def law_integral_into(A, twist_d, e, lam, z, lam_i, u):
         u[i] = s
 
 
+@njit(inline=True)
+def _same_pose(a, b):
+    """``a == b`` bit for bit (six values; a NaN is never the same, and -0.0 is not 0.0)."""
+    for i in range(6):
+        if not (a[i] == b[i] and math.copysign(1.0, a[i]) == math.copysign(1.0, b[i])):
+            return False
+    return True
+
+
 @njit(nrt=False)  # not inlined: its array views then cost no reference counting
-def _command_into(model, law, sig, work, u):
-    """The law's command at the measured pose in ``sig``, with the run's Jacobian kind."""
+def _command_into(model, law, sig, work, u, plant_state, shared):
+    """The law's command at the measured pose in ``sig``, with the run's Jacobian kind.
+
+    With ``shared`` (``OPT_PLANT_FACTORS``), ``plant_state`` is a built-in kinematic plant's: when
+    the ``A(r)`` it keeps is valid, of the run's kind and at the measured pose bit for bit (an exact
+    measurement), the law takes it rather than computing the same matrix again.
+    """
     pose = sig[L.SIG_POSE : L.SIG_POSE + 6]
-    K.legs_into(model, pose, work[0], work[1], work[4, 0], work[2], int(law[L.LAW_KIND]))
+    kind = int(law[L.LAW_KIND])
+    A = work[2]
+    reuse = False
+    if shared:
+        kept = plant_state[L.PST_WORK : L.PST_WORK + 216].reshape((6, 6, 6))  # etzd._core.plants._factor
+        reuse = kept[5, 0, 0] == 1.0 and kept[5, 0, 1] == kind and _same_pose(kept[4, 5], pose)
+        if reuse:
+            A = kept[2]
+    if not reuse:
+        K.legs_into(model, pose, work[0], work[1], work[4, 0], A, kind)
     twist_d = sig[L.SIG_TWIST_D : L.SIG_TWIST_D + 6]
     e = sig[L.SIG_E : L.SIG_E + 6]
     lam_i = law[L.LAW_LAMBDA_I]
     if lam_i != 0.0:
-        law_integral_into(work[2], twist_d, e, law[L.LAW_LAMBDA], sig[L.SIG_INTEGRAL : L.SIG_INTEGRAL + 6], lam_i, u)
+        law_integral_into(A, twist_d, e, law[L.LAW_LAMBDA], sig[L.SIG_INTEGRAL : L.SIG_INTEGRAL + 6], lam_i, u)
     else:
-        law_into(work[2], twist_d, e, law[L.LAW_LAMBDA], u)
+        law_into(A, twist_d, e, law[L.LAW_LAMBDA], u)
 
 
 @njit(inline=True)
@@ -197,6 +220,7 @@ def run_loop(trigger, actuator, plant, estimator, stage, path, setup, record):
     max_interval = options[L.OPT_MAX_INTERVAL]
     leg_noise = options[L.OPT_LEG_NOISE] != 0
     use_estimator = options[L.OPT_ESTIMATOR] != 0
+    shared = options[L.OPT_PLANT_FACTORS] != 0
     lam_i = law[L.LAW_LAMBDA_I]
     windup = L.FLAG_SPEED | L.FLAG_STROKE
     out = out0.copy()
@@ -223,7 +247,7 @@ def run_loop(trigger, actuator, plant, estimator, stage, path, setup, record):
         if lam_i != 0.0:
             _integrate_error(sig, tau, k > 0 and (flags[k - 1] & windup) != 0)
         if needs_u_new:
-            _command_into(model, law, sig, work, u_new)
+            _command_into(model, law, sig, work, u_new, pst, shared)
             if trigger_new:
                 _e_dot_of_new_command(law[L.LAW_LAMBDA], lam_i, sig)
         J = trigger(tp, ts, k, sig)
@@ -235,7 +259,7 @@ def run_loop(trigger, actuator, plant, estimator, stage, path, setup, record):
         since = sig[L.SIG_SINCE]
         fire = fires(k, J, since, min_interval, max_interval)
         if fire and not needs_u_new:
-            _command_into(model, law, sig, work, u_new)
+            _command_into(model, law, sig, work, u_new, pst, shared)
         _transmit(sig, command, fire)
         code = actuator(ap, ast, k, sig, command, fire, applied)
         flags[k] = (L.FLAG_UPDATED if fire else 0) | max(code, 0)
