@@ -99,14 +99,23 @@ def test_the_law_takes_the_kept_jacobian_at_the_measured_pose():
         {"shared": False},
         {"valid": 0.0},
         {"kind": L.KIND_PAPER},  # kept of the paper's kind, the law's exact
-        {"shift": lambda k, pose: pose.__setitem__(k % 6, np.nextafter(pose[k % 6], 1.0))},  # one bit off
         {"shift": lambda k, pose: pose.__setitem__(0, np.nan)},
     ],
-    ids=["option off", "not valid", "other kind", "one bit off", "nan"],
+    ids=["option off", "not valid", "other kind", "nan"],
 )
 def test_the_law_computes_its_own_jacobian_otherwise(case):
     shared = case.pop("shared", True)
     u = _commands(KeepingPlant(**case), shared=shared)
+    for k in range(N):
+        np.testing.assert_allclose(u[k], _own(k), rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("axis", range(6))
+def test_a_kept_pose_one_bit_off_on_any_axis_is_not_the_measured_one(axis):
+    def one_bit_off(k, pose):
+        pose[axis] = np.nextafter(pose[axis], 1.0)
+
+    u = _commands(KeepingPlant(shift=one_bit_off))
     for k in range(N):
         np.testing.assert_allclose(u[k], _own(k), rtol=1e-12, atol=1e-15)
 
