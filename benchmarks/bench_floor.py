@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import statistics
 import sys
 import tempfile
 import time
@@ -27,6 +26,7 @@ import numpy as np
 
 import etzd
 import etzd._config_run as config_run
+from bench_kinematics import median_per_call  # this folder is on the path of a script run from it
 from etzd._core import kinematics as K
 from etzd._core.jit import njit
 
@@ -74,14 +74,10 @@ def _solve_pass(LU, piv, b, x):
         K.lu6_solve(LU, piv, b[m], x)
 
 
-def _ns_per_call(fn, calls: int, repeats: int = 20) -> float:
+def _ns_per_call(fn, calls: int) -> float:
+    """ns per kernel call of ``fn``, a pass of ``calls`` calls: the median of 20 passes after one."""
     fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e9 * statistics.median(times) / calls
+    return 1e9 * median_per_call(fn, 1, 20) / calls
 
 
 def kernels() -> None:
