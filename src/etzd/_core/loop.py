@@ -28,6 +28,7 @@ import numpy as np
 
 from . import kinematics as K
 from . import layout as L
+from . import plants as P
 from .jit import LOOP_SIG, njit
 
 
@@ -51,32 +52,23 @@ def law_integral_into(A, twist_d, e, lam, z, lam_i, u):
         u[i] = s
 
 
-@njit(inline=True)
-def _same_pose(a, b):
-    """``a == b`` bit for bit (six values; a NaN is never the same, and -0.0 is not 0.0)."""
-    for i in range(6):
-        if not (a[i] == b[i] and math.copysign(1.0, a[i]) == math.copysign(1.0, b[i])):
-            return False
-    return True
-
-
 @njit(nrt=False)  # not inlined: its array views then cost no reference counting
 def _command_into(model, law, sig, work, u, plant_state, shared):
     """The law's command at the measured pose in ``sig``, with the run's Jacobian kind.
 
     With ``shared`` (``OPT_PLANT_FACTORS``), ``plant_state`` is a built-in kinematic plant's: when
     the ``A(r)`` it keeps is valid, of the run's kind and at the measured pose bit for bit (an exact
-    measurement), the law takes it rather than computing the same matrix again.
+    measurement, :func:`etzd._core.plants.kept_jacobian`), the law takes it rather than computing the
+    same matrix again.
     """
     pose = sig[L.SIG_POSE : L.SIG_POSE + 6]
     kind = int(law[L.LAW_KIND])
     A = work[2]
     reuse = False
     if shared:
-        kept = plant_state[L.PST_WORK : L.PST_WORK + 216].reshape((6, 6, 6))  # etzd._core.plants._factor
-        reuse = kept[5, 0, 0] == 1.0 and kept[5, 0, 1] == kind and _same_pose(kept[4, 5], pose)
+        reuse, kept = P.kept_jacobian(plant_state, pose, kind)
         if reuse:
-            A = kept[2]
+            A = kept
     if not reuse:
         K.legs_into(model, pose, work[0], work[1], work[4, 0], A, kind)
     twist_d = sig[L.SIG_TWIST_D : L.SIG_TWIST_D + 6]

@@ -6,6 +6,8 @@ the Jacobian are reused while the pose is unchanged) and take ``params = [model.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import kinematics as K
@@ -40,6 +42,24 @@ def _factor(model, pose, work, kind):
     valid[0] = 1.0
     valid[1] = kind
     return L.STATUS_OK
+
+
+@njit(inline=True)
+def _same_pose(a, b):
+    """``a == b`` bit for bit (six values; a NaN is never the same, and -0.0 is not 0.0)."""
+    for i in range(6):
+        if not (a[i] == b[i] and math.copysign(1.0, a[i]) == math.copysign(1.0, b[i])):
+            return False
+    return True
+
+
+@njit(inline=True)
+def kept_jacobian(state, pose, kind):
+    """``(kept, A)``: whether the ``A(r)`` that :func:`_factor` keeps in a plant's ``state`` is valid, of
+    ``kind`` and at ``pose`` bit for bit, and that matrix (the loop's law takes it then)."""
+    work = state[L.PST_WORK : L.PST_WORK + 216].reshape((6, 6, 6))
+    kept = work[5, 0, 0] == 1.0 and work[5, 0, 1] == kind and _same_pose(work[4, 5], pose)
+    return kept, work[2]
 
 
 @njit(inline=True)
